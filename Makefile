@@ -1,0 +1,26 @@
+# Set-up and everyday commands. `make test` and `make demo` work on a fresh machine with Python 3.11.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: test demo lint bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	touch $(STAMP)
+
+lint: $(STAMP)
+	$(BIN)/ruff check scara tpp optimization tests examples
+	$(BIN)/ruff format --check scara tpp optimization tests examples
+	$(BIN)/mypy
+
+test: lint
+	$(BIN)/python -m pytest
+
+demo: $(STAMP)
+	$(BIN)/python -m scara
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,1 @@
+"""Drake refinement inside the TPP corridor, toppra timing, certification and reports."""
