@@ -21,7 +21,7 @@ __all__ = ["ObstacleField", "point_segment_distance"]
 def point_segment_distance(
     p: NDArray[np.float64], a: NDArray[np.float64], b: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Return the distance from points ``p`` to segments ``[a, b]`` (all broadcast, ``(..., 2)``)."""
+    """Return the distance from points ``p`` to segments ``[a, b]`` (broadcast, ``(..., 2)``)."""
     ab = b - a
     ap = p - a
     denom = np.einsum("...i,...i->...", ab, ab)

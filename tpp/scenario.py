@@ -39,8 +39,7 @@ class Circle:
 
 @dataclass(frozen=True)
 class Rectangle:
-    """A rectangle of ``size`` ``(width, height)`` [m] centred at ``center``, turned by ``angle_rad``
-    counter-clockwise."""
+    """A rectangle of ``size`` ``(width, height)`` [m] at ``center``, turned by ``angle_rad`` CCW."""
 
     center: tuple[float, float]
     size: tuple[float, float]
