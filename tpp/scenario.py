@@ -39,7 +39,7 @@ class Circle:
 
 @dataclass(frozen=True)
 class Rectangle:
-    """A rectangle of ``size`` ``(width, height)`` [m] at ``center``, turned by ``angle_rad`` CCW."""
+    """A rectangle of ``size`` (width, height) [m] at ``center``, turned by ``angle_rad`` CCW."""
 
     center: tuple[float, float]
     size: tuple[float, float]
