@@ -38,7 +38,7 @@ def add_scara(builder: Any, robot: Scara | None = None) -> tuple[Any, Any]:
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     parser = Parser(plant)
     if robot == Scara():
-        parser.AddModels(str(default_urdf_path()))
+        parser.AddModels(default_urdf_path())
     else:
         parser.AddModelsFromString(urdf_text(robot), "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
