@@ -1,0 +1,158 @@
+"""Roadmaps on the free-space grid: the skeleton (TPP*) and its controlled relaxation (TPP).
+
+Definitions (``F`` the free cells, ``d(x)`` their clearance, ``res`` the cell size):
+
+- **TPP\\*** is the skeleton ``S`` of ``F``: topology-preserving thinning (Zhang-Suen, as
+  ``skimage.morphology.skeletonize``) until it is one cell wide. It is GVD-like and encircles
+  every obstacle.
+- **TPP(alpha)** relaxes the influence-zone rule so that non-maximal disks survive near
+  obstacles, more so where obstacles crowd::
+
+      R(alpha) = S  U  { x in F : d(x) <= alpha * res * n(x) }
+
+  where ``n(x) = min(2, number of distinct obstacles within the square window of half-width
+  ceil(2 alpha) cells around x)``; an obstacle is a connected component of the non-free cells
+  (the region outside the map or the reach counts as one). A cell near one obstacle keeps its
+  disk while its radius is at most ``alpha`` cells; in a passage between two obstacles up to
+  ``2 alpha`` cells, so narrow passages are kept whole.
+
+Properties (tested): ``R(0) = S`` exactly; ``alpha <= beta`` implies ``R(alpha) <= R(beta)`` (both
+the threshold and the window grow); ``R(alpha) <= F``, and because ``S <= R(alpha) <= F`` the
+roadmap keeps every hole of ``F`` encircled.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage, sparse
+from skimage.morphology import skeletonize
+
+from tpp.freespace import FreeSpace
+
+__all__ = ["grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def skeleton_roadmap(space: FreeSpace) -> NDArray[np.bool_]:
+    """Return the TPP\\* roadmap: the skeleton of the free cells, ``(rows, cols)`` bool."""
+    padded = np.pad(space.free, 1, constant_values=False)
+    return np.asarray(skeletonize(padded)[1:-1, 1:-1], dtype=bool)
+
+
+def obstacle_count(space: FreeSpace, half_width: int) -> NDArray[np.int_]:
+    """Return ``min(2, distinct obstacles in the window)`` per cell, ``(rows, cols)`` int.
+
+    Obstacles are the 8-connected components of the non-free cells, the map border included.
+    """
+    blocked = np.pad(~space.free, 1, constant_values=True)
+    labels, count = ndimage.label(blocked, structure=_EIGHT)
+    if count == 0:
+        return np.zeros(space.free.shape, dtype=int)
+    size = 2 * half_width + 1
+    big = count + 1
+    lo = ndimage.minimum_filter(np.where(labels > 0, labels, big), size=size, mode="nearest")
+    hi = ndimage.maximum_filter(labels, size=size, mode="nearest")
+    n = np.where(hi == 0, 0, np.where(lo == hi, 1, 2))
+    return np.asarray(n[1:-1, 1:-1], dtype=int)
+
+
+def tpp_roadmap(
+    space: FreeSpace, alpha: float, *, skeleton: NDArray[np.bool_] | None = None
+) -> NDArray[np.bool_]:
+    """Return the TPP roadmap ``R(alpha)`` (module docstring), ``(rows, cols)`` bool.
+
+    Parameters
+    ----------
+    space : FreeSpace
+    alpha : float
+        Relaxation, ``>= 0``; 0 gives the TPP\\* skeleton, ``inf`` the whole free space.
+    skeleton : (rows, cols) ndarray of bool, optional
+        ``skeleton_roadmap(space)``, if already computed.
+    """
+    if not (alpha >= 0):  # also rejects NaN
+        raise ValueError(f"alpha must be >= 0, got {alpha!r}")
+    s = skeleton_roadmap(space) if skeleton is None else skeleton
+    if alpha == 0:
+        return s.copy()
+    if math.isinf(alpha):
+        return space.free.copy()
+    half = math.ceil(2.0 * alpha)
+    n = obstacle_count(space, min(half, max(space.free.shape)))
+    keep = space.free & (space.clearance_m <= alpha * space.grid.resolution_m * n)
+    return np.asarray(s | keep, dtype=bool)
+
+
+def grid_graph(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Any, NDArray[np.intp]]:
+    """Return the 8-connected graph of the True cells, weighted by centre distance [m].
+
+    Edges touching a ``space.tight`` cell are kept only if the exact check passes, so every edge
+    is a free segment.
+
+    Returns
+    -------
+    graph : scipy.sparse.csr_matrix, (n, n)
+        Symmetric adjacency with edge lengths.
+    cells : (n, 2) ndarray of int
+        ``[row, col]`` of node ``i``.
+    """
+    rows, cols = mask.shape
+    resolution_m = space.grid.resolution_m
+    index = np.full(mask.shape, -1, dtype=np.intp)
+    cells = np.argwhere(mask)
+    index[cells[:, 0], cells[:, 1]] = np.arange(cells.shape[0])
+    src: list[NDArray[np.intp]] = []
+    dst: list[NDArray[np.intp]] = []
+    wts: list[NDArray[np.float64]] = []
+    diag = resolution_m * math.sqrt(2.0)
+    for dr, dc, step in ((0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)):
+        r0, r1 = max(0, -dr), rows - max(0, dr)
+        c0, c1 = max(0, -dc), cols - max(0, dc)
+        a = index[r0:r1, c0:c1]
+        b = index[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+        both = (a >= 0) & (b >= 0)
+        src.append(a[both])
+        dst.append(b[both])
+        wts.append(np.full(int(both.sum()), step))
+    s = np.concatenate(src)
+    d = np.concatenate(dst)
+    w = np.concatenate(wts)
+    n = cells.shape[0]
+    tight = space.tight[cells[:, 0], cells[:, 1]]
+    check = np.nonzero(tight[s] | tight[d])[0]
+    if check.size:
+        xy = space.grid.cell_to_world(cells)
+        bad = check[~space.checker.segments_free(xy[s[check]], xy[d[check]])]
+        if bad.size:
+            keep = np.ones(s.size, dtype=bool)
+            keep[bad] = False
+            s, d, w = s[keep], d[keep], w[keep]
+    graph = sparse.coo_matrix(
+        (np.concatenate([w, w]), (np.concatenate([s, d]), np.concatenate([d, s]))), shape=(n, n)
+    ).tocsr()
+    return graph, cells
+
+
+def roadmap_networkx(space: FreeSpace, roadmap: NDArray[np.bool_]) -> Any:
+    """Return the roadmap as a ``networkx.Graph`` for users.
+
+    Nodes are ``(row, col)`` tuples with attribute ``pos = (x, y)`` [m]; edges carry
+    ``weight`` [m].
+    """
+    import networkx as nx
+
+    graph, cells = grid_graph(roadmap, space)
+    coo = sparse.triu(graph).tocoo()
+    g = nx.Graph()
+    points = space.grid.cell_to_world(cells)
+    for (r, c), p in zip(cells, points, strict=True):
+        g.add_node((int(r), int(c)), pos=(float(p[0]), float(p[1])))
+    for i, j, w in zip(coo.row, coo.col, coo.data, strict=True):
+        g.add_edge(
+            (int(cells[i, 0]), int(cells[i, 1])), (int(cells[j, 0]), int(cells[j, 1])), weight=w
+        )
+    return g
