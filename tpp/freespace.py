@@ -4,19 +4,21 @@ A point is **free** when it lies in the map rectangle, in the arm's reachable wo
 Euclidean distance >= ``safety_margin`` from every obstacle's true shape (interface contract).
 
 A grid cell is free when its *centre* is free, tested exactly (no raster of the obstacles is
-involved). A segment between two 8-neighbouring free centres is free in the true geometry when
-both centres have ``h = resolution * sqrt(2) / 2`` to spare (every point of it is within ``h`` of
-an end); the few edges that touch a ``tight`` cell (less than ``h`` to spare from an obstacle's
-margin or the reach) are checked exactly instead, and dropped when they fail. So every roadmap
-edge is free in the true geometry. What the grid cannot honour: a gap whose free part holds no cell
-centre (narrower than about one cell) is closed on the grid although the true geometry leaves it
-open; the planner then goes around. Segments that leave the grid (shortcuts, start/goal links,
+involved). Each free cell also stores its room to spare, ``spare = min(distance to the obstacles
+- margin, |centre| - r_min)``, a 1-Lipschitz function of position; along a segment of length ``L``
+between centres with spares ``sa`` and ``sb`` it stays ``>= (sa + sb - L) / 2``, so the segment is
+free when ``sa + sb >= L`` (the outer reach disk and the map rectangle are convex, so its ends
+decide those). The few graph edges that fail this bound, or touch a cell near a joint-1 limit, are
+checked exactly and dropped when they fail. So every roadmap edge is free in the true geometry.
+
+What the grid cannot honour: a gap whose free part holds no cell centre (narrower than about one
+cell) is closed on the grid although the true geometry leaves it open; the planner then goes
+around. Segments that leave the grid (shortcuts, start/goal links,
 PRM edges) are checked exactly with :class:`FreeChecker`.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,16 +156,18 @@ class FreeSpace:
     grid : Grid
     checker : FreeChecker
         Exact point and segment tests.
-    tight : (rows, cols) ndarray of bool
-        Free cells with less than half a cell diagonal to spare; graph edges touching them are
-        checked exactly.
+    spare_m : (rows, cols) ndarray of float
+        Room to spare at each free centre [m] (module docstring); capped, 0 on non-free cells.
+    sector_tight : (rows, cols) ndarray of bool
+        Cells next to a joint-1 limit; graph edges touching them are checked exactly.
     """
 
     free: NDArray[np.bool_]
     clearance_m: NDArray[np.float64]
     grid: Grid
     checker: FreeChecker
-    tight: NDArray[np.bool_]
+    spare_m: NDArray[np.float64]
+    sector_tight: NDArray[np.bool_]
 
 
 def free_space(
@@ -182,21 +186,23 @@ def free_space(
     robot = robot or Scara()
     checker = FreeChecker.from_scenario(scenario, robot, field)
     grid = checker.grid
-    h = grid.resolution_m * math.sqrt(2.0) / 2.0
     centers = grid.centers()
     r = np.hypot(centers[..., 0], centers[..., 1])
     tol = HARD_TOL_M
     free = (r >= robot.r_min_m - tol) & (r <= robot.r_max_m + tol)
-    tight = (r < robot.r_min_m + h) | (r > robot.r_max_m - h)
+    sector_tight = np.zeros(free.shape, dtype=bool)
     if checker.sector_check:
-        # Joint-1 limits cross the map: cells next to an unreachable one are tight.
+        # Joint-1 limits cross the map: cells next to an unreachable one are checked exactly.
         ok = reachable(robot, centers)
         free &= ok
-        tight |= ~ndimage.binary_erosion(ok, structure=np.ones((3, 3), bool), border_value=1)
+        sector_tight = ~ndimage.binary_erosion(ok, structure=np.ones((3, 3), bool), border_value=1)
     margin = scenario.safety_margin_m
-    dist = checker.field.distance(centers, max_distance=margin + h + grid.resolution_m)
+    cap = 2.0 * grid.resolution_m  # spares beyond a cell diagonal never matter for an edge
+    dist = checker.field.distance_on_grid(
+        centers[0, :, 0], centers[:, 0, 1], max_distance=margin + cap
+    )
     free &= dist >= margin
-    tight = free & (tight | (dist < margin + h))
+    spare = np.where(free, np.minimum(np.minimum(dist - margin, r - robot.r_min_m), cap), 0.0)
     padded = np.pad(free, 1, constant_values=False)
     clearance = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * grid.resolution_m
     return FreeSpace(
@@ -204,5 +210,6 @@ def free_space(
         clearance_m=np.asarray(clearance, dtype=float),
         grid=grid,
         checker=checker,
-        tight=np.asarray(tight),
+        spare_m=np.asarray(spare, dtype=float),
+        sector_tight=np.asarray(sector_tight & free),
     )

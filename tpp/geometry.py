@@ -160,6 +160,42 @@ class ObstacleField:
             )
         return d.reshape(p.shape[:-1])
 
+    def distance_on_grid(
+        self, xs: NDArray[np.float64], ys: NDArray[np.float64], *, max_distance: float
+    ) -> NDArray[np.float64]:
+        """Return :meth:`distance` at the grid points ``(xs[c], ys[r])``, shape ``(rows, cols)``.
+
+        Same contract as :meth:`distance` with ``max_distance``, but each obstacle only touches
+        the block of grid points within ``max_distance`` of its bounding box, so large grids cost
+        in proportion to the obstacles' neighbourhoods rather than the whole map.
+        """
+        d = np.full((ys.size, xs.size), np.inf)
+
+        def block(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[slice, slice]:
+            c0, c1 = np.searchsorted(xs, [lo[0] - max_distance, hi[0] + max_distance])
+            r0, r1 = np.searchsorted(ys, [lo[1] - max_distance, hi[1] + max_distance], "right")
+            return slice(int(r0), int(r1)), slice(int(c0), int(c1))
+
+        def points(rs: slice, cs: slice) -> NDArray[np.float64]:
+            x, y = np.meshgrid(xs[cs], ys[rs])
+            return np.stack([x.ravel(), y.ravel()], axis=1)
+
+        for center, radius in zip(self.centers, self.radii, strict=True):
+            rs, cs = block(center - radius, center + radius)
+            x, y = np.meshgrid(xs[cs] - center[0], ys[rs] - center[1])
+            d[rs, cs] = np.minimum(d[rs, cs], np.maximum(np.hypot(x, y) - radius, 0.0))
+        for verts in self.shape_vertices:
+            rs, cs = block(verts.min(axis=0), verts.max(axis=0))
+            sub = d[rs, cs]
+            d[rs, cs] = np.minimum(sub, _polygon_distance(points(rs, cs), verts).reshape(sub.shape))
+        if self.image_polygons is not None:
+            b = self.image_polygons.bounds
+            rs, cs = block(np.array(b[:2]), np.array(b[2:]))
+            sub = d[rs, cs]
+            dist = shapely.distance(self.image_polygons, shapely.points(points(rs, cs)))
+            d[rs, cs] = np.minimum(sub, np.asarray(dist).reshape(sub.shape))
+        return d
+
     def segment_distance(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
         """Return the smallest distance to the obstacles along each segment ``[a_k, b_k]`` [m].
 

@@ -25,7 +25,7 @@ from scara import Scara
 from tpp.errors import NoPathError
 from tpp.freespace import FreeSpace, free_space
 from tpp.geometry import ObstacleField
-from tpp.roadmap import grid_graph, skeleton_roadmap, tpp_roadmap
+from tpp.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
 from tpp.scenario import Scenario
 from tpp.waypoints import paper_waypoints, path_length, shortcut, tighten
 
@@ -114,54 +114,65 @@ class PlanResult:
 
 
 def _connections(
-    point: NDArray[np.float64], cells_xy: NDArray[np.float64], space: FreeSpace, stride_ok: Any
+    point: NDArray[np.float64],
+    xy: NDArray[np.float64],
+    space: FreeSpace,
+    lattice: NDArray[np.bool_],
+    anchor: NDArray[np.bool_],
 ) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
-    """Roadmap nodes that ``point`` sees within the connect radius (nearest beyond it if none)."""
-    d = np.linalg.norm(cells_xy - point, axis=1)
-    near = np.nonzero((d <= CONNECT_RADIUS_M) & stride_ok)[0]
-    if near.size:
-        ok = space.checker.segments_free(np.repeat(point[None], near.size, 0), cells_xy[near])
-        if ok.any():
-            return near[ok], d[near[ok]]
-    # Nothing within the radius: the nearest visible node, searching outward in batches.
-    order = np.argsort(d, kind="stable")
-    for start in range(0, order.size, 256):
-        batch = order[start : start + 256]
-        ok = space.checker.segments_free(np.repeat(point[None], batch.size, 0), cells_xy[batch])
-        if ok.any():
-            first = batch[ok][:1]
-            return first, d[first]
-    return np.zeros(0, dtype=np.intp), np.zeros(0)
+    """Roadmap nodes that ``point`` is joined to by free segments, and the segment lengths.
+
+    All lattice nodes within ``CONNECT_RADIUS_M`` that it sees; if none of them is an ``anchor``
+    node, also the nearest visible anchor node however far. The anchor links do not depend on
+    what else the roadmap holds.
+    """
+    d = np.linalg.norm(xy - point, axis=1)
+    near = np.nonzero((d <= CONNECT_RADIUS_M) & lattice)[0]
+    visible = near[space.checker.segments_free(np.repeat(point[None], near.size, 0), xy[near])]
+    if not anchor[visible].any():
+        candidates = np.nonzero(anchor)[0]
+        order = candidates[np.argsort(d[candidates], kind="stable")]
+        for first in range(0, order.size, 256):
+            batch = order[first : first + 256]
+            ok = space.checker.segments_free(np.repeat(point[None], batch.size, 0), xy[batch])
+            if ok.any():
+                visible = np.union1d(visible, batch[ok][:1])
+                break
+    return visible, d[visible]
 
 
 def _graph_path(
-    graph: Any,
+    edges: Edges,
     nodes_xy: NDArray[np.float64],
     start: NDArray[np.float64],
     goal: NDArray[np.float64],
     links: tuple[tuple[NDArray[np.intp], NDArray[np.float64]], ...],
     direct: bool,
 ) -> NDArray[np.float64] | None:
-    """Dijkstra from start to goal on ``graph`` plus the start/goal links; None if apart."""
-    n = graph.shape[0]
+    """Dijkstra from start to goal on the edges plus the start/goal links; None if apart.
+
+    ``edges`` are undirected (each once); start and goal become nodes ``n`` and ``n + 1``.
+    """
+    n = nodes_xy.shape[0]
     s_idx, g_idx = n, n + 1
-    rows: list[NDArray[np.intp]] = []
-    cols: list[NDArray[np.intp]] = []
-    vals: list[NDArray[np.float64]] = []
+    src, dst, w = edges
+    rows: list[NDArray[np.intp]] = [src]
+    cols: list[NDArray[np.intp]] = [dst]
+    vals: list[NDArray[np.float64]] = [w]
     for end, (idx, dist) in zip((s_idx, g_idx), links, strict=True):
-        rows += [np.full(idx.size, end), idx]
-        cols += [idx, np.full(idx.size, end)]
-        vals += [dist, dist]
+        rows.append(np.full(idx.size, end))
+        cols.append(idx)
+        vals.append(dist)
     if direct:
-        dd = float(np.linalg.norm(goal - start))
-        rows += [np.array([s_idx, g_idx])]
-        cols += [np.array([g_idx, s_idx])]
-        vals += [np.array([dd, dd])]
-    extra = sparse.coo_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n + 2, n + 2)
+        rows.append(np.array([s_idx]))
+        cols.append(np.array([g_idx]))
+        vals.append(np.array([float(np.linalg.norm(goal - start))]))
+    r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    graph = sparse.csr_matrix(
+        (np.concatenate([v, v]), (np.concatenate([r, c]), np.concatenate([c, r]))),
+        shape=(n + 2, n + 2),
     )
-    full = sparse.bmat([[graph, None], [None, sparse.csr_matrix((2, 2))]], format="csr") + extra
-    dist, pred = dijkstra(full, directed=True, indices=s_idx, return_predecessors=True)
+    dist, pred = dijkstra(graph, directed=True, indices=s_idx, return_predecessors=True)
     if not np.isfinite(dist[g_idx]):
         return None
     chain = [g_idx]
@@ -176,12 +187,16 @@ def _connected_in_free_space(
     space: FreeSpace, start: NDArray[np.float64], goal: NDArray[np.float64]
 ) -> bool:
     """Whether start and goal are joined through the whole free grid (for PRM's status)."""
-    graph, cells = grid_graph(space.free, space)
+    edges, cells = grid_edges(space.free, space)
     xy = space.grid.cell_to_world(cells)
+    lattice = _stride_mask(cells, space.grid.resolution_m)
     everything = np.ones(cells.shape[0], dtype=bool)
-    links = (_connections(start, xy, space, everything), _connections(goal, xy, space, everything))
+    links = (
+        _connections(start, xy, space, lattice, everything),
+        _connections(goal, xy, space, lattice, everything),
+    )
     direct = bool(space.checker.segments_free(start[None], goal[None])[0])
-    return _graph_path(graph, xy, start, goal, links, direct) is not None
+    return _graph_path(edges, xy, start, goal, links, direct) is not None
 
 
 def _stride_mask(cells: NDArray[np.intp], resolution_m: float) -> NDArray[np.bool_]:
@@ -197,21 +212,15 @@ def _roadmap_path(
     start: NDArray[np.float64],
     goal: NDArray[np.float64],
 ) -> NDArray[np.float64] | None:
-    graph, cells = grid_graph(roadmap, space)
+    edges, cells = grid_edges(roadmap, space)
     xy = space.grid.cell_to_world(cells)
     lattice = _stride_mask(cells, space.grid.resolution_m)
     # Links to the skeleton (``anchor``) do not depend on alpha, so a larger roadmap only ever
     # adds edges and the graph distance cannot grow with alpha.
     on_anchor = anchor[cells[:, 0], cells[:, 1]]
-    links = []
-    for p in (start, goal):
-        a_idx, a_d = _connections(p, xy[on_anchor], space, lattice[on_anchor])
-        a_idx = np.nonzero(on_anchor)[0][a_idx]
-        r_idx, r_d = _connections(p, xy, space, lattice)
-        idx, first = np.unique(np.concatenate([a_idx, r_idx]), return_index=True)
-        links.append((idx, np.concatenate([a_d, r_d])[first]))
+    links = [_connections(p, xy, space, lattice, on_anchor) for p in (start, goal)]
     direct = bool(space.checker.segments_free(start[None], goal[None])[0])
-    return _graph_path(graph, xy, start, goal, (links[0], links[1]), direct)
+    return _graph_path(edges, xy, start, goal, (links[0], links[1]), direct)
 
 
 def _prm(

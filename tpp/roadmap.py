@@ -33,7 +33,7 @@ from skimage.morphology import skeletonize
 
 from tpp.freespace import FreeSpace
 
-__all__ = ["grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
+__all__ = ["grid_edges", "grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -87,16 +87,19 @@ def tpp_roadmap(
     return np.asarray(s | keep, dtype=bool)
 
 
-def grid_graph(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Any, NDArray[np.intp]]:
-    """Return the 8-connected graph of the True cells, weighted by centre distance [m].
+Edges = tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]
 
-    Edges touching a ``space.tight`` cell are kept only if the exact check passes, so every edge
-    is a free segment.
+
+def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArray[np.intp]]:
+    """Return the 8-connected edges between True cells, each once, with their lengths [m].
+
+    Edges that the cells' room to spare does not prove free (see :mod:`tpp.freespace`) are kept
+    only if the exact check passes, so every edge is a free segment.
 
     Returns
     -------
-    graph : scipy.sparse.csr_matrix, (n, n)
-        Symmetric adjacency with edge lengths.
+    (src, dst, length) : three (E,) ndarrays
+        Node indices and centre distances [m].
     cells : (n, 2) ndarray of int
         ``[row, col]`` of node ``i``.
     """
@@ -121,9 +124,9 @@ def grid_graph(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Any, NDArray[
     s = np.concatenate(src)
     d = np.concatenate(dst)
     w = np.concatenate(wts)
-    n = cells.shape[0]
-    tight = space.tight[cells[:, 0], cells[:, 1]]
-    check = np.nonzero(tight[s] | tight[d])[0]
+    spare = space.spare_m[cells[:, 0], cells[:, 1]]
+    tight = space.sector_tight[cells[:, 0], cells[:, 1]]
+    check = np.nonzero((spare[s] + spare[d] < w) | tight[s] | tight[d])[0]
     if check.size:
         xy = space.grid.cell_to_world(cells)
         bad = check[~space.checker.segments_free(xy[s[check]], xy[d[check]])]
@@ -131,6 +134,13 @@ def grid_graph(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Any, NDArray[
             keep = np.ones(s.size, dtype=bool)
             keep[bad] = False
             s, d, w = s[keep], d[keep], w[keep]
+    return (s, d, w), cells
+
+
+def grid_graph(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Any, NDArray[np.intp]]:
+    """Return :func:`grid_edges` as a symmetric ``scipy.sparse.csr_matrix`` and the cells."""
+    (s, d, w), cells = grid_edges(mask, space)
+    n = cells.shape[0]
     graph = sparse.coo_matrix(
         (np.concatenate([w, w]), (np.concatenate([s, d]), np.concatenate([d, s]))), shape=(n, n)
     ).tocsr()

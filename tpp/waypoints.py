@@ -6,6 +6,9 @@ Every segment these functions emit is checked against the true geometry with
 
 from __future__ import annotations
 
+import itertools
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -87,9 +90,16 @@ def paper_waypoints(
 ) -> NDArray[np.float64]:
     """Return the paper-style path points: roadmap nodes linked within a neighbour radius.
 
-    From each kept point the next is the farthest later point of ``raw`` within ``radius_m``
-    that it sees; the goal is always last.
+    Long roadmap edges (start/goal links) are first split into pieces of at most ``radius_m``;
+    then from each kept point the next is the farthest later point within ``radius_m`` that it
+    sees. The goal is always last.
     """
+    pieces = [raw[:1]]
+    for a, b in itertools.pairwise(raw):
+        k = max(1, math.ceil(float(np.linalg.norm(b - a)) / radius_m - 1e-9))
+        pieces.append(a + np.outer(np.arange(1, k) / k, b - a))
+        pieces.append(b[None])
+    raw = np.vstack(pieces)
     n = raw.shape[0]
     keep = [0]
     i = 0

@@ -1,4 +1,4 @@
-"""The exact Euclidean shortest path of a scenario, for benchmarks and tests.
+"""The exact Euclidean shortest path of a scenario: the reference for benchmarks and tests.
 
 The free region (map rectangle, reach annulus, obstacles grown by the safety margin) is built with
 shapely, arcs as fine polygons; the shortest path is then exact on that polygonal region: Dijkstra

@@ -1,0 +1,299 @@
+"""The ``scara-tpp`` command: plan, generate scenarios, run the benchmarks.
+
+Exit status: 0 success; 1 the pipeline could not produce a certified trajectory; 2 bad input or
+usage (one ``error:`` line on stderr, no traceback); 3 no collision-free path. Nothing is written
+to ``--out`` or ``--html`` unless the whole run succeeds, and files are replaced atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NO_PATH = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """A user mistake on the command line (exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a mistake as one ``error:`` line and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+_PLAN_EXAMPLES = """examples:
+  scara-tpp plan examples/scenarios/default.json --method tpp --out result.json
+  scara-tpp plan scen.json --method prm --seed 7 --no-optimize --out path.json
+  scara-tpp plan scen.json --method tpp --alpha 2 --html report.html
+"""
+_SCEN_EXAMPLES = """examples:
+  scara-tpp scenarios --count 100 --seed 2023 --out scenarios/
+"""
+_BENCH_EXAMPLES = """examples:
+  scara-tpp bench plan --count 100 --seed 2023
+  scara-tpp bench optimize --count 100 --seed 2023
+  scara-tpp bench report
+"""
+
+
+def _finite(kind: type, *, low: float | None = None, strict: bool = False) -> Any:
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if low is not None and (value <= low if strict else value < low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low}, got {text}")
+        return value
+
+    return convert
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser (exposed for documentation and tests)."""
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = _Parser(
+        prog="scara-tpp",
+        description="Plan collision-free, smooth, torque-feasible SCARA motions (TPP, TPP*, PRM).",
+        formatter_class=fmt,
+        epilog=_PLAN_EXAMPLES + _SCEN_EXAMPLES + _BENCH_EXAMPLES,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="{plan,scenarios,bench}")
+    sub.required = True
+
+    p = sub.add_parser(
+        "plan",
+        help="plan (and by default optimise) one scenario",
+        description="Plan a path for one scenario file and, unless --no-optimize, turn it into a "
+        "certified joint trajectory.",
+        formatter_class=fmt,
+        epilog=_PLAN_EXAMPLES,
+    )
+    p.add_argument("scenario", metavar="SCENARIO.json", help="scenario file (JSON, version 1)")
+    p.add_argument("--method", choices=["tpp", "tpp-star", "prm"], default="tpp")
+    p.add_argument(
+        "--alpha", type=_finite(float, low=0.0), default=None, help="TPP relaxation (>= 0)"
+    )
+    p.add_argument("--seed", type=_finite(int, low=0), default=0, help="PRM seed (default 0)")
+    p.add_argument(
+        "--waypoints",
+        choices=["shortcut", "paper", "raw"],
+        default="shortcut",
+        help="what path.points holds (default shortcut)",
+    )
+    p.add_argument("--no-optimize", action="store_true", help="plan the path only")
+    p.add_argument(
+        "--dt",
+        type=_finite(float, low=0.0, strict=True),
+        default=0.01,
+        metavar="SECONDS",
+        help="trajectory sample period in the result (default 0.01; certified at 0.001)",
+    )
+    p.add_argument("--out", metavar="RESULT.json", help="write the result file here")
+    p.add_argument("--html", metavar="REPORT.html", help="write a self-contained HTML report")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+    s = sub.add_parser(
+        "scenarios",
+        help="write random scenarios per the paper's table 3",
+        description="Write random scenarios per the paper's table 3 (60 x 60 cm, 1 cm cells, "
+        "six obstacles, start (0.15, 0.15) m, goal connected to the start).",
+        formatter_class=fmt,
+        epilog=_SCEN_EXAMPLES,
+    )
+    s.add_argument("--count", type=_finite(int, low=0), required=True)
+    s.add_argument("--seed", type=_finite(int, low=0), required=True)
+    s.add_argument("--out", metavar="DIR", required=True, help="directory (created if missing)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+
+    b = sub.add_parser(
+        "bench",
+        help="reproduce the paper's tables 4 and 5, and more",
+        description="Benchmarks: planners against the exact optimum (plan), the whole pipeline "
+        "(optimize), report writing (report). Figures are medians over runs in one process.",
+        formatter_class=fmt,
+        epilog=_BENCH_EXAMPLES,
+    )
+    b.add_argument("which", choices=["plan", "optimize", "report"])
+    b.add_argument("--count", type=_finite(int, low=1), default=100)
+    b.add_argument("--seed", type=_finite(int, low=0), default=2023)
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def _check_writable(option: str, target: str | None) -> Path | None:
+    if target is None:
+        return None
+    path = Path(target)
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise UsageError(f"{option}: {target} is a directory")
+    if not parent.is_dir():
+        raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise UsageError(f"{option}: {target} is not writable")
+    return path
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from scara import Scara
+    from tpp import DEFAULT_ALPHA, load_scenario, path_metrics, plan
+
+    out = _check_writable("--out", args.out)
+    html = _check_writable("--html", args.html)
+    if args.alpha is not None and args.method != "tpp":
+        raise UsageError(f"--alpha: only applies to --method tpp, not {args.method}")
+    alpha = DEFAULT_ALPHA if args.alpha is None else args.alpha
+    t_start = time.perf_counter()
+    scenario = load_scenario(args.scenario)
+    robot = Scara()
+    result = plan(
+        scenario, args.method, alpha=alpha, seed=args.seed, waypoints=args.waypoints, robot=robot
+    )
+    t_plan = time.perf_counter() - t_start
+    doc: dict[str, Any] = {
+        "version": 1,
+        "status": "ok",
+        "method": args.method,
+        "parameters": result.parameters(),
+        "path": {"points": result.points.tolist(), "length": result.length},
+    }
+    timing: dict[str, float] = {"plan": t_plan}
+    optimized = None
+    if not args.no_optimize:
+        from optimization.pipeline import optimize
+
+        optimized = optimize(scenario, result.points, robot=robot, dt_s=args.dt)
+        doc["trajectory"] = optimized.trajectory_json()
+        doc["limits"] = optimized.limits_json()
+        doc["optimization"] = optimized.summary_json()
+        timing.update(optimized.timing_json())
+    doc["metrics"] = path_metrics(result.points, robot, compute_time_s=result.compute_time_s)
+    timing["total"] = time.perf_counter() - t_start
+    doc["timing"] = timing
+    text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    if html is not None:
+        from optimization.report import write_report
+
+        write_report(_report_data(scenario, robot, result, optimized, doc), html)
+    if out is not None:
+        _atomic_write(out, text)
+    if not args.quiet:
+        line = (
+            f"{args.method}: {result.points.shape[0]} points, {result.length:.4f} m, "
+            f"planned in {result.compute_time_s * 1e3:.1f} ms"
+        )
+        if optimized is not None:
+            line += f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}]"
+        print(line)
+        for label, path in (("result", out), ("report", html)):
+            if path is not None:
+                print(f"{label}: {path}")
+    return EXIT_OK
+
+
+def _report_data(
+    scenario: Any, robot: Any, result: Any, optimized: Any, doc: dict[str, Any]
+) -> Any:
+    from optimization.report import ReportData
+
+    return ReportData.from_result(scenario, robot, result, optimized, doc)
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    import numpy as np
+    from tqdm import tqdm
+
+    from tpp import dump_scenario, random_scenario
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {args.out} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out: cannot create {args.out} ({exc.strerror})") from None
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"--out: directory {args.out} is not writable")
+    rng = np.random.default_rng(args.seed)
+    width = max(3, len(str(max(args.count - 1, 0))))
+    for i in tqdm(range(args.count), desc="scenarios", unit="scn", disable=args.quiet):
+        name = f"table3-seed{args.seed}-{i:0{width}d}"
+        dump_scenario(random_scenario(rng, name=name), out / f"{name}.json")
+    if not args.quiet:
+        print(f"wrote {args.count} scenarios to {out}")
+    return EXIT_OK
+
+
+def _bench(args: argparse.Namespace) -> int:
+    if args.which == "plan":
+        from tpp.bench import main as bench_main
+    elif args.which == "optimize":
+        from optimization.bench import main as bench_main
+    else:
+        from optimization.report_bench import main as bench_main
+    return int(bench_main(count=args.count, seed=args.seed, progress=not args.quiet) or 0)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; return the exit status (the console script exits with it)."""
+    from optimization.errors import CertificationError
+    from tpp.errors import NoPathError, ScenarioError
+
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "plan":
+            return _plan(args)
+        if args.command == "scenarios":
+            return _scenarios(args)
+        return _bench(args)
+    except UsageError as exc:
+        return _fail(EXIT_USAGE, str(exc))
+    except ScenarioError as exc:
+        return _fail(EXIT_USAGE, str(exc))
+    except NoPathError as exc:
+        return _fail(EXIT_NO_PATH, f"no path: {exc}")
+    except CertificationError as exc:
+        return _fail(EXIT_FAILED, f"no certified trajectory: {exc}")
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        return _fail(EXIT_USAGE, f"cannot write{where}: {exc.strerror or exc}")
+
+
+def _fail(status: int, message: str) -> int:
+    sys.stderr.write("error: " + " ".join(message.split("\n")).strip() + "\n")
+    return status
+
+
+def console() -> NoReturn:
+    """Entry point of the ``scara-tpp`` console script."""
+    sys.exit(main())

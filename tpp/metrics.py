@@ -1,0 +1,68 @@
+"""The paper's table 2 metrics and table 5 energy for a planned path.
+
+The paper does not say how it timed its paths. Convention used here, ``SECONDS_PER_POINT``: the
+path points are joint set-points one second apart (joint angles by branch-consistent IK), and
+velocity, acceleration and jerk are their finite differences in time (``numpy.gradient``,
+second-order central in the interior). One second per point reproduces the paper's magnitudes
+(max jerk of a few to ~10 deg/s^3, acceleration std of a few deg/s^2). The energy uses the
+physically consistent torques (``scara.inverse_dynamics``); ``paper_energy_kwh`` repeats it with
+the paper's Eq. 6-7 (gravity terms included) for comparison with its table 5.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from scara import J_PER_KWH, Scara, ik_path, inverse_dynamics, mechanical_energy_j, paper_torques
+
+__all__ = ["SECONDS_PER_POINT", "joint_profile", "path_metrics"]
+
+SECONDS_PER_POINT = 1.0
+
+
+def joint_profile(
+    points: NDArray[np.float64], robot: Scara, *, seconds_per_point: float = SECONDS_PER_POINT
+) -> tuple[NDArray[np.float64], ...]:
+    """Return ``t, q, qd, qdd, qddd`` (SI) of the path points under the timing convention."""
+    q = ik_path(robot, points)
+    t = np.arange(q.shape[0], dtype=float) * seconds_per_point
+    if q.shape[0] < 2:
+        zero = np.zeros_like(q)
+        return t, q, zero, zero, zero
+    order: Literal[1, 2] = 2 if q.shape[0] >= 3 else 1
+
+    def ddt(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(np.gradient(x, t, axis=0, edge_order=order), dtype=float)
+
+    qd = ddt(q)
+    qdd = ddt(qd)
+    return t, q, qd, qdd, ddt(qdd)
+
+
+def path_metrics(
+    points: NDArray[np.float64], robot: Scara, *, compute_time_s: float
+) -> dict[str, float | int]:
+    """Return the result file's ``metrics`` block for a path ``(N, 2)`` [m].
+
+    Keys: ``distance_m``, ``points``, ``max_jerk_deg_s3`` (largest |jerk| of either joint),
+    ``accel_std_deg_s2`` (standard deviation of both joints' accelerations pooled),
+    ``compute_time_s``, ``energy_j``, ``energy_kwh``, ``paper_energy_kwh``, ``seconds_per_point``.
+    """
+    t, q, qd, qdd, qddd = joint_profile(points, robot)
+    tau = inverse_dynamics(robot, q, qd, qdd)
+    energy = mechanical_energy_j(t, tau, qd)
+    paper_energy = mechanical_energy_j(t, paper_torques(q, qd, qdd), qd)
+    return {
+        "distance_m": float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
+        "points": int(points.shape[0]),
+        "max_jerk_deg_s3": float(np.degrees(np.max(np.abs(qddd)))) if qddd.size else 0.0,
+        "accel_std_deg_s2": float(np.degrees(np.std(qdd))) if qdd.size else 0.0,
+        "compute_time_s": float(compute_time_s),
+        "energy_j": energy,
+        "energy_kwh": energy / J_PER_KWH,
+        "paper_energy_kwh": paper_energy / J_PER_KWH,
+        "seconds_per_point": SECONDS_PER_POINT,
+    }
