@@ -92,8 +92,7 @@ def scaling(
 ) -> list[tuple[float, int, float, float]]:
     """TPP and TPP* plan time on the same scenes at 1 cm, 2 mm and 1 mm cells.
 
-    Returns ``(resolution_m, cells, tpp median s, tpp-star median s)`` rows. ``alpha`` is in
-    cells, so it is scaled with the resolution to keep the same relaxation in metres.
+    Returns ``(resolution_m, cells, tpp median s, tpp-star median s)`` rows.
     """
     out = []
     robot = Scara()
@@ -103,9 +102,8 @@ def scaling(
         for s in scenarios:
             fine = dataclasses.replace(s, map=MapSpec(size=s.map.size, resolution_m=res))
             cells = fine.map.shape[0] * fine.map.shape[1]
-            a = alpha * 0.01 / res
-            plan_path(fine, Method.TPP, alpha=a, robot=robot)  # warm-up
-            tpp_t.append(_median_time(partial(plan_path, fine, Method.TPP, alpha=a), repeats))
+            plan_path(fine, Method.TPP, alpha=alpha, robot=robot)  # warm-up
+            tpp_t.append(_median_time(partial(plan_path, fine, Method.TPP, alpha=alpha), repeats))
             star_t.append(_median_time(partial(plan_path, fine, Method.TPP_STAR), repeats))
         out.append((res, cells, float(np.median(tpp_t)), float(np.median(star_t))))
     return out

@@ -8,13 +8,14 @@ Definitions (``F`` the free cells, ``d(x)`` their clearance, ``res`` the cell si
 - **TPP(alpha)** relaxes the influence-zone rule so that non-maximal disks survive near
   obstacles, more so where obstacles crowd::
 
-      R(alpha) = S  U  { x in F : d(x) <= alpha * res * n(x) }
+      R(alpha) = S  U  { x in F : d(x) <= alpha * u * n(x) }
 
-  where ``n(x) = min(2, number of distinct obstacles within the square window of half-width
-  ceil(2 alpha) cells around x)``; an obstacle is a connected component of the non-free cells
-  (the region outside the map or the reach counts as one). A cell near one obstacle keeps its
-  disk while its radius is at most ``alpha`` cells; in a passage between two obstacles up to
-  ``2 alpha`` cells, so narrow passages are kept whole.
+  with the unit ``u = ALPHA_UNIT_M`` = 1 cm (the paper's cell) and ``n(x) = min(2, number of
+  distinct obstacles within the square window of half-width 2 alpha u around x)``; an obstacle
+  is a connected component of the non-free cells (the region outside the map or the reach counts
+  as one). A cell near one obstacle keeps its disk while its radius is at most ``alpha`` cm; in a
+  passage between two obstacles up to ``2 alpha`` cm, so narrow passages are kept whole. Because
+  ``alpha`` is in centimetres, not cells, it means the same on any grid.
 
 Properties (tested): ``R(0) = S`` exactly; ``alpha <= beta`` implies ``R(alpha) <= R(beta)`` (both
 the threshold and the window grow); ``R(alpha) <= F``, and because ``S <= R(alpha) <= F`` the
@@ -36,6 +37,8 @@ from tpp.freespace import FreeSpace
 __all__ = ["grid_edges", "grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
+#: The length unit of ``alpha`` [m]: the paper's 1 cm cell.
+ALPHA_UNIT_M = 0.01
 
 
 def skeleton_roadmap(space: FreeSpace) -> NDArray[np.bool_]:
@@ -70,7 +73,8 @@ def tpp_roadmap(
     ----------
     space : FreeSpace
     alpha : float
-        Relaxation, ``>= 0``; 0 gives the TPP\\* skeleton, ``inf`` the whole free space.
+        Relaxation in units of ``ALPHA_UNIT_M`` (1 cm), ``>= 0``; 0 gives the TPP\\* skeleton,
+        ``inf`` the whole free space.
     skeleton : (rows, cols) ndarray of bool, optional
         ``skeleton_roadmap(space)``, if already computed.
     """
@@ -81,9 +85,10 @@ def tpp_roadmap(
         return s.copy()
     if math.isinf(alpha):
         return space.free.copy()
-    half = math.ceil(2.0 * alpha)
+    radius_m = alpha * ALPHA_UNIT_M
+    half = math.ceil(2.0 * radius_m / space.grid.resolution_m - 1e-9)
     n = obstacle_count(space, min(half, max(space.free.shape)))
-    keep = space.free & (space.clearance_m <= alpha * space.grid.resolution_m * n)
+    keep = space.free & (space.clearance_m <= radius_m * n)
     return np.asarray(s | keep, dtype=bool)
 
 

@@ -282,6 +282,6 @@ def test_bad_parameters_raise_value_errors():
 def test_fine_grid_gives_a_path_as_good():
     scenario = example(map=MapSpec(size=(0.60, 0.60), resolution_m=0.002))
     coarse = plan(example(), Method.TPP)
-    fine = plan(scenario, Method.TPP, alpha=20.0)
+    fine = plan(scenario, Method.TPP)
     check_path(scenario, fine.points)
     assert fine.length <= coarse.length * 1.01
