@@ -20,7 +20,14 @@ test: lint
 	$(BIN)/python -m pytest
 
 demo: $(STAMP)
-	$(BIN)/python -m scara
+	mkdir -p out
+	$(BIN)/scara-tpp plan examples/scenarios/default.json --method tpp \
+		--out out/demo_result.json --html out/demo_report.html
+	@echo "open $(CURDIR)/out/demo_report.html in a browser"
+
+bench: $(STAMP)
+	$(BIN)/scara-tpp bench plan --count 100 --seed 2023
+	$(BIN)/scara-tpp bench optimize --count 100 --seed 2023
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

@@ -45,7 +45,6 @@ _SCEN_EXAMPLES = """examples:
 _BENCH_EXAMPLES = """examples:
   scara-tpp bench plan --count 100 --seed 2023
   scara-tpp bench optimize --count 100 --seed 2023
-  scara-tpp bench report
 """
 
 
@@ -125,11 +124,11 @@ def build_parser() -> argparse.ArgumentParser:
         "bench",
         help="reproduce the paper's tables 4 and 5, and more",
         description="Benchmarks: planners against the exact optimum (plan), the whole pipeline "
-        "(optimize), report writing (report). Figures are medians over runs in one process.",
+        "(optimize). Figures are medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
     )
-    b.add_argument("which", choices=["plan", "optimize", "report"])
+    b.add_argument("which", choices=["plan", "optimize"])
     b.add_argument("--count", type=_finite(int, low=1), default=100)
     b.add_argument("--seed", type=_finite(int, low=0), default=2023)
     b.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -204,7 +203,7 @@ def _plan(args: argparse.Namespace) -> int:
     if html is not None:
         from optimization.report import write_report
 
-        write_report(_report_data(scenario, robot, result, optimized, doc), html)
+        write_report(_report_data(scenario, robot, result, optimized, doc, args.seed), html)
     if out is not None:
         _atomic_write(out, text)
     if not args.quiet:
@@ -222,11 +221,37 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _report_data(
-    scenario: Any, robot: Any, result: Any, optimized: Any, doc: dict[str, Any]
+    scenario: Any, robot: Any, result: Any, optimized: Any, doc: dict[str, Any], seed: int
 ) -> Any:
+    """The report's inputs: the result, the other two planners' paths, roadmap and corridor."""
     from optimization.report import ReportData
+    from tpp import Method, PlanStatus, plan_path
 
-    return ReportData.from_result(scenario, robot, result, optimized, doc)
+    others = {}
+    for method in Method:
+        if method is not result.method:
+            other = plan_path(scenario, method, seed=seed, robot=robot, space=result.space)
+            if other.status is PlanStatus.OK:
+                others[method.value] = other.points
+    corridor = certificate = solver = None
+    if optimized is not None:
+        corridor = (optimized.corridor.centers, optimized.corridor.radii)
+        summary = optimized.summary_json()
+        cert = summary["certificate"] or {}
+        certificate = {"certified": bool(cert.get("ok", False)), **(cert.get("margins") or {})}
+        solver = {"status": summary["status"], "route": summary["route"]}
+        solver.update(summary["solver"] or {})
+    return ReportData.from_result_json(
+        scenario,
+        doc,
+        robot=robot,
+        other_paths=others,
+        roadmap=result.roadmap,
+        corridor=corridor,
+        certificate=certificate,
+        solver=solver,
+        title=f"{scenario.name or 'scenario'}: {result.method.value}",
+    )
 
 
 def _scenarios(args: argparse.Namespace) -> int:
@@ -256,12 +281,12 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     if args.which == "plan":
-        from tpp.bench import main as bench_main
-    elif args.which == "optimize":
-        from optimization.bench import main as bench_main
-    else:
-        from optimization.report_bench import main as bench_main
-    return int(bench_main(count=args.count, seed=args.seed, progress=not args.quiet) or 0)
+        from tpp.bench import main as plan_bench
+
+        return plan_bench(count=args.count, seed=args.seed, progress=not args.quiet)
+    from optimization.bench import main as optimize_bench
+
+    return optimize_bench(count=args.count, seed=args.seed, progress=not args.quiet)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,61 @@
+"""Export certified joint set-points at a fixed controller period as CSV (for a PLC or drive).
+
+    python examples/export_setpoints.py [SCENARIO.json] [--period 0.004] [--out setpoints.csv]
+
+Every row is one controller cycle; the trajectory was certified at 1 ms against the joint,
+velocity, acceleration, jerk and torque limits and the obstacles' true shapes before export.
+"""
+
+import argparse
+import csv
+import math
+from pathlib import Path
+
+from optimization.pipeline import optimize
+from tpp import load_scenario, plan
+
+HERE = Path(__file__).resolve().parent
+HEADER = [
+    "t [s]",
+    "theta1 [rad]",
+    "theta2 [rad]",
+    "omega1 [rad/s]",
+    "omega2 [rad/s]",
+    "alpha1 [rad/s^2]",
+    "alpha2 [rad/s^2]",
+    "tau1 [N m]",
+    "tau2 [N m]",
+    "x [m]",
+    "y [m]",
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("scenario", nargs="?", default=HERE / "scenarios" / "default.json")
+    ap.add_argument("--period", type=float, default=0.004, help="controller period [s]")
+    ap.add_argument("--out", type=Path, default=Path("setpoints.csv"))
+    args = ap.parse_args()
+    if not (math.isfinite(args.period) and args.period > 0):
+        ap.error(f"--period must be a positive number of seconds, got {args.period}")
+
+    scenario = load_scenario(args.scenario)
+    result = optimize(scenario, plan(scenario, method="tpp").points, dt_s=args.period)
+    traj = result.trajectory
+    with args.out.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(HEADER)
+        for k in range(traj.num_samples):
+            writer.writerow(
+                [f"{traj.t[k]:.6f}"]
+                + [f"{v:.9f}" for v in (*traj.q[k], *traj.qd[k], *traj.qdd[k])]
+                + [f"{v:.6f}" for v in (*traj.tau[k], *traj.ee[k])]
+            )
+    print(
+        f"wrote {traj.num_samples} set-points every {args.period * 1e3:g} ms "
+        f"({traj.duration_s:.3f} s, certified) to {args.out}"
+    )
+
+
+if __name__ == "__main__":
+    main()

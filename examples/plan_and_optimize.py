@@ -1,0 +1,63 @@
+"""Plan one scenario with TPP, optimise it into a certified trajectory, write result and report.
+
+python examples/plan_and_optimize.py [SCENARIO.json] [--out-dir out]
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+from optimization.pipeline import optimize
+from optimization.report import ReportData, write_report
+from tpp import load_scenario, path_metrics, plan
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("scenario", nargs="?", default=HERE / "scenarios" / "default.json")
+    ap.add_argument("--out-dir", type=Path, default=Path("out"))
+    args = ap.parse_args()
+
+    scenario = load_scenario(args.scenario)
+    path = plan(scenario, method="tpp")  # raises tpp.NoPathError if there is none
+    print(f"TPP path: {len(path.points)} waypoints, {path.length:.3f} m")
+
+    result = optimize(scenario, path.points, dt_s=0.01)  # certified, or CertificationError
+    cert = result.certificate
+    print(
+        f"trajectory: {result.duration_s:.3f} s [{result.status.value}], "
+        f"{result.duration_ratio:.2f} x toppra's time-optimal duration"
+    )
+    print(
+        f"certified at {cert.dt_s * 1e3:.0f} ms: torque margin {cert.margins()['torque']:.3f} N m, "
+        f"clearance margin {cert.margins()['clearance_m'] * 1e3:.1f} mm"
+    )
+
+    doc = {
+        "version": 1,
+        "status": "ok",
+        "method": "tpp",
+        "parameters": path.parameters(),
+        "path": {"points": path.points.tolist(), "length": path.length},
+        "trajectory": result.trajectory_json(),
+        "limits": result.limits_json(),
+        "metrics": path_metrics(path.points, result.robot, compute_time_s=path.compute_time_s),
+    }
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    (args.out_dir / "result.json").write_text(json.dumps(doc, indent=1))
+    report = write_report(
+        ReportData.from_result_json(
+            scenario,
+            doc,
+            roadmap=path.roadmap,
+            corridor=(result.corridor.centers, result.corridor.radii),
+        ),
+        args.out_dir / "report.html",
+    )
+    print(f"wrote {args.out_dir / 'result.json'} and {report}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,73 @@
+"""Each example runs as a user would run it, so none of them rots."""
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scara import Scara
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run_example(name: str, *args: str, cwd: Path) -> str:
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+def test_plan_and_optimize_writes_a_certified_result_and_a_report(tmp_path):
+    out = run_example("plan_and_optimize.py", "--out-dir", "res", cwd=tmp_path)
+    assert "certified" in out
+    doc = json.loads((tmp_path / "res" / "result.json").read_text())
+    traj = doc["trajectory"]
+    assert traj["ee"][0] == pytest.approx([0.15, 0.15], abs=1e-9)
+    assert traj["ee"][-1] == pytest.approx([0.42, 0.33], abs=1e-9)
+    html = (tmp_path / "res" / "report.html").read_text()
+    assert html.startswith("<!DOCTYPE html>") and "<img" in html
+
+
+def test_compare_planners_prints_all_three(tmp_path):
+    out = run_example("compare_planners.py", "--seeds", "2", cwd=tmp_path)
+    for method in ("tpp ", "tpp-star", "prm"):
+        assert method in out
+    assert "exact shortest path" in out
+
+
+def test_export_setpoints_writes_the_controller_period_with_units(tmp_path):
+    run_example("export_setpoints.py", "--period", "0.004", "--out", "sp.csv", cwd=tmp_path)
+    with (tmp_path / "sp.csv").open() as fh:
+        rows = list(csv.reader(fh))
+    header, data = rows[0], np.array(rows[1:], dtype=float)
+    assert header[0] == "t [s]" and "theta1 [rad]" in header and "tau2 [N m]" in header
+    steps = np.diff(data[:, 0])
+    np.testing.assert_allclose(steps[:-1], 0.004, atol=1e-6)
+    assert 0 < steps[-1] <= 0.004 + 1e-6
+    robot = Scara()
+    assert np.all(np.abs(data[:, 3:5]) <= np.array(robot.velocity) * (1 + 1e-9))
+    assert np.all(np.abs(data[:, 7:9]) <= np.array(robot.torque) * (1 + 1e-9))
+    np.testing.assert_allclose(data[0, 3:7], 0.0, atol=1e-12)
+    np.testing.assert_allclose(data[-1, 3:7], 0.0, atol=1e-9)
+
+
+def test_export_rejects_a_bad_period(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "export_setpoints.py"), "--period", "-1"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "--period" in proc.stderr
