@@ -11,9 +11,13 @@ free when ``sa + sb >= L`` (the outer reach disk and the map rectangle are conve
 decide those). The few graph edges that fail this bound, or touch a cell near a joint-1 limit, are
 checked exactly and dropped when they fail. So every roadmap edge is free in the true geometry.
 
-What the grid cannot honour: a gap whose free part holds no cell centre (narrower than about one
-cell) is closed on the grid although the true geometry leaves it open; the planner then goes
-around. Segments that leave the grid (shortcuts, start/goal links,
+**Bridge cells.** A gap narrower than a cell can hold no free cell centre although the true
+geometry leaves it open. Non-free cells that could hold a free point (``spare >= -h``) and that
+would join two separate arcs of free cells around them (crossing number >= 2: they sit in a neck
+between obstacles) are probed at 4 x 4 points inside the cell; if one is free, the cell joins the
+grid with its node at the free probe of largest spare. What the grid still cannot honour: a neck
+so narrow that no probe of any cell in it is free (well below a millimetre at 1 cm cells); the
+planner then goes around it. Segments that leave the grid (shortcuts, start/goal links,
 PRM edges) are checked exactly with :class:`FreeChecker`.
 """
 
@@ -22,12 +26,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
 from scara import Scara
 from scara.kinematics import reachable
-from tpp.geometry import ObstacleField, point_segment_distance
+from tpp.geometry import ObstacleField
 from tpp.grid import Grid
 from tpp.scenario import Scenario
 
@@ -48,18 +53,29 @@ class FreeChecker:
     grid: Grid
     margin_m: float
     sector_check: bool  # False when the reach annulus alone decides reachability on this map
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]]  # map rectangle widened by HARD_TOL_M
+    disk_centers: NDArray[np.float64]  # circles, then the base (inner reach limit), (C + 1, 2)
+    disk_limit2: NDArray[np.float64]  # smallest allowed squared distance to each centre
 
     @classmethod
     def from_scenario(
         cls, scenario: Scenario, robot: Scara, field: ObstacleField | None = None
     ) -> FreeChecker:
         grid = Grid.from_map(scenario.map)
+        field = field or ObstacleField.from_scenario(scenario)
+        margin = scenario.safety_margin_m
+        lo = np.asarray(grid.origin) - HARD_TOL_M
+        hi = np.asarray(grid.origin) + np.asarray(grid.size) + HARD_TOL_M
+        inner = max(robot.r_min_m - HARD_TOL_M, 0.0)
         return cls(
-            field=field or ObstacleField.from_scenario(scenario),
+            field=field,
             robot=robot,
             grid=grid,
-            margin_m=scenario.safety_margin_m,
+            margin_m=margin,
             sector_check=not _annulus_decides(robot, grid),
+            bounds=(lo, hi),
+            disk_centers=np.vstack([field.centers, np.zeros((1, 2))]),
+            disk_limit2=np.append((field.radii + margin) ** 2, inner**2),
         )
 
     def points_free(self, points: ArrayLike) -> NDArray[np.bool_]:
@@ -79,15 +95,24 @@ class FreeChecker:
         b = np.atleast_2d(np.asarray(b, dtype=float))
         if a.shape[0] == 0:
             return np.zeros(0, dtype=bool)
-        ok = self.grid.contains(a, tol=HARD_TOL_M) & self.grid.contains(b, tol=HARD_TOL_M)
-        ra, rb = np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])
-        ok &= np.maximum(ra, rb) <= self.robot.r_max_m + HARD_TOL_M  # the disk is convex
-        inner = point_segment_distance(np.zeros(2), a, b)
-        ok &= inner >= self.robot.r_min_m - HARD_TOL_M
-        if ok.any():
+        lo, hi = self.bounds
+        ok = np.all((a >= lo) & (a <= hi) & (b >= lo) & (b <= hi), axis=1)
+        r_hi = (self.robot.r_max_m + HARD_TOL_M) ** 2  # the reach disk is convex: ends decide
+        ok &= (np.einsum("ij,ij->i", a, a) <= r_hi) & (np.einsum("ij,ij->i", b, b) <= r_hi)
+        # Circles and the inner reach disk: squared distance from each centre to each segment
+        # against the squared limit (no square roots).
+        cx, cy = self.disk_centers[:, 0], self.disk_centers[:, 1]
+        ax, ay = a[:, 0:1], a[:, 1:2]
+        ex, ey = b[:, 0:1] - ax, b[:, 1:2] - ay
+        length2 = ex * ex + ey * ey
+        t = ((cx - ax) * ex + (cy - ay) * ey) / np.where(length2 > 0, length2, 1.0)
+        t = np.minimum(np.maximum(t, 0.0), 1.0)
+        dx, dy = cx - (ax + t * ex), cy - (ay + t * ey)
+        ok &= np.all(dx * dx + dy * dy >= self.disk_limit2, axis=1)
+        if self.field.polygons is not None and ok.any():
             idx = np.nonzero(ok)[0]
-            clear = self.field.segment_distance(a[idx], b[idx]) >= self.margin_m
-            ok[idx] = clear
+            lines = shapely.linestrings(np.stack([a[idx], b[idx]], axis=1))
+            ok[idx] = shapely.distance(self.field.polygons, lines) >= self.margin_m
         if self.sector_check and ok.any():
             idx = np.nonzero(ok)[0]
             lengths = np.linalg.norm(b[idx] - a[idx], axis=1)
@@ -148,7 +173,7 @@ class FreeSpace:
     Attributes
     ----------
     free : (rows, cols) ndarray of bool
-        Cells whose centre is free (exact geometry).
+        Cells the planner may use: their node point (``node_xy``) is free, exact geometry.
     clearance_m : (rows, cols) ndarray of float
         Distance from each cell centre to the nearest non-free cell centre or the map border [m]
         (the Euclidean distance transform of ``free``; 0 on non-free cells). This is the raster
@@ -157,7 +182,11 @@ class FreeSpace:
     checker : FreeChecker
         Exact point and segment tests.
     spare_m : (rows, cols) ndarray of float
-        Room to spare at each free centre [m] (module docstring); capped, 0 on non-free cells.
+        Room to spare at each free cell's node [m] (module docstring); capped, 0 elsewhere.
+    node_xy : (rows, cols, 2) ndarray of float
+        The point that stands for each cell [m]: its centre, or a free probe for bridge cells.
+    bridges : (rows, cols) ndarray of bool
+        The bridge cells (free, but not at the centre).
     sector_tight : (rows, cols) ndarray of bool
         Cells next to a joint-1 limit; graph edges touching them are checked exactly.
     """
@@ -168,6 +197,12 @@ class FreeSpace:
     checker: FreeChecker
     spare_m: NDArray[np.float64]
     sector_tight: NDArray[np.bool_]
+    node_xy: NDArray[np.float64]
+    bridges: NDArray[np.bool_]
+
+    def nodes(self, cells: NDArray[np.intp]) -> NDArray[np.float64]:
+        """Node points ``(n, 2)`` [m] of ``[row, col]`` cells ``(n, 2)``."""
+        return self.node_xy[cells[:, 0], cells[:, 1]]
 
 
 def free_space(
@@ -202,7 +237,14 @@ def free_space(
         centers[0, :, 0], centers[:, 0, 1], max_distance=margin + cap
     )
     free &= dist >= margin
-    spare = np.where(free, np.minimum(np.minimum(dist - margin, r - robot.r_min_m), cap), 0.0)
+    spare = np.minimum(np.minimum(dist - margin, r - robot.r_min_m), robot.r_max_m - r)
+    node_xy = centers.copy()
+    bridges = np.zeros(free.shape, dtype=bool)
+    if not checker.sector_check:
+        bridges = _bridges(free, spare, centers, checker, node_xy)
+        free |= bridges
+        spare[bridges] = _spare_at(node_xy[bridges], checker, cap=cap)
+    spare = np.where(free, np.minimum(spare, cap), 0.0)
     padded = np.pad(free, 1, constant_values=False)
     clearance = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * grid.resolution_m
     return FreeSpace(
@@ -212,4 +254,105 @@ def free_space(
         checker=checker,
         spare_m=np.asarray(spare, dtype=float),
         sector_tight=np.asarray(sector_tight & free),
+        node_xy=node_xy,
+        bridges=bridges,
     )
+
+
+def _spare_at(
+    points: NDArray[np.float64], checker: FreeChecker, *, cap: float = 1.0
+) -> NDArray[np.float64]:
+    """Room to spare at points ``(..., 2)`` [m] (obstacle margin and both reach circles).
+
+    Exact below ``cap``; larger values may come back as any value ``>= cap``.
+    """
+    r = np.hypot(points[..., 0], points[..., 1])
+    d = checker.field.distance(points, max_distance=checker.margin_m + cap)
+    robot = checker.robot
+    return np.asarray(
+        np.minimum(np.minimum(d - checker.margin_m, r - robot.r_min_m), robot.r_max_m - r)
+    )
+
+
+#: Probes per cell side for bridge cells.
+_PROBES = 4
+
+
+def _ring(radius: int) -> list[tuple[int, int]]:
+    """The square ring of cells at Chebyshev distance ``radius``, in cyclic order."""
+    top = [(-radius, c) for c in range(-radius, radius)]
+    right = [(r, radius) for r in range(-radius, radius)]
+    bottom = [(radius, c) for c in range(radius, -radius, -1)]
+    left = [(r, -radius) for r in range(radius, -radius, -1)]
+    return top + right + bottom + left
+
+
+def _crossings(mask: NDArray[np.bool_], radius: int = 1) -> NDArray[np.int8]:
+    """Number of separate runs of ``mask`` on each cell's square ring of the given radius."""
+    rows, cols = mask.shape
+    padded = np.pad(mask, radius, constant_values=False)
+    ring = [
+        padded[radius + dr : radius + dr + rows, radius + dc : radius + dc + cols]
+        for dr, dc in _ring(radius)
+    ]
+    n = len(ring)
+    return np.asarray(sum((~ring[k] & ring[(k + 1) % n]).astype(np.int8) for k in range(n)))
+
+
+def _bridges(
+    free: NDArray[np.bool_],
+    spare: NDArray[np.float64],
+    centers: NDArray[np.float64],
+    checker: FreeChecker,
+    node_xy: NDArray[np.float64],
+) -> NDArray[np.bool_]:
+    """Find bridge cells (module docstring); write their node points into ``node_xy``."""
+    res = checker.grid.resolution_m
+    bridges = np.zeros(free.shape, dtype=bool)
+    offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
+    # spare is 1-Lipschitz: a probe can be free only if the centre's spare is >= -its offset.
+    reach = float(np.hypot(offsets[-1], offsets[-1])) * res
+    candidate = ~free & (spare >= -reach)
+    # Only cells in a neck can join separate free parts: free cells in two or more runs on one of
+    # the rings around them (rings up to 3 cells out catch necks up to about 5 cells long).
+    necky = np.zeros(free.shape, dtype=bool)
+    for radius in (1, 2, 3):
+        necky |= _crossings(free, radius) >= 2
+    cells = np.argwhere(candidate & necky)
+    if cells.size == 0:
+        return bridges
+    ox, oy = np.meshgrid(offsets * res, offsets * res)
+    probes = (
+        centers[cells[:, 0], cells[:, 1]][:, None, :]
+        + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
+    )
+    # Probes lie in map cells; with no joint-1 limit on the map, spare >= 0 means free.
+    score = _spare_at(probes, checker, cap=res)
+    best = np.argmax(score, axis=1)
+    hit = np.nonzero(score[np.arange(cells.shape[0]), best] >= 0.0)[0]
+    probed = np.zeros(free.shape, dtype=bool)
+    probed[cells[hit, 0], cells[hit, 1]] = True
+    # Keep the probed cells that join separate runs of usable cells: those in necks.
+    neck = probed & (_crossings(free | probed) >= 2)
+    keep = hit[neck[cells[hit, 0], cells[hit, 1]]]
+    bridges[cells[keep, 0], cells[keep, 1]] = True
+    node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
+    return bridges
+    offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
+    ox, oy = np.meshgrid(offsets * res, offsets * res)
+    probes = (
+        centers[cells[:, 0], cells[:, 1]][:, None, :]
+        + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
+    )
+    score = _spare_at(probes, checker)
+    score = np.where(checker.points_free(probes), score, -np.inf)
+    best = np.argmax(score, axis=1)
+    hit = np.nonzero(np.isfinite(score[np.arange(cells.shape[0]), best]))[0]
+    probed = np.zeros(free.shape, dtype=bool)
+    probed[cells[hit, 0], cells[hit, 1]] = True
+    # Keep the probed cells that join separate runs of usable cells: those in necks.
+    neck = probed & (_crossings(free | probed) >= 2)
+    keep = hit[neck[cells[hit, 0], cells[hit, 1]]]
+    bridges[cells[keep, 0], cells[keep, 1]] = True
+    node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
+    return bridges

@@ -188,7 +188,7 @@ def _connected_in_free_space(
 ) -> bool:
     """Whether start and goal are joined through the whole free grid (for PRM's status)."""
     edges, cells = grid_edges(space.free, space)
-    xy = space.grid.cell_to_world(cells)
+    xy = space.nodes(cells)
     lattice = _stride_mask(cells, space.grid.resolution_m)
     everything = np.ones(cells.shape[0], dtype=bool)
     links = (
@@ -213,7 +213,7 @@ def _roadmap_path(
     goal: NDArray[np.float64],
 ) -> NDArray[np.float64] | None:
     edges, cells = grid_edges(roadmap, space)
-    xy = space.grid.cell_to_world(cells)
+    xy = space.nodes(cells)
     lattice = _stride_mask(cells, space.grid.resolution_m)
     # Links to the skeleton (``anchor``) do not depend on alpha, so a larger roadmap only ever
     # adds edges and the graph distance cannot grow with alpha.

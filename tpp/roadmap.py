@@ -129,11 +129,14 @@ def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArra
     s = np.concatenate(src)
     d = np.concatenate(dst)
     w = np.concatenate(wts)
+    bridge = space.bridges[cells[:, 0], cells[:, 1]]
+    xy = space.nodes(cells)
+    moved = np.nonzero(bridge[s] | bridge[d])[0]
+    w[moved] = np.linalg.norm(xy[s[moved]] - xy[d[moved]], axis=1)
     spare = space.spare_m[cells[:, 0], cells[:, 1]]
     tight = space.sector_tight[cells[:, 0], cells[:, 1]]
     check = np.nonzero((spare[s] + spare[d] < w) | tight[s] | tight[d])[0]
     if check.size:
-        xy = space.grid.cell_to_world(cells)
         bad = check[~space.checker.segments_free(xy[s[check]], xy[d[check]])]
         if bad.size:
             keep = np.ones(s.size, dtype=bool)
@@ -163,7 +166,7 @@ def roadmap_networkx(space: FreeSpace, roadmap: NDArray[np.bool_]) -> Any:
     graph, cells = grid_graph(roadmap, space)
     coo = sparse.triu(graph).tocoo()
     g = nx.Graph()
-    points = space.grid.cell_to_world(cells)
+    points = space.nodes(cells)
     for (r, c), p in zip(cells, points, strict=True):
         g.add_node((int(r), int(c)), pos=(float(p[0]), float(p[1])))
     for i, j, w in zip(coo.row, coo.col, coo.data, strict=True):

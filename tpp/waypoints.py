@@ -45,38 +45,110 @@ def shortcut(raw: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float
     return raw[keep]
 
 
-def tighten(
-    points: NDArray[np.float64], checker: FreeChecker, *, passes: int = 4, steps: int = 12
-) -> NDArray[np.float64]:
-    """Pull interior waypoints toward their neighbours' chord while the segments stay free.
+def densify(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
+    """Insert points so that no segment is longer than ``step_m`` (the vertices are kept)."""
+    pieces = [points[:1]]
+    for a, b in itertools.pairwise(points):
+        k = max(1, math.ceil(float(np.linalg.norm(b - a)) / step_m - 1e-9))
+        pieces.append(a + np.outer(np.arange(1, k) / k, b - a))
+        pieces.append(b[None])
+    return np.vstack(pieces)
 
-    Each move slides a vertex toward its projection on the chord of its neighbours, the largest
-    free fraction of the way among ``steps`` candidates; ``|a - v| + |v - b|`` is convex in
-    ``v``, so no move lengthens the path. Vertices whose neighbours see each other are dropped.
+
+def tighten(
+    points: NDArray[np.float64], checker: FreeChecker, *, rounds: int = 2, passes: int = 2
+) -> NDArray[np.float64]:
+    """Pull the polyline taut while its segments stay free; it never gets longer.
+
+    Two moves, each only ever shortening the path: *sliding* an interior vertex toward its
+    projection on its neighbours' chord, by the largest free fraction among ``1, 1/2, ... 1/512``
+    of the way (``|a - v| + |v - b|`` is convex in ``v``), and *cutting* a corner ``a, v, b`` into
+    ``a, a', b', b`` with ``a'``, ``b'`` on its two segments, as far from ``v`` as the new segment
+    stays free (so the path can wrap around a curved margin). Vertices whose neighbours see each
+    other are dropped. ``rounds`` of cutting, each followed by ``passes`` of sliding.
     """
+    p = _pull(points, checker, passes)
+    for _ in range(rounds):
+        before = path_length(p)
+        p = _pull(_cut(p, checker), checker, passes)
+        if path_length(p) > before - 1e-7:
+            break
+    return p
+
+
+def _cut(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
+    """Cut every corner whose cut is free (module docstring of :func:`tighten`)."""
+    if points.shape[0] < 3:
+        return points
+    k = np.arange(1, points.shape[0] - 1)
+    a, v, b = points[k - 1], points[k], points[k + 1]
+    # Cut points along each side, measured from v; the same fraction of the shorter side.
+    side = np.minimum(np.linalg.norm(a - v, axis=1), np.linalg.norm(b - v, axis=1))
+    ua = (a - v) / np.maximum(np.linalg.norm(a - v, axis=1), 1e-300)[:, None]
+    ub = (b - v) / np.maximum(np.linalg.norm(b - v, axis=1), 1e-300)[:, None]
+    # At most half of the shorter side, so that cuts of neighbouring corners never overlap.
+    dist = 0.5 * side[:, None] * _FRACTIONS[None, :]
+    pa = v[:, None, :] + dist[..., None] * ua[:, None, :]
+    pb = v[:, None, :] + dist[..., None] * ub[:, None, :]
+    ok = checker.segments_free(pa.reshape(-1, 2), pb.reshape(-1, 2)).reshape(k.size, -1)
+    first = np.argmax(ok, axis=1)
+    out = [points[:1]]
+    for i in range(k.size):
+        if ok[i, first[i]] and dist[i, first[i]] > 1e-7:
+            out.append(np.stack([pa[i, first[i]], pb[i, first[i]]]))
+        else:
+            out.append(v[i : i + 1])
+    out.append(points[-1:])
+    return np.vstack(out)
+
+
+_FRACTIONS = 0.5 ** np.arange(10)
+
+
+def _pull(points: NDArray[np.float64], checker: FreeChecker, passes: int) -> NDArray[np.float64]:
+    """Slide vertices toward their neighbours' chords; odd and even vertices alternate, so each
+    batch of moves is checked against neighbours that stay put."""
     p = points.copy()
-    fractions = np.linspace(1.0, 0.0, steps + 1)[:-1]
+    nf = _FRACTIONS.size
     for _ in range(passes):
         moved = False
-        k = 1
-        while k < p.shape[0] - 1:
-            a, v, b = p[k - 1], p[k], p[k + 1]
-            if checker.segments_free(a[None], b[None])[0]:
-                p = np.delete(p, k, axis=0)
-                moved = True
+        for parity in (1, 2):
+            k = np.arange(parity, p.shape[0] - 1, 2)
+            if k.size == 0:
                 continue
+            a, v, b = p[k - 1], p[k], p[k + 1]
             ab = b - a
-            t = np.clip(np.dot(v - a, ab) / max(float(np.dot(ab, ab)), 1e-300), 0.0, 1.0)
-            m = a + t * ab
-            cand = v + fractions[:, None] * (m - v)
-            ok = checker.segments_free(np.repeat(a[None], len(cand), 0), cand)
-            ok &= checker.segments_free(cand, np.repeat(b[None], len(cand), 0))
-            if ok.any():
-                best = cand[int(np.argmax(ok))]
-                if np.linalg.norm(best - v) > 1e-7:
-                    p[k] = best
-                    moved = True
-            k += 1
+            denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+            t = np.clip(np.einsum("ij,ij->i", v - a, ab) / denom, 0.0, 1.0)
+            target = a + t[:, None] * ab
+            cand = v[:, None, :] + _FRACTIONS[None, :, None] * (target - v)[:, None, :]
+            flat = cand.reshape(-1, 2)
+            ok = checker.segments_free(
+                np.vstack([np.repeat(a, nf, axis=0), flat]),
+                np.vstack([flat, np.repeat(b, nf, axis=0)]),
+            )
+            ok = (ok[: flat.shape[0]] & ok[flat.shape[0] :]).reshape(k.size, nf)
+            first = np.argmax(ok, axis=1)
+            can = ok[np.arange(k.size), first]
+            new = cand[np.arange(k.size), first]
+            step = np.linalg.norm(new - v, axis=1)
+            upd = can & (step > 1e-7)
+            if upd.any():
+                p[k[upd]] = new[upd]
+                moved = True
+        # Drop vertices whose neighbours see each other (one at a time, left to right).
+        if p.shape[0] > 2:
+            k = np.arange(1, p.shape[0] - 1)
+            direct = checker.segments_free(p[k - 1], p[k + 1])
+            if direct.any():
+                drop: list[int] = []
+                last = -2
+                for idx in k[direct]:
+                    if idx - 1 != last:  # never drop two neighbours in one go
+                        drop.append(int(idx))
+                        last = int(idx)
+                p = np.delete(p, drop, axis=0)
+                moved = True
         if not moved:
             break
     return p
@@ -94,12 +166,7 @@ def paper_waypoints(
     then from each kept point the next is the farthest later point within ``radius_m`` that it
     sees. The goal is always last.
     """
-    pieces = [raw[:1]]
-    for a, b in itertools.pairwise(raw):
-        k = max(1, math.ceil(float(np.linalg.norm(b - a)) / radius_m - 1e-9))
-        pieces.append(a + np.outer(np.arange(1, k) / k, b - a))
-        pieces.append(b[None])
-    raw = np.vstack(pieces)
+    raw = densify(raw, radius_m)
     n = raw.shape[0]
     keep = [0]
     i = 0
