@@ -1,0 +1,560 @@
+"""From a planned path to a certified, jerk-bounded, torque-feasible trajectory.
+
+``optimize(scenario, path_points)`` runs, in order:
+
+1. :func:`~optimization.corridor.build_corridor` - free disks around the path;
+2. :func:`~optimization.geometric.corridor_route` - a smooth joint path through the disks;
+3. :func:`~optimization.timing.time_optimal` (toppra) - the reference time-optimal duration,
+   then the profile smoothed by two moving averages and rescaled to the binding limit: a
+   jerk-bounded guess;
+4. :func:`~optimization.refine.refine` (Drake KTO + SNOPT) seeded with that guess, then a uniform
+   time rescale to the binding limit;
+5. :func:`~optimization.certify.certify` at 1 ms against the true geometry and the corridor.
+
+A trajectory that fails its certificate is never returned. Repairs, in order: the rescale again
+with more slack (when only a rate limit failed), a second KTO solve with 10 more control points
+and three times as many corridor samples (also when the first result, though certified, is
+slower than its seed; the faster certified one is kept), then the fallbacks, both labelled
+``FALLBACK_TOPPRA``:
+
+- the smoothed toppra guess itself (the route through the corridor), also returned when it is
+  faster than every certified KTO result;
+- the planner's polyline followed exactly, from rest to rest on each straight segment, each
+  segment timed by smoothed toppra and rescaled to its binding limit (slow but collision-free by
+  construction: it needs no corridor, so it also serves when the corridor is too thin).
+
+If every one of them fails, :class:`~optimization.errors.CertificationError` is raised (or, with
+``raise_on_failure=False``, a result with status ``FAILED`` and no trajectory is returned).
+The whole pipeline is deterministic: no decision depends on wall time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import enum
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from optimization.certify import Certificate, certify
+from optimization.corridor import Corridor, build_corridor
+from optimization.errors import CertificationError
+from optimization.geometric import corridor_route, polyline_segments
+from optimization.metrics import trajectory_metrics
+from optimization.model import DrakeModel, drake_model
+from optimization.motion import ChainMotion, Motion, PathMotion, TimeLaw
+from optimization.refine import RefineResult, default_num_control_points, refine
+from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
+from optimization.trajectory import Trajectory, sample_trajectory
+from scara import Scara, UnreachableError
+from tpp.geometry import ObstacleField
+from tpp.scenario import Scenario
+
+__all__ = ["OptimizeStatus", "Optimized", "SolverInfo", "StageTimes", "optimize"]
+
+Array = NDArray[np.float64]
+
+#: Largest distance between the path's ends and the scenario's start and goal [m].
+_END_TOL_M = 1e-6
+
+
+class OptimizeStatus(enum.Enum):
+    """How the returned trajectory was made."""
+
+    OPTIMIZED = "optimized"  # Drake refinement inside the corridor, certified
+    FALLBACK_TOPPRA = "fallback_toppra"  # smoothed toppra + slow-down, certified
+    FAILED = "failed"  # nothing could be certified (only with raise_on_failure=False)
+
+
+@dataclass(frozen=True)
+class SolverInfo:
+    """The trajectory optimiser's runs.
+
+    Attributes
+    ----------
+    name : str
+        ``"SNOPT"``.
+    status : str
+        The last solve's result (``SolutionResult`` and SNOPT info code).
+    solve_time_s : float
+        Total solve wall time over all attempts [s].
+    attempts : int
+    num_control_points : int
+        Of the last attempt.
+    order : int
+        B-spline order.
+    """
+
+    name: str
+    status: str
+    solve_time_s: float
+    attempts: int
+    num_control_points: int
+    order: int
+
+
+@dataclass(frozen=True)
+class StageTimes:
+    """Wall time per stage [s] (reported, never used for a decision)."""
+
+    corridor: float = 0.0
+    parameterize: float = 0.0
+    optimize: float = 0.0
+    certify: float = 0.0
+    total: float = 0.0
+
+    def to_json(self) -> dict[str, float]:
+        return {
+            "corridor": self.corridor,
+            "parameterize": self.parameterize,
+            "optimize": self.optimize,
+            "certify": self.certify,
+            "total": self.total,
+        }
+
+
+@dataclass(frozen=True)
+class Optimized:
+    """The outcome of :func:`optimize`.
+
+    Attributes
+    ----------
+    status : OptimizeStatus
+    trajectory : Trajectory or None
+        Sampled at ``dt_s`` (None when FAILED).
+    motion : Motion or None
+        The continuous trajectory that was certified.
+    certificate : Certificate or None
+        The certificate of ``motion`` at ``certify_dt_s`` (for FAILED, the last failing one).
+    corridor : Corridor
+    solver : SolverInfo or None
+        None if the optimiser never ran.
+    times : StageTimes
+    reference_duration_s : float
+        toppra's time-optimal duration (no jerk limit) of the geometric path the guess was timed
+        on (the corridor route, or the polyline with stops when only that was available) [s].
+    route : str
+        ``"kto"``, ``"corridor_toppra"``, ``"polyline_toppra"`` or ``""`` (FAILED).
+    detail : str
+        Why the earlier routes were not used (empty for a first-try OPTIMIZED).
+    robot : Scara
+        The limits the trajectory obeys.
+    """
+
+    status: OptimizeStatus
+    trajectory: Trajectory | None
+    motion: Motion | None
+    certificate: Certificate | None
+    corridor: Corridor
+    solver: SolverInfo | None
+    times: StageTimes
+    reference_duration_s: float
+    route: str
+    detail: str
+    robot: Scara
+
+    @property
+    def ok(self) -> bool:
+        """True when a certified trajectory is returned."""
+        return self.status is not OptimizeStatus.FAILED
+
+    @property
+    def duration_s(self) -> float:
+        """Duration of the returned trajectory (``nan`` when FAILED) [s]."""
+        return self.motion.duration_s if self.motion is not None else math.nan
+
+    @property
+    def duration_ratio(self) -> float:
+        """Duration over the toppra-optimal reference duration."""
+        return self.duration_s / self.reference_duration_s
+
+    def trajectory_json(self) -> dict[str, Any]:
+        """Return the result file's ``trajectory`` block, with its own ``metrics`` block.
+
+        The metrics are :func:`optimization.metrics.trajectory_metrics` of the samples, with
+        ``compute_time_s`` the optimisation stage's wall time.
+
+        Raises
+        ------
+        CertificationError
+            If there is no certified trajectory (status FAILED).
+        """
+        if self.trajectory is None:
+            raise CertificationError(f"no certified trajectory: {self.detail}")
+        out = self.trajectory.to_json()
+        out["metrics"] = trajectory_metrics(self.trajectory, compute_time_s=self.times.total)
+        return out
+
+    def limits_json(self) -> dict[str, list[float]]:
+        """Return the result file's ``limits`` block: the limits the trajectory obeys (SI)."""
+        return self.robot.limits_dict()
+
+    def summary_json(self) -> dict[str, Any]:
+        """Return how the trajectory was made, deterministic (no wall times), JSON-safe.
+
+        Keys: ``status``, ``route``, ``duration``, ``reference_duration`` (toppra's optimum),
+        ``duration_ratio``, ``solver`` (name, status, attempts, control points, order, or None),
+        ``corridor`` (status, disks, smallest radius), ``certificate`` (ok, dt, slacks), ``detail``.
+        Non-finite numbers become None.
+        """
+
+        def num(x: float) -> float | None:
+            return float(x) if math.isfinite(x) else None
+
+        cert = self.certificate
+        solver = self.solver
+        return {
+            "status": self.status.value,
+            "route": self.route,
+            "duration": num(self.duration_s),
+            "reference_duration": num(self.reference_duration_s),
+            "duration_ratio": num(self.duration_ratio),
+            "solver": None
+            if solver is None
+            else {
+                "name": solver.name,
+                "status": solver.status,
+                "attempts": solver.attempts,
+                "control_points": solver.num_control_points,
+                "order": solver.order,
+            },
+            "corridor": {
+                "status": self.corridor.status.value,
+                "disks": self.corridor.num_disks,
+                "min_radius": num(self.corridor.min_radius_m),
+            },
+            "certificate": None
+            if cert is None
+            else {
+                "ok": cert.ok,
+                "dt": cert.dt_s,
+                "samples": cert.num_samples,
+                "margins": {k: num(v) for k, v in cert.margins().items()},
+                "failures": list(cert.failures),
+            },
+            "detail": self.detail,
+        }
+
+    def timing_json(self) -> dict[str, float]:
+        """Return the ``timing`` entries of this stage [s]: ``optimize`` (corridor, KTO and
+        certification) and ``parameterize`` (toppra, smoothing and rescaling)."""
+        t = self.times
+        return {"optimize": t.corridor + t.optimize + t.certify, "parameterize": t.parameterize}
+
+
+class _Clock:
+    """Accumulates wall time per stage."""
+
+    def __init__(self) -> None:
+        self.spent: dict[str, float] = {}
+        self.start = time.perf_counter()
+
+    @contextlib.contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.spent[name] = self.spent.get(name, 0.0) + time.perf_counter() - t0
+
+    def times(self) -> StageTimes:
+        return StageTimes(
+            corridor=self.spent.get("corridor", 0.0),
+            parameterize=self.spent.get("parameterize", 0.0),
+            optimize=self.spent.get("optimize", 0.0),
+            certify=self.spent.get("certify", 0.0),
+            total=time.perf_counter() - self.start,
+        )
+
+
+@dataclass
+class _Run:
+    """The working state of one :func:`optimize` call (not exposed)."""
+
+    scenario: Scenario
+    robot: Scara
+    field: ObstacleField
+    corridor: Corridor
+    model: DrakeModel
+    dt_s: float
+    certify_dt_s: float
+    max_duration_s: float
+    clock: _Clock
+    notes: list[str] = dataclasses.field(default_factory=list)
+    solver_runs: list[RefineResult] = dataclasses.field(default_factory=list)
+    reference_s: float = math.nan
+    last_certificate: Certificate | None = None
+
+    def certified(
+        self, motion: Motion, *, with_corridor: bool, label: str
+    ) -> tuple[Motion, Certificate] | None:
+        """Certify ``motion`` (rescaling once more when only a rate limit failed).
+
+        Returns the certified motion and its certificate, or None with a note saying why not.
+        """
+        for attempt in range(2):
+            if not motion.duration_s <= self.max_duration_s:
+                self.notes.append(f"{label}: duration {motion.duration_s:.4g} s > max_duration_s")
+                return None
+            with self.clock.stage("certify"):
+                cert = certify(
+                    motion,
+                    self.scenario,
+                    robot=self.robot,
+                    field=self.field,
+                    corridor=self.corridor if with_corridor else None,
+                    dt_s=self.certify_dt_s,
+                )
+            if cert.ok:
+                return motion, cert
+            rate_only = set(cert.failed_checks) <= {"velocity", "acceleration", "jerk", "torque"}
+            if attempt == 1 or not rate_only:
+                break
+            with self.clock.stage("parameterize"):
+                motion, _ = rescale_to_limits(motion, self.robot, fill=0.999, allow_speed_up=False)
+        self.last_certificate = cert
+        self.notes.append(f"{label} not certified: " + "; ".join(cert.failures))
+        return None
+
+    def solver_info(self) -> SolverInfo | None:
+        if not self.solver_runs:
+            return None
+        last = self.solver_runs[-1]
+        return SolverInfo(
+            name=last.solver,
+            status=last.solver_status,
+            solve_time_s=float(sum(r.solve_time_s for r in self.solver_runs)),
+            attempts=len(self.solver_runs),
+            num_control_points=last.num_control_points,
+            order=last.order,
+        )
+
+    def result(
+        self, status: OptimizeStatus, got: tuple[Motion, Certificate] | None, route: str
+    ) -> Optimized:
+        traj = None
+        motion, cert = got if got is not None else (None, self.last_certificate)
+        if motion is not None:
+            traj = sample_trajectory(
+                motion, self.robot, dt_s=self.dt_s, inverse_dynamics=self.model.inverse_dynamics
+            )
+        return Optimized(
+            status=status,
+            trajectory=traj,
+            motion=motion,
+            certificate=cert,
+            corridor=self.corridor,
+            solver=self.solver_info(),
+            times=self.clock.times(),
+            reference_duration_s=self.reference_s,
+            route=route,
+            detail="; ".join(self.notes),
+            robot=self.robot,
+        )
+
+
+def _through_corridor(run: _Run, max_iterations: int) -> Optimized | None:
+    """Routes 1 and 2: KTO in the corridor, else the smoothed toppra guess; None if both fail."""
+    corridor, robot = run.corridor, run.robot
+    idyn = run.model.inverse_dynamics
+    if not corridor.ok:
+        run.notes.append(f"corridor too thin: {corridor.detail}")
+        return None
+    with run.clock.stage("corridor"):
+        route = corridor_route(corridor, run.scenario.start, run.scenario.goal, robot)
+    if route.path is None:
+        run.notes.append(f"no smooth route through the corridor: {route.message}")
+        return None
+    with run.clock.stage("parameterize"):
+        topt = time_optimal(route.path, robot, inverse_dynamics_fn=idyn)
+    if not topt.ok:
+        run.notes.append(f"toppra on the corridor route: {topt.message}")
+        return None
+    if not topt.duration_s <= run.max_duration_s:
+        run.notes.append(
+            f"toppra's optimum on the corridor route, {topt.duration_s:.4g} s, exceeds "
+            "max_duration_s"
+        )
+        return None
+    run.reference_s = topt.duration_s
+    with run.clock.stage("parameterize"):
+        law = smoothed_law(topt)
+        guess, _ = rescale_to_limits(PathMotion(route.path, law), robot)
+    times = _disk_times(law, route.disk_arc_m)
+    n0 = default_num_control_points(route.path.length_m)
+    best: tuple[Motion, Certificate] | None = None
+    for n, subdivisions in ((n0, 1), (min(n0 + 10, 40), 3)):
+        with run.clock.stage("optimize"):
+            res = refine(
+                corridor,
+                guess,
+                times,
+                run.model,
+                num_control_points=n,
+                subdivisions=subdivisions,
+                max_iterations=max_iterations,
+            )
+        run.solver_runs.append(res)
+        if res.motion is None:
+            run.notes.append(f"KTO with {n} control points failed: {res.message}")
+            continue
+        with run.clock.stage("parameterize"):
+            motion, _ = rescale_to_limits(res.motion, robot)
+        label = f"KTO with {n} control points ({res.status.value})"
+        got = run.certified(motion, with_corridor=True, label=label)
+        if got is not None and (best is None or got[0].duration_s < best[0].duration_s):
+            best = got
+        if best is not None and best[0].duration_s <= guess.duration_s:
+            return run.result(OptimizeStatus.OPTIMIZED, best, "kto")
+        if got is not None:
+            run.notes.append(
+                f"{label}: {got[0].duration_s:.4g} s, slower than its seed "
+                f"({guess.duration_s:.4g} s)"
+            )
+    seed = run.certified(guess, with_corridor=True, label="smoothed toppra in the corridor")
+    if seed is not None and (best is None or seed[0].duration_s < best[0].duration_s):
+        return run.result(OptimizeStatus.FALLBACK_TOPPRA, seed, "corridor_toppra")
+    if best is not None:
+        return run.result(OptimizeStatus.OPTIMIZED, best, "kto")
+    return None
+
+
+def _along_polyline(run: _Run, path: Array) -> Optimized | None:
+    """Route 3: the polyline, rest to rest on every segment; None if it fails."""
+    robot, idyn = run.robot, run.model.inverse_dynamics
+    try:
+        segments = polyline_segments(path, robot)
+    except UnreachableError as exc:
+        run.notes.append(f"polyline not reachable on one elbow branch: {exc}")
+        return None
+    parts: list[Motion] = []
+    optimum = 0.0
+    for i, seg in enumerate(segments):
+        with run.clock.stage("parameterize"):
+            topt = time_optimal(seg, robot, inverse_dynamics_fn=idyn)
+        if not topt.ok:
+            run.notes.append(f"toppra on polyline segment {i}: {topt.message}")
+            return None
+        optimum += topt.duration_s
+        if not optimum <= run.max_duration_s:
+            run.notes.append(
+                f"toppra's optimum on the polyline exceeds max_duration_s ({optimum:.4g} s)"
+            )
+            return None
+        with run.clock.stage("parameterize"):
+            part, _ = rescale_to_limits(PathMotion(seg, smoothed_law(topt)), robot)
+        parts.append(part)
+    if not math.isfinite(run.reference_s):
+        run.reference_s = optimum
+    got = run.certified(
+        ChainMotion(tuple(parts)), with_corridor=False, label="smoothed toppra on the polyline"
+    )
+    if got is not None:
+        return run.result(OptimizeStatus.FALLBACK_TOPPRA, got, "polyline_toppra")
+    return None
+
+
+def _disk_times(law: TimeLaw, disk_arc_m: Array) -> Array:
+    """Normalised time at which the time law reaches each disk's arc length."""
+    t = np.linspace(0.0, law.duration_s, 8001)
+    s = law.evaluate(t)[0]
+    s = np.maximum.accumulate(s)
+    return np.asarray(np.clip(np.interp(disk_arc_m, s, t) / law.duration_s, 0.0, 1.0))
+
+
+def _checked_path(path_points: ArrayLike, scenario: Scenario) -> Array:
+    path = np.asarray(path_points, dtype=float)
+    if path.ndim != 2 or path.shape[1] != 2 or path.shape[0] < 2:
+        raise ValueError(f"path_points must have shape (N, 2) with N >= 2, got {path.shape}")
+    if not np.all(np.isfinite(path)):
+        raise ValueError("path_points must be finite")
+    for name, idx, want in (("start", 0, scenario.start), ("goal", -1, scenario.goal)):
+        miss = float(np.linalg.norm(path[idx] - np.asarray(want)))
+        if miss > _END_TOL_M:
+            raise ValueError(
+                f"path_points[{idx}] = ({path[idx, 0]:.6g}, {path[idx, 1]:.6g}) is {miss:.3g} m "
+                f"from the scenario's {name} ({want[0]:.6g}, {want[1]:.6g})"
+            )
+    path = path.copy()
+    path[0], path[-1] = scenario.start, scenario.goal
+    return path
+
+
+def optimize(
+    scenario: Scenario,
+    path_points: ArrayLike,
+    *,
+    robot: Scara | None = None,
+    field: ObstacleField | None = None,
+    dt_s: float = 0.01,
+    certify_dt_s: float = 1e-3,
+    max_iterations: int = 60,
+    max_duration_s: float = 60.0,
+    raise_on_failure: bool = True,
+) -> Optimized:
+    """Turn a planned path into a certified rest-to-rest trajectory.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Map, obstacles, safety margin, start and goal.
+    path_points : (N, 2) array_like
+        The planner's waypoints [m]: first = start, last = goal (to 1e-6 m); the polyline must
+        be collision-free with the safety margin and inside the reachable workspace.
+    robot : Scara, keyword-only
+        Geometry, inertia and limits; default ``Scara()``.
+    field : ObstacleField, keyword-only
+        Exact distances; built from ``scenario`` when omitted.
+    dt_s : float, keyword-only
+        Sampling step of the returned :class:`Trajectory` [s].
+    certify_dt_s : float, keyword-only
+        Sampling step of the certificate [s].
+    max_iterations : int, keyword-only
+        SNOPT major-iteration cap per solve.
+    max_duration_s : float, keyword-only
+        Longest acceptable trajectory [s]; a route whose time-optimal or final duration exceeds
+        it fails (an absurdly low torque limit would otherwise give hours-long motions).
+    raise_on_failure : bool, keyword-only
+        Raise :class:`CertificationError` when nothing can be certified (default); otherwise
+        return a result with status ``FAILED``.
+
+    Returns
+    -------
+    Optimized
+
+    Raises
+    ------
+    ValueError
+        If ``path_points`` is malformed or does not join the scenario's start and goal.
+    CertificationError
+        If no trajectory passes certification (and ``raise_on_failure``).
+    """
+    clock = _Clock()
+    robot = robot if robot is not None else Scara()
+    field = field if field is not None else ObstacleField.from_scenario(scenario)
+    path = _checked_path(path_points, scenario)
+    with clock.stage("corridor"):
+        corridor = build_corridor(path, scenario, field=field, robot=robot)
+    run = _Run(
+        scenario=scenario,
+        robot=robot,
+        field=field,
+        corridor=corridor,
+        model=drake_model(robot),
+        dt_s=dt_s,
+        certify_dt_s=certify_dt_s,
+        max_duration_s=max_duration_s,
+        clock=clock,
+    )
+    done = _through_corridor(run, max_iterations) or _along_polyline(run, path)
+    if done is not None:
+        return done
+    if raise_on_failure:
+        raise CertificationError("no trajectory could be certified: " + "; ".join(run.notes))
+    return run.result(OptimizeStatus.FAILED, None, "")

@@ -1,0 +1,112 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from optimization.certify import RELATIVE_TOLERANCE, certify
+from optimization.corridor import Corridor
+from optimization.model import drake_model
+from optimization.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
+from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
+from scara import Scara, fk, inverse_dynamics
+from tpp.geometry import ObstacleField
+from tpp.scenario import MapSpec, Rectangle, Scenario
+
+ROBOT = Scara()
+START, GOAL = (0.15, 0.15), (0.42, 0.33)
+
+
+def scenario(obstacles=(), goal=GOAL):
+    return Scenario(
+        map=MapSpec(size=(0.6, 0.6), resolution_m=0.01),
+        safety_margin_m=0.04,
+        start=START,
+        goal=goal,
+        obstacles=tuple(obstacles),
+    )
+
+
+@pytest.fixture(scope="module")
+def line_motion():
+    """The straight line start -> goal, smoothed toppra, rescaled to the binding limit."""
+    path = LinePath(robot=ROBOT, a=START, b=GOAL, elbow=1)
+    opt = time_optimal(path, ROBOT, inverse_dynamics_fn=drake_model(ROBOT).inverse_dynamics)
+    motion, _ = rescale_to_limits(PathMotion(path, smoothed_law(opt)), ROBOT)
+    return motion
+
+
+def test_a_feasible_motion_passes_with_its_margins(line_motion):
+    cert = certify(line_motion, scenario(), robot=ROBOT)
+    assert cert.ok, cert.failures
+    assert cert.failures == () and cert.failed_checks == ()
+    assert cert.num_samples == sample_times(line_motion.duration_s, 1e-3).size
+    binding = min(cert.velocity, cert.acceleration, cert.jerk, cert.torque)
+    assert 0.0 <= binding < 1e-3  # rescaled to just under the binding limit
+    assert cert.clearance_m == np.inf  # no obstacles
+    assert cert.map_m > 0 and cert.reach_m > 0
+    assert cert.endpoint_m < 1e-9 and cert.rest < 1e-9
+    assert set(cert.margins()) >= {"velocity", "torque", "clearance_m", "map_m", "reach_m"}
+
+
+def test_certified_torque_is_the_analytic_torque(line_motion):
+    cert = certify(line_motion, scenario(), robot=ROBOT)
+    t = sample_times(line_motion.duration_s, 1e-3)
+    q, qd, qdd, _ = line_motion.evaluate(t)
+    tau = inverse_dynamics(ROBOT, q, qd, qdd)
+    expected = 1.0 - np.max(np.abs(tau) / np.asarray(ROBOT.torque))
+    assert cert.torque == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_faster_run_of_the_same_path_fails_the_rate_limits_without_raising(line_motion):
+    fast = ScaledMotion(line_motion, 0.7)
+    cert = certify(fast, scenario(), robot=ROBOT)
+    assert not cert.ok
+    assert {"velocity", "acceleration", "jerk", "torque"} & set(cert.failed_checks)
+    assert all("joint" in f for f in cert.failures)
+    assert min(cert.velocity, cert.acceleration, cert.jerk, cert.torque) < -RELATIVE_TOLERANCE
+
+
+def test_a_tighter_robot_fails_only_on_the_torque(line_motion):
+    weak = dataclasses.replace(ROBOT, torque=(0.05, 0.02))
+    cert = certify(line_motion, scenario(), robot=weak)
+    assert "torque" in cert.failed_checks
+    assert "velocity" not in cert.failed_checks
+
+
+def test_an_obstacle_between_two_samples_is_caught():
+    # A fast pass over a 2 mm strip across the line: the sample points straddle it at dt = 50 ms.
+    path = LinePath(robot=ROBOT, a=START, b=GOAL, elbow=1)
+    law = TimeLaw.from_profile([0.0, 0.05, 0.25, 0.3], [0.0, 1.2, 1.2, 0.0], path.length_m)
+    motion = PathMotion(path, law)
+    heading = float(np.arctan2(GOAL[1] - START[1], GOAL[0] - START[0]))
+    # Between the middle sample (t = 0.3 s, the midpoint by symmetry) and the next one.
+    centre = np.add(START, GOAL) / 2 + 0.012 * np.array([np.cos(heading), np.sin(heading)])
+    strip = Rectangle((float(centre[0]), float(centre[1])), (0.002, 0.3), angle_rad=heading)
+    scn = dataclasses.replace(scenario([strip]), safety_margin_m=1e-4)
+    t = sample_times(motion.duration_s, 0.05)
+    field = ObstacleField.from_scenario(scn)
+    sampled = field.distance(fk(ROBOT, motion.evaluate(t)[0]))
+    assert sampled.min() > scn.safety_margin_m  # every sample looks clear...
+    cert = certify(motion, scn, robot=ROBOT, dt_s=0.05)
+    assert "clearance" in cert.failed_checks  # ...but the motion crosses the strip
+
+
+def test_wrong_goal_and_leaving_the_corridor_are_reported(line_motion):
+    cert = certify(line_motion, scenario(goal=(0.40, 0.33)), robot=ROBOT)
+    assert "endpoint" in cert.failed_checks
+    tiny = Corridor(
+        centers=np.array([START]),
+        radii=np.array([0.01]),
+        path_params_m=np.zeros(1),
+        path_points=np.array([START]),
+        epsilon_m=5e-4,
+    )
+    cert = certify(line_motion, scenario(), robot=ROBOT, corridor=tiny)
+    assert "corridor" in cert.failed_checks
+    assert cert.corridor_m is not None and cert.corridor_m < -0.1
+
+
+def test_an_absurdly_long_motion_is_refused_without_sampling(line_motion):
+    cert = certify(ScaledMotion(line_motion, 1e9), scenario(), robot=ROBOT)
+    assert not cert.ok
+    assert cert.failed_checks == ("duration",)

@@ -1,0 +1,227 @@
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+import optimization.pipeline as pipeline
+from optimization.certify import certify
+from optimization.errors import CertificationError
+from optimization.metrics import trajectory_metrics
+from optimization.model import drake_model
+from optimization.motion import sample_times
+from optimization.pipeline import OptimizeStatus, optimize
+from optimization.refine import RefineResult, RefineStatus
+from optimization.trajectory import sample_trajectory
+from scara import J_PER_KWH, Scara, mechanical_energy_j
+from tests.optimization.cases import EXAMPLE_PATHS, example_scenario, gap_scenario, random_case
+from tpp.errors import TppError
+from tpp.geometry import ObstacleField
+
+ROBOT = Scara()
+TOL_REL = 1e-9  # on rate limits
+TOL_M = 1e-6  # on geometry and end points
+
+
+def _cases():
+    out = {f"example-{k}": (example_scenario(), p) for k, p in EXAMPLE_PATHS.items()}
+    for seed in (7, 2023):
+        out[f"random-{seed}"] = random_case(seed)
+    return out
+
+
+CASES = _cases()
+
+
+@pytest.fixture(scope="module")
+def results():
+    return {name: optimize(s, p) for name, (s, p) in CASES.items()}
+
+
+def assert_valid(result, scenario, robot=ROBOT, *, corridor=True):
+    """Every spec limit, checked independently on 1 ms samples with Drake torques."""
+    assert result.ok and result.certificate is not None and result.certificate.ok
+    traj = sample_trajectory(
+        result.motion, robot, dt_s=1e-3, inverse_dynamics=drake_model(robot).inverse_dynamics
+    )
+    for x, lim in (
+        (traj.qd, robot.velocity),
+        (traj.qdd, robot.acceleration),
+        (traj.qddd, robot.jerk),
+        (traj.tau, robot.torque),
+    ):
+        assert np.all(np.abs(x) <= np.asarray(lim) * (1 + TOL_REL))
+    assert np.all(traj.q >= robot.q_lower()) and np.all(traj.q <= robot.q_upper())
+    # Start and goal, at rest.
+    np.testing.assert_allclose(traj.ee[0], scenario.start, rtol=0, atol=TOL_M)
+    np.testing.assert_allclose(traj.ee[-1], scenario.goal, rtol=0, atol=TOL_M)
+    for x in (traj.qd, traj.qdd):
+        np.testing.assert_allclose(x[[0, -1]], 0.0, rtol=0, atol=1e-9)
+    # True shapes, map, reach.
+    field = ObstacleField.from_scenario(scenario)
+    assert field.distance(traj.ee).min() >= scenario.safety_margin_m - TOL_M
+    assert np.all(traj.ee >= -TOL_M) and np.all(traj.ee <= 0.6 + TOL_M)
+    rho = np.hypot(traj.ee[:, 0], traj.ee[:, 1])
+    assert rho.min() >= robot.r_min_m - TOL_M and rho.max() <= robot.r_max_m + TOL_M
+    if corridor:
+        depth = result.corridor.depth(traj.ee) + result.corridor.epsilon_m
+        assert depth.min() >= -TOL_M
+    return traj
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_the_trajectory_obeys_every_limit_at_1ms(results, name):
+    scenario, _ = CASES[name]
+    res = results[name]
+    assert res.status is OptimizeStatus.OPTIMIZED, res.detail
+    assert res.route == "kto"
+    assert_valid(res, scenario)
+    assert res.solver is not None and res.solver.name == "SNOPT" and res.solver.order == 5
+    assert res.reference_duration_s > 0
+    assert 0.7 < res.duration_ratio < 1.6
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_the_trajectory_block_follows_the_spec(results, name):
+    res = results[name]
+    block = res.trajectory_json()
+    assert set(block) >= {"dt", "duration", "t", "q", "qd", "qdd", "qddd", "tau", "ee"}
+    t = np.asarray(block["t"])
+    np.testing.assert_array_equal(t, sample_times(res.duration_s, 0.01))
+    assert block["dt"] == 0.01 and t[-1] == block["duration"] == res.duration_s
+    assert 0 < t[-1] - t[-2] <= 0.01
+    for key in ("q", "qd", "qdd", "qddd", "tau", "ee"):
+        assert np.asarray(block[key]).shape == (t.size, 2)
+    assert res.limits_json() == ROBOT.limits_dict()
+    json.dumps(res.summary_json(), allow_nan=False)
+    json.dumps(block, allow_nan=False)
+    assert set(res.timing_json()) == {"optimize", "parameterize"}
+
+
+def test_same_inputs_give_bit_identical_output(results):
+    scenario, path = CASES["example-taut"]
+    again = optimize(scenario, path)
+    first = results["example-taut"]
+    for key in ("t", "q", "qd", "qdd", "qddd", "tau", "ee"):
+        np.testing.assert_array_equal(
+            getattr(again.trajectory, key), getattr(first.trajectory, key)
+        )
+    assert again.summary_json() == first.summary_json()
+
+
+def test_a_tighter_torque_limit_makes_the_motion_slower_not_infeasible(results):
+    scenario, path = CASES["example-roomy"]
+    weak = dataclasses.replace(ROBOT, torque=(0.5, 0.2))
+    res = optimize(scenario, path, robot=weak)
+    assert_valid(res, scenario, weak)
+    assert res.duration_s > 1.2 * results["example-roomy"].duration_s
+    assert res.certificate.torque < 1e-3  # torque now binds
+    assert res.limits_json()["torque"] == [0.5, 0.2]
+
+
+def test_a_thin_corridor_falls_back_to_the_polyline():
+    scenario, path = gap_scenario(6e-4)
+    res = optimize(scenario, path)
+    assert res.status is OptimizeStatus.FALLBACK_TOPPRA
+    assert res.route == "polyline_toppra"
+    assert "corridor too thin" in res.detail
+    assert_valid(res, scenario, corridor=False)
+    assert res.solver is None
+
+
+def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory():
+    scenario, path = CASES["example-roomy"]
+    feeble = dataclasses.replace(ROBOT, torque=(1e-12, 1e-12))
+    with pytest.raises(CertificationError, match="toppra") as info:
+        optimize(scenario, path, robot=feeble)
+    assert isinstance(info.value, TppError)
+    res = optimize(scenario, path, robot=feeble, raise_on_failure=False)
+    assert res.status is OptimizeStatus.FAILED and not res.ok
+    assert res.trajectory is None and res.motion is None
+    assert math.isnan(res.duration_s)
+    with pytest.raises(CertificationError):
+        res.trajectory_json()
+    json.dumps(res.summary_json(), allow_nan=False)
+
+
+def test_a_very_low_torque_limit_is_refused_by_duration_not_timed_for_hours():
+    scenario, path = CASES["example-roomy"]
+    feeble = dataclasses.replace(ROBOT, torque=(1e-3, 1e-3))
+    res = optimize(scenario, path, robot=feeble, raise_on_failure=False)
+    assert res.status is OptimizeStatus.FAILED
+    assert "max_duration_s" in res.detail
+
+
+def test_an_optimiser_failure_falls_back_to_smoothed_toppra(monkeypatch):
+    def failing_refine(corridor, guess, samples, model, *, num_control_points, **kw):
+        return RefineResult(RefineStatus.FAILED, None, "SNOPT", "mocked", 0.0, num_control_points)
+
+    monkeypatch.setattr(pipeline, "refine", failing_refine)
+    scenario, path = CASES["example-roomy"]
+    res = optimize(scenario, path)
+    assert res.status is OptimizeStatus.FALLBACK_TOPPRA
+    assert res.route == "corridor_toppra"
+    assert res.solver is not None and res.solver.attempts == 2
+    assert_valid(res, scenario)
+
+
+def test_one_major_iteration_still_gives_a_certified_trajectory():
+    scenario, path = CASES["example-taut"]
+    res = optimize(scenario, path, max_iterations=1)
+    assert res.ok
+    assert_valid(res, scenario, corridor=res.route != "polyline_toppra")
+
+
+def test_when_nothing_certifies_it_raises(monkeypatch):
+    real = certify
+
+    def always_failing(motion, scenario, **kw):
+        cert = real(motion, scenario, **kw)
+        return dataclasses.replace(cert, ok=False, failures=("mocked",), failed_checks=("map",))
+
+    monkeypatch.setattr(pipeline, "certify", always_failing)
+    scenario, path = CASES["example-roomy"]
+    with pytest.raises(CertificationError, match="mocked"):
+        optimize(scenario, path)
+    res = optimize(scenario, path, raise_on_failure=False)
+    assert res.status is OptimizeStatus.FAILED and res.trajectory is None
+    assert res.certificate is not None and not res.certificate.ok
+
+
+def test_metrics_of_the_trajectory(results):
+    res = results["example-roomy"]
+    traj = res.trajectory
+    m = trajectory_metrics(traj)
+    assert set(m) == {
+        "distance_m",
+        "points",
+        "max_jerk_deg_s3",
+        "accel_std_deg_s2",
+        "energy_j",
+        "energy_kwh",
+    }
+    assert m["points"] == traj.num_samples
+    assert m["energy_j"] == mechanical_energy_j(traj.t, traj.tau, traj.qd) > 0
+    assert m["energy_kwh"] == pytest.approx(m["energy_j"] / J_PER_KWH)
+    assert 0 < m["max_jerk_deg_s3"] <= 500.0 * (1 + 1e-9)
+    assert m["accel_std_deg_s2"] == pytest.approx(np.degrees(np.std(traj.qdd)))
+    length = np.sum(np.linalg.norm(np.diff(EXAMPLE_PATHS["roomy"], axis=0), axis=1))
+    assert 0.9 * length < m["distance_m"] < 1.2 * length
+    assert res.trajectory_json()["metrics"]["energy_j"] == m["energy_j"]
+
+
+def test_a_path_that_misses_the_start_is_rejected():
+    scenario, path = CASES["example-roomy"]
+    with pytest.raises(ValueError, match="start"):
+        optimize(scenario, path + np.array([0.01, 0.0]))
+    with pytest.raises(ValueError, match="shape"):
+        optimize(scenario, path[:1])
+
+
+def test_the_input_path_is_not_modified(results):
+    scenario, path = CASES["example-taut"]
+    assert np.array_equal(path, EXAMPLE_PATHS["taut"])  # the module-scoped runs left it alone
+    copy = path.copy()
+    optimize(scenario, copy, max_iterations=5)
+    np.testing.assert_array_equal(copy, path)
