@@ -287,16 +287,16 @@ def _ring(radius: int) -> list[tuple[int, int]]:
     return top + right + bottom + left
 
 
-def _crossings(mask: NDArray[np.bool_], radius: int = 1) -> NDArray[np.int8]:
-    """Number of separate runs of ``mask`` on each cell's square ring of the given radius."""
-    rows, cols = mask.shape
+def _crossings(
+    mask: NDArray[np.bool_], cells: NDArray[np.intp], radius: int = 1
+) -> NDArray[np.intp]:
+    """Number of separate runs of ``mask`` on the square ring of ``radius`` around each cell."""
+    offsets = np.array(_ring(radius))
     padded = np.pad(mask, radius, constant_values=False)
-    ring = [
-        padded[radius + dr : radius + dr + rows, radius + dc : radius + dc + cols]
-        for dr, dc in _ring(radius)
+    ring = padded[
+        cells[:, 0:1] + radius + offsets[None, :, 0], cells[:, 1:2] + radius + offsets[None, :, 1]
     ]
-    n = len(ring)
-    return np.asarray(sum((~ring[k] & ring[(k + 1) % n]).astype(np.int8) for k in range(n)))
+    return np.asarray(np.count_nonzero(~ring & np.roll(ring, -1, axis=1), axis=1))
 
 
 def _bridges(
@@ -312,13 +312,13 @@ def _bridges(
     offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
     # spare is 1-Lipschitz: a probe can be free only if the centre's spare is >= -its offset.
     reach = float(np.hypot(offsets[-1], offsets[-1])) * res
-    candidate = ~free & (spare >= -reach)
+    cells = np.argwhere(~free & (spare >= -reach))
     # Only cells in a neck can join separate free parts: free cells in two or more runs on one of
     # the rings around them (rings up to 3 cells out catch necks up to about 5 cells long).
-    necky = np.zeros(free.shape, dtype=bool)
+    necky = np.zeros(cells.shape[0], dtype=bool)
     for radius in (1, 2, 3):
-        necky |= _crossings(free, radius) >= 2
-    cells = np.argwhere(candidate & necky)
+        necky |= _crossings(free, cells, radius) >= 2
+    cells = cells[necky]
     if cells.size == 0:
         return bridges
     ox, oy = np.meshgrid(offsets * res, offsets * res)
@@ -333,8 +333,7 @@ def _bridges(
     probed = np.zeros(free.shape, dtype=bool)
     probed[cells[hit, 0], cells[hit, 1]] = True
     # Keep the probed cells that join separate runs of usable cells: those in necks.
-    neck = probed & (_crossings(free | probed) >= 2)
-    keep = hit[neck[cells[hit, 0], cells[hit, 1]]]
+    keep = hit[_crossings(free | probed, cells[hit]) >= 2]
     bridges[cells[keep, 0], cells[keep, 1]] = True
     node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
     return bridges
@@ -351,8 +350,7 @@ def _bridges(
     probed = np.zeros(free.shape, dtype=bool)
     probed[cells[hit, 0], cells[hit, 1]] = True
     # Keep the probed cells that join separate runs of usable cells: those in necks.
-    neck = probed & (_crossings(free | probed) >= 2)
-    keep = hit[neck[cells[hit, 0], cells[hit, 1]]]
+    keep = hit[_crossings(free | probed, cells[hit]) >= 2]
     bridges[cells[keep, 0], cells[keep, 1]] = True
     node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
     return bridges

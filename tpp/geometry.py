@@ -42,23 +42,20 @@ def _near_box(
 
 def _polygon_distance(p: NDArray[np.float64], verts: NDArray[np.float64]) -> NDArray[np.float64]:
     """Exact distance from points ``(N, 2)`` to a simple polygon ``(K, 2)``, 0 inside."""
-    a = verts
+    ax, ay = verts[:, 0], verts[:, 1]
     b = np.roll(verts, -1, axis=0)
-    d = np.full(p.shape[0], np.inf)
-    inside = np.zeros(p.shape[0], dtype=bool)
-    x, y = p[:, 0], p[:, 1]
-    for (ax, ay), (bx, by) in zip(a, b, strict=True):
-        ex, ey = bx - ax, by - ay
-        L2 = ex * ex + ey * ey
-        t = np.clip(((x - ax) * ex + (y - ay) * ey) / L2, 0.0, 1.0)
-        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
-        d = np.minimum(d, dx * dx + dy * dy)
-        # Even-odd rule: does a ray to +x cross this edge?
-        crosses = (ay > y) != (by > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x_cross = ax + (y - ay) * ex / np.where(ey == 0, 1.0, ey)
-        inside ^= crosses & (x < x_cross)
-    return np.where(inside, 0.0, np.sqrt(d))
+    ex, ey = b[:, 0] - ax, b[:, 1] - ay  # (K,) edges
+    x, y = p[:, 0:1], p[:, 1:2]  # (N, 1) against (K,)
+    t = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
+    t = np.minimum(np.maximum(t, 0.0), 1.0)
+    dx, dy = x - (ax + t * ex), y - (ay + t * ey)
+    d2 = (dx * dx + dy * dy).min(axis=1)
+    # Even-odd rule: how many edges does a ray to +x cross?
+    crosses = (ay > y) != (b[:, 1] > y)
+    safe_ey = np.where(ey == 0, 1.0, ey)
+    x_cross = ax + (y - ay) * ex / safe_ey
+    inside = (np.count_nonzero(crosses & (x < x_cross), axis=1) % 2).astype(bool)
+    return np.where(inside, 0.0, np.sqrt(d2))
 
 
 def _image_polygons(scenario: Scenario) -> list[Any]:

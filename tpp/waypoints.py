@@ -56,7 +56,7 @@ def densify(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
 
 
 def tighten(
-    points: NDArray[np.float64], checker: FreeChecker, *, rounds: int = 2, passes: int = 2
+    points: NDArray[np.float64], checker: FreeChecker, *, rounds: int = 2, passes: int = 1
 ) -> NDArray[np.float64]:
     """Pull the polyline taut while its segments stay free; it never gets longer.
 
