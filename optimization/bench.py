@@ -4,8 +4,9 @@
 :func:`summarise` and :func:`report` reduce them to: certified and KTO rates, end-to-end time
 (median, p95; wall and CPU), duration over toppra's time-optimal duration (no jerk limit) of the
 corridor route the guess was timed on (``Optimized.reference_duration_s``) and of the returned
-trajectory's own geometric path (median, max), the paper-style joint metrics (max jerk
-[deg/s^3], acceleration std [deg/s^2]) and energy (J and kWh, paper table 5). ``main``
+trajectory's own geometric path (median, max; toppra on 1000 grid points there), the
+paper-style joint metrics (max jerk [deg/s^3], acceleration std [deg/s^2]) and energy (J and
+kWh, paper table 5). ``main``
 (``scara-tpp bench optimize``) plans the generator's scenarios with TPP and runs it. Targets:
 median end-to-end <= 0.5 s, ratio median <= 1.2 and max <= 1.6, 100 % certified.
 """
@@ -30,6 +31,9 @@ from tpp.scenario import Scenario
 __all__ = ["Row", "main", "report", "run", "summarise"]
 
 Array = NDArray[np.float64]
+
+#: toppra grid size for the reference on the trajectory's own path (see _same_path_optimum).
+_SAME_PATH_GRID = 1000
 
 
 @dataclass(frozen=True)
@@ -114,12 +118,22 @@ def run(
 
 
 def _same_path_optimum(motion: Any, robot: Scara) -> float:
-    """toppra's time-optimal duration of the returned trajectory's own geometric path [s]."""
+    """toppra's time-optimal duration of the returned trajectory's own geometric path [s].
+
+    On a grid of 1000 points: the motion's path may curl tightly in its last millimetres (where
+    it crawls into the goal), and with toppra's 300-point default that curl fell inside the last
+    grid interval, where the interpolation scheme pinned the path velocity at the last interior
+    grid point to ~4e-4 and the "optimum" came out at 51.5 s for a 5.45 s trajectory (case
+    table3-seed2023-005; 4.80 s at 1000 points, 4.76 s at 4000).
+    """
     from optimization.model import drake_model
     from optimization.timing import path_of_motion, time_optimal
 
     res = time_optimal(
-        path_of_motion(motion), robot, inverse_dynamics_fn=drake_model(robot).inverse_dynamics
+        path_of_motion(motion),
+        robot,
+        inverse_dynamics_fn=drake_model(robot).inverse_dynamics,
+        num_grid=_SAME_PATH_GRID,
     )
     return res.duration_s if res.ok else math.nan
 

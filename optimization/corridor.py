@@ -17,13 +17,14 @@ of the margin by default, of the path, so no obstacle fits between them).
 
 Where the path comes close to the margin (a taut, shortcut path touches it at the obstacles'
 corners), a disk centred on the path would shrink to nothing. There the centre is pushed along the
-gradient of ``r`` away from the nearest limit until its radius reaches ``push_radius_m`` (or as far
-as the free space allows without losing the path point), and the chain is refined until the path
-midway between two disks' points is within ``path_tolerance_m`` of one of them: the chain then
-runs beside the path's contact points. Finally disks made redundant by their neighbours are
-dropped (the same rules hold for the thinned chain), so that the refinement gets few, large
-steps. The joint-angle limits (the theta1 wedge behind the base) are not part of ``r``; the
-refinement enforces them in joint space.
+gradient of ``r`` away from the nearest limit, to the largest disk on that ray (up to
+``push_radius_m``, tried on a fine ladder of distances) that still holds the path point, so that
+in a narrow passage the disks fill its width and neighbours overlap; and the chain is refined
+until the path midway between two disks' points is within ``path_tolerance_m`` of one of them:
+the chain then runs beside the path's contact points. Finally disks made redundant by their
+neighbours are dropped (the same rules hold for the thinned chain), so that the refinement gets
+few, large steps. The joint-angle limits (the theta1 wedge behind the base) are not part of
+``r``; the refinement enforces them in joint space.
 
 A corridor with a disk below ``min_radius_m`` somewhere is returned with
 ``status = CorridorStatus.TOO_THIN`` (and where), not raised.
@@ -49,6 +50,8 @@ __all__ = ["Corridor", "CorridorStatus", "build_corridor"]
 _GRAD_STEP_M = 1e-6
 #: Shortest path interval that is still subdivided to make two disks overlap [m].
 _MIN_INTERVAL_M = 1e-4
+#: Number of push distances tried for a disk pushed off the path.
+_PUSH_STEPS = 64
 
 
 class CorridorStatus(enum.Enum):
@@ -224,20 +227,24 @@ def _disks(
         return centers, radii
     grad = rf.gradient(points[small])
     norm = np.linalg.norm(grad, axis=1)
+    # Candidate push distances, as fractions of ``push_radius - base``: a fine uniform ladder
+    # (a halving search jumped between 1.25 and 2.5 mm in a 5 mm passage, so neighbouring disks
+    # got radii 0.85 and 2.2 mm and no longer overlapped).
+    fractions = np.arange(1, _PUSH_STEPS + 1) / _PUSH_STEPS
     for j, i in enumerate(small):
         if not norm[j] > 1e-9:
             continue
         direction = grad[j] / norm[j]
         base = radii[i]
-        step = push_radius_m - base
-        for _ in range(8):
-            c = points[i] + step * direction
-            r = float(rf(c[None, :])[0])
-            # Keep the path point at least as deep inside as it was in the centred disk.
-            if r - step >= min(base, 0.0) - 1e-12 and r > base:
-                centers[i], radii[i] = c, r
-                break
-            step *= 0.5
+        steps = (push_radius_m - base) * fractions
+        c = points[i][None, :] + steps[:, None] * direction[None, :]
+        r = rf(c)
+        # Keep the path point at least as deep inside as it was in the centred disk; of the
+        # admissible pushes take the largest disk (the shortest push on a tie).
+        ok = (r - steps >= min(base, 0.0) - 1e-12) & (r > base)
+        if ok.any():
+            k = int(np.argmax(np.where(ok, r, -np.inf)))
+            centers[i], radii[i] = c[k], r[k]
     return centers, radii
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 
@@ -49,6 +50,36 @@ def gap_scenario(gap_over_margins_m: float) -> tuple[Scenario, np.ndarray]:
         name="gap",
     )
     return scenario, np.array([scenario.start, scenario.goal])
+
+
+def channel_scenario(gap_over_margins_m: float = 0.004) -> Scenario:
+    """A 10 cm long channel at 45 degrees between two bars, ``2 * margin + gap`` wide.
+
+    Start and goal sit 4 cm to either side of the channel's axis, so the shortest path crosses it
+    diagonally and, pulled taut by the planner, touches the margin at the channel's ends: a
+    passage with only ``gap / 2`` of room for the corridor's disks on a path with none.
+    """
+    margin, length, width = 0.04, 0.10, 0.02
+    d = np.array([1.0, 1.0]) / math.sqrt(2.0)
+    n = np.array([-d[1], d[0]])
+    c = np.array([0.30, 0.30])
+    off = margin + gap_over_margins_m / 2 + width / 2
+    start, goal = c - 0.17 * d - 0.04 * n, c + 0.17 * d + 0.04 * n
+
+    def xy(p: np.ndarray) -> tuple[float, float]:
+        return (float(p[0]), float(p[1]))
+
+    return Scenario(
+        map=MapSpec(size=(0.6, 0.6), resolution_m=0.01),
+        safety_margin_m=margin,
+        start=xy(start),
+        goal=xy(goal),
+        obstacles=(
+            Rectangle(xy(c + off * n), (length, width), math.pi / 4),
+            Rectangle(xy(c - off * n), (length, width), math.pi / 4),
+        ),
+        name="channel",
+    )
 
 
 def _path_clear(scenario: Scenario, field: ObstacleField, path: np.ndarray) -> bool:

@@ -5,7 +5,14 @@ import pytest
 
 from optimization.corridor import CorridorStatus, build_corridor
 from scara import Scara
-from tests.optimization.cases import EXAMPLE_PATHS, example_scenario, gap_scenario, random_case
+from tests.optimization.cases import (
+    EXAMPLE_PATHS,
+    channel_scenario,
+    example_scenario,
+    gap_scenario,
+    random_case,
+)
+from tpp import plan
 from tpp.geometry import ObstacleField
 
 ROBOT = Scara()
@@ -82,6 +89,28 @@ def test_a_taut_path_gets_pushed_disks_that_stay_near_it():
     dense = np.vstack([a + seg * (b - a) for a, b in itertools.pairwise(path)])
     assert np.all(cor.contains(dense, tol=0.25 * scenario.safety_margin_m))
     assert cor.depth(dense).min() < 0  # it does not contain the taut path itself
+
+
+def test_a_taut_path_through_a_narrow_channel_gets_a_chain_that_fills_the_channel():
+    # 4 mm of room in a 10 cm channel, the planner's path touching the margin at both ends: a
+    # halving search for the push distance gave neighbouring disks of 0.83 and 2.1 mm whose
+    # centres were 1.3 mm apart, so the chain broke (TOO_THIN) and the motion stopped at every
+    # vertex of the polyline.
+    scenario = channel_scenario(0.004)
+    field = ObstacleField.from_scenario(scenario)
+    path = plan(scenario).points
+    seg = np.linspace(0, 1, 400)[:, None]
+    dense = np.vstack([a + seg * (b - a) for a, b in itertools.pairwise(path)])
+    assert np.min(np.linalg.norm(dense - [0.30, 0.30], axis=1)) < 0.004  # through the channel
+    assert field.polyline_distance(path) - scenario.safety_margin_m < 1e-4  # taut
+    cor = build_corridor(path, scenario, field=field)
+    assert cor.ok, cor.detail
+    assert cor.min_radius_m >= 1e-3  # of the 2 mm - epsilon that fit
+    gap = np.linalg.norm(np.diff(cor.centers, axis=0), axis=1)
+    assert np.all(gap <= 1.4 * np.minimum(cor.radii[:-1], cor.radii[1:]) + 1e-12)
+    edge_slack = field.distance(cor.centers) - cor.radii - scenario.safety_margin_m
+    assert edge_slack.min() >= cor.epsilon_m - 1e-12
+    assert np.all(cor.contains(dense, tol=0.25 * scenario.safety_margin_m))
 
 
 def test_a_gap_as_wide_as_the_margins_is_too_thin_not_an_error():

@@ -15,7 +15,14 @@ from optimization.pipeline import OptimizeStatus, optimize
 from optimization.refine import RefineResult, RefineStatus
 from optimization.trajectory import sample_trajectory
 from scara import J_PER_KWH, Scara, mechanical_energy_j
-from tests.optimization.cases import EXAMPLE_PATHS, example_scenario, gap_scenario, random_case
+from tests.optimization.cases import (
+    EXAMPLE_PATHS,
+    channel_scenario,
+    example_scenario,
+    gap_scenario,
+    random_case,
+)
+from tpp import plan
 from tpp.errors import TppError
 from tpp.geometry import ObstacleField
 
@@ -128,6 +135,16 @@ def test_a_thin_corridor_falls_back_to_the_polyline():
     assert "corridor too thin" in res.detail
     assert_valid(res, scenario, corridor=False)
     assert res.solver is None
+
+
+def test_a_taut_path_through_a_narrow_channel_is_refined_not_stopped_at_every_vertex():
+    scenario = channel_scenario(0.004)
+    path = plan(scenario).points
+    res = optimize(scenario, path)
+    assert res.status is OptimizeStatus.OPTIMIZED, res.detail
+    assert_valid(res, scenario)
+    # Following the polyline with a stop at every vertex was 1.72 times the optimum here.
+    assert 1.0 <= res.duration_ratio <= 1.6
 
 
 def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory():
