@@ -321,22 +321,6 @@ def _bridges(
     cells = cells[necky]
     if cells.size == 0:
         return bridges
-    ox, oy = np.meshgrid(offsets * res, offsets * res)
-    probes = (
-        centers[cells[:, 0], cells[:, 1]][:, None, :]
-        + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
-    )
-    # Probes lie in map cells; with no joint-1 limit on the map, spare >= 0 means free.
-    score = _spare_at(probes, checker, cap=res)
-    best = np.argmax(score, axis=1)
-    hit = np.nonzero(score[np.arange(cells.shape[0]), best] >= 0.0)[0]
-    probed = np.zeros(free.shape, dtype=bool)
-    probed[cells[hit, 0], cells[hit, 1]] = True
-    # Keep the probed cells that join separate runs of usable cells: those in necks.
-    keep = hit[_crossings(free | probed, cells[hit]) >= 2]
-    bridges[cells[keep, 0], cells[keep, 1]] = True
-    node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
-    return bridges
     offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
     ox, oy = np.meshgrid(offsets * res, offsets * res)
     probes = (
