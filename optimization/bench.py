@@ -26,6 +26,7 @@ from optimization.errors import CertificationError
 from optimization.metrics import trajectory_metrics
 from optimization.pipeline import OptimizeStatus, optimize
 from scara import J_PER_KWH, Scara
+from tpp.bench import PAPER_TABLE4
 from tpp.scenario import Scenario
 
 __all__ = ["Row", "main", "report", "run", "summarise"]
@@ -180,6 +181,7 @@ def report(rows: Sequence[Row]) -> str:
         for r in rows
     ]
     s = summarise(rows)
+    paper = PAPER_TABLE4["tpp"]
     lines += [
         f"cases {int(s['cases'])}: certified {100 * s['certified_rate']:.0f} %, "
         f"optimised by KTO {100 * s['optimized_rate']:.0f} %",
@@ -191,6 +193,9 @@ def report(rows: Sequence[Row]) -> str:
         f"max jerk (mean over cases) {s['max_jerk_deg_s3_mean']:.1f} [deg/s^3], "
         f"accel std (mean) {s['accel_std_deg_s2_mean']:.1f} [deg/s^2]",
         f"energy (mean) {s['energy_j_mean']:.3f} [J] = {s['energy_kwh_mean']:.3g} [kWh]",
+        f"  the paper's TPP (table 4/5, its own untimed path points): max jerk {paper[2]} "
+        f"[deg/s^3], accel std {paper[3]} [deg/s^2], energy {paper[5]} [kWh] (Eq. 6-7 with "
+        "gravity terms; this toolkit's trajectories are timed at the spec's motion limits)",
     ]
     return "\n".join(lines)
 
