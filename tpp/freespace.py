@@ -309,9 +309,9 @@ def _bridges(
     """Find bridge cells (module docstring); write their node points into ``node_xy``."""
     res = checker.grid.resolution_m
     bridges = np.zeros(free.shape, dtype=bool)
-    offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
+    offsets = ((np.arange(_PROBES) + 0.5) / _PROBES - 0.5) * res
     # spare is 1-Lipschitz: a probe can be free only if the centre's spare is >= -its offset.
-    reach = float(np.hypot(offsets[-1], offsets[-1])) * res
+    reach = float(np.hypot(offsets[-1], offsets[-1]))
     cells = np.argwhere(~free & (spare >= -reach))
     # Only cells in a neck can join separate free parts: free cells in two or more runs on one of
     # the rings around them (rings up to 3 cells out catch necks up to about 5 cells long).
@@ -321,6 +321,22 @@ def _bridges(
     cells = cells[necky]
     if cells.size == 0:
         return bridges
+    ox, oy = np.meshgrid(offsets, offsets)
+    probes = (
+        centers[cells[:, 0], cells[:, 1]][:, None, :]
+        + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
+    )
+    # Probes lie in map cells and no joint-1 limit crosses the map, so spare >= 0 means free.
+    score = _spare_at(probes, checker, cap=res)
+    best = np.argmax(score, axis=1)
+    hit = np.nonzero(score[np.arange(cells.shape[0]), best] >= 0.0)[0]
+    probed = np.zeros(free.shape, dtype=bool)
+    probed[cells[hit, 0], cells[hit, 1]] = True
+    # Keep the probed cells that join separate runs of usable cells: those in necks.
+    keep = hit[_crossings(free | probed, cells[hit]) >= 2]
+    bridges[cells[keep, 0], cells[keep, 1]] = True
+    node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
+    return bridges
     offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
     ox, oy = np.meshgrid(offsets * res, offsets * res)
     probes = (

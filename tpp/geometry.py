@@ -43,7 +43,7 @@ def _near_box(
 def _polygon_distance(p: NDArray[np.float64], verts: NDArray[np.float64]) -> NDArray[np.float64]:
     """Exact distance from points ``(N, 2)`` to a simple polygon ``(K, 2)``, 0 inside."""
     ax, ay = verts[:, 0], verts[:, 1]
-    b = np.roll(verts, -1, axis=0)
+    b = np.concatenate([verts[1:], verts[:1]])
     ex, ey = b[:, 0] - ax, b[:, 1] - ay  # (K,) edges
     x, y = p[:, 0:1], p[:, 1:2]  # (N, 1) against (K,)
     t = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)

@@ -43,6 +43,8 @@ __all__ = [
 DEFAULT_ALPHA = 4.0
 #: Radius within which start and goal are joined to roadmap cells [m].
 CONNECT_RADIUS_M = 0.10
+#: Spacing of the roadmap cells that start and goal link to [m] (tightening does the rest).
+LINK_LATTICE_M = 0.01
 #: PRM defaults: samples and neighbour radius [m] (the notes' baseline).
 PRM_SAMPLES = 500
 PRM_RADIUS_M = 0.10
@@ -200,8 +202,8 @@ def _connected_in_free_space(
 
 
 def _stride_mask(cells: NDArray[np.intp], resolution_m: float) -> NDArray[np.bool_]:
-    """A fixed sub-lattice of about 1 cm used for start/goal links on fine grids."""
-    stride = max(1, round(0.01 / resolution_m))
+    """A fixed sub-lattice of about 1 cm spacing: the roadmap cells start and goal may link to."""
+    stride = max(1, round(LINK_LATTICE_M / resolution_m))
     return np.asarray((cells[:, 0] % stride == 0) & (cells[:, 1] % stride == 0))
 
 
