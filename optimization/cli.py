@@ -239,8 +239,9 @@ def _report_data(
         summary = optimized.summary_json()
         cert = summary["certificate"] or {}
         certificate = {"certified": bool(cert.get("ok", False)), **(cert.get("margins") or {})}
-        solver = {"status": summary["status"], "route": summary["route"]}
-        solver.update(summary["solver"] or {})
+        info = dict(summary["solver"] or {})
+        solver = {"solver status": info.pop("status", "-"), **info}
+        solver.update(status=summary["status"], route=summary["route"])
     return ReportData.from_result_json(
         scenario,
         doc,
