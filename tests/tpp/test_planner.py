@@ -27,7 +27,7 @@ from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
 from tpp.visibility import shortest_path
 
 ROBOT = Scara()
-SCENARIOS = random_scenarios(120, 7)
+SCENARIOS = random_scenarios(200, 7)
 METHODS = [Method.TPP, Method.TPP_STAR, Method.PRM]
 
 
