@@ -23,6 +23,7 @@ PRM edges) are checked exactly with :class:`FreeChecker`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -192,13 +193,19 @@ class FreeSpace:
     """
 
     free: NDArray[np.bool_]
-    clearance_m: NDArray[np.float64]
     grid: Grid
     checker: FreeChecker
     spare_m: NDArray[np.float64]
     sector_tight: NDArray[np.bool_]
     node_xy: NDArray[np.float64]
     bridges: NDArray[np.bool_]
+
+    @functools.cached_property
+    def clearance_m(self) -> NDArray[np.float64]:
+        """The raster clearance (see the class docstring), computed on first use [m]."""
+        padded = np.pad(self.free, 1, constant_values=False)
+        edt = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+        return np.asarray(edt * self.grid.resolution_m, dtype=float)
 
     def nodes(self, cells: NDArray[np.intp]) -> NDArray[np.float64]:
         """Node points ``(n, 2)`` [m] of ``[row, col]`` cells ``(n, 2)``."""
@@ -245,11 +252,8 @@ def free_space(
         free |= bridges
         spare[bridges] = _spare_at(node_xy[bridges], checker, cap=cap)
     spare = np.where(free, np.minimum(spare, cap), 0.0)
-    padded = np.pad(free, 1, constant_values=False)
-    clearance = ndimage.distance_transform_edt(padded)[1:-1, 1:-1] * grid.resolution_m
     return FreeSpace(
         free=free,
-        clearance_m=np.asarray(clearance, dtype=float),
         grid=grid,
         checker=checker,
         spare_m=np.asarray(spare, dtype=float),

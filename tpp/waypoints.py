@@ -107,11 +107,18 @@ _FRACTIONS = 0.5 ** np.arange(10)
 
 def _pull(points: NDArray[np.float64], checker: FreeChecker, passes: int) -> NDArray[np.float64]:
     """Slide vertices toward their neighbours' chords; odd and even vertices alternate, so each
-    batch of moves is checked against neighbours that stay put."""
+    batch of moves is checked against neighbours that stay put.
+
+    A vertex that slides all the way lies on its neighbours' chord, which is then free, and is
+    dropped (the polyline's shape does not change), unless a neighbour moved or is dropped after
+    it in the same pass: no two neighbours go in one pass, so every new segment was checked.
+    """
     p = points.copy()
     nf = _FRACTIONS.size
     for _ in range(passes):
         moved = False
+        on_chord: dict[int, NDArray[np.intp]] = {}
+        touched = np.zeros(p.shape[0], dtype=bool)  # moved or dropped by the second batch
         for parity in (1, 2):
             k = np.arange(parity, p.shape[0] - 1, 2)
             if k.size == 0:
@@ -131,24 +138,20 @@ def _pull(points: NDArray[np.float64], checker: FreeChecker, passes: int) -> NDA
             first = np.argmax(ok, axis=1)
             can = ok[np.arange(k.size), first]
             new = cand[np.arange(k.size), first]
-            step = np.linalg.norm(new - v, axis=1)
-            upd = can & (step > 1e-7)
+            upd = can & (np.linalg.norm(new - v, axis=1) > 1e-7)
             if upd.any():
                 p[k[upd]] = new[upd]
                 moved = True
-        # Drop vertices whose neighbours see each other (one at a time, left to right).
-        if p.shape[0] > 2:
-            k = np.arange(1, p.shape[0] - 1)
-            direct = checker.segments_free(p[k - 1], p[k + 1])
-            if direct.any():
-                drop: list[int] = []
-                last = -2
-                for idx in k[direct]:
-                    if idx - 1 != last:  # never drop two neighbours in one go
-                        drop.append(int(idx))
-                        last = int(idx)
-                p = np.delete(p, drop, axis=0)
-                moved = True
+            on_chord[parity] = k[can & (first == 0)]
+            if parity == 2:
+                touched[k[upd]] = True
+                touched[on_chord[2]] = True
+        first_batch = on_chord.get(1, np.zeros(0, dtype=np.intp))
+        calm = first_batch[~touched[first_batch - 1] & ~touched[first_batch + 1]]
+        drop = np.concatenate([calm, on_chord.get(2, np.zeros(0, dtype=np.intp))])
+        if drop.size:
+            p = np.delete(p, drop, axis=0)
+            moved = True
         if not moved:
             break
     return p
