@@ -8,26 +8,16 @@ import math
 import numpy as np
 
 from scara import Scara, reachable
+from tests.scenarios import spec_example
 from tpp.geometry import ObstacleField
-from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tpp.scenario import Circle, MapSpec, Rectangle, Scenario
 
 ROBOT = Scara()
 
 
 def example_scenario() -> Scenario:
     """The interface spec's example scenario."""
-    return Scenario(
-        map=MapSpec(size=(0.6, 0.6), resolution_m=0.01),
-        safety_margin_m=0.04,
-        start=(0.15, 0.15),
-        goal=(0.42, 0.33),
-        obstacles=(
-            Circle((0.30, 0.30), 0.04),
-            Rectangle((0.45, 0.15), (0.08, 0.05), 0.3),
-            Polygon(((0.10, 0.40), (0.18, 0.42), (0.14, 0.50))),
-        ),
-        name="example",
-    )
+    return spec_example()
 
 
 #: Paths around the example's circle: one with room (5 mm over the margin), one taut (0.2 mm).

@@ -8,25 +8,15 @@ import numpy as np
 
 from optimization.report import ReportData, ReportTrajectory
 from scara import Scara, fk, ik_path, inverse_dynamics
-from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tests.scenarios import spec_example
+from tpp.scenario import Scenario
 
 ROBOT = Scara()
 
 
 def example_scenario() -> Scenario:
-    """The example of ``shared/spec/interface.md``."""
-    return Scenario(
-        map=MapSpec(size=(0.6, 0.6), resolution_m=0.01),
-        safety_margin_m=0.04,
-        start=(0.15, 0.15),
-        goal=(0.42, 0.33),
-        obstacles=(
-            Circle(center=(0.30, 0.30), radius_m=0.04),
-            Rectangle(center=(0.45, 0.15), size=(0.08, 0.05), angle_rad=0.3),
-            Polygon(vertices_m=((0.10, 0.40), (0.18, 0.42), (0.14, 0.50))),
-        ),
-        name="example",
-    )
+    """The interface spec's example scenario."""
+    return spec_example()
 
 
 def example_path() -> np.ndarray:

@@ -10,6 +10,7 @@ import shapely
 from scipy import ndimage
 
 from scara import Scara, reachable
+from tests.scenarios import spec_example
 from tpp import (
     Method,
     NoPathError,
@@ -204,18 +205,7 @@ def test_our_dijkstra_matches_networkx_on_the_roadmap():
 
 
 def example(**changes) -> Scenario:
-    base = Scenario(
-        map=MapSpec(size=(0.60, 0.60), resolution_m=0.01),
-        safety_margin_m=0.04,
-        start=(0.15, 0.15),
-        goal=(0.42, 0.33),
-        obstacles=(
-            Circle((0.30, 0.30), 0.04),
-            Rectangle((0.45, 0.15), (0.08, 0.05), 0.3),
-            Polygon(((0.10, 0.40), (0.18, 0.42), (0.14, 0.50))),
-        ),
-    )
-    return dataclasses.replace(base, **changes)
+    return dataclasses.replace(spec_example(), **changes)
 
 
 def test_empty_map_gives_the_straight_line():
