@@ -7,6 +7,7 @@ kilograms, newton-metres.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -88,12 +89,12 @@ class Scara:
                 raise ScaraError(f"robot joint {i + 1} limits must lie in [-pi, pi]")
 
     # Derived figures -------------------------------------------------------------------------
-    @property
+    @functools.cached_property
     def r_max_m(self) -> float:
         """Largest reachable radius [m] (theta2 = 0 if allowed, else the nearest limit)."""
         return self._radius(self._closest_theta2(0.0))
 
-    @property
+    @functools.cached_property
     def r_min_m(self) -> float:
         """Smallest reachable radius [m] (|theta2| as close to pi as the limits allow)."""
         return self._radius(self._closest_theta2(math.pi))

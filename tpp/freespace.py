@@ -12,13 +12,21 @@ decide those). The few graph edges that fail this bound, or touch a cell near a 
 checked exactly and dropped when they fail. So every roadmap edge is free in the true geometry.
 
 **Bridge cells.** A gap narrower than a cell can hold no free cell centre although the true
-geometry leaves it open. Non-free cells that could hold a free point (``spare >= -h``) and that
-would join two separate arcs of free cells around them (crossing number >= 2: they sit in a neck
-between obstacles) are probed at 4 x 4 points inside the cell; if one is free, the cell joins the
-grid with its node at the free probe of largest spare. What the grid still cannot honour: a neck
-so narrow that no probe of any cell in it is free (well below a millimetre at 1 cm cells); the
-planner then goes around it. Segments that leave the grid (shortcuts, start/goal links,
-PRM edges) are checked exactly with :class:`FreeChecker`.
+geometry leaves it open. Such a neck runs between two shapes (obstacles, the reach circles, the
+map's sides) that both come within a cell of the non-free cells in it. On the neck's *ridge*,
+where the two are equally far, the room across the neck is largest, and along the ridge it never
+drops below the room at the neck's narrowest point; so each such cell's centre is moved onto the
+ridge (Newton steps, exact distances) and the cell joins the grid when that point is free. Groups
+of these cells are kept only when they join free cells that are apart around them (a neck, not
+the rim of a free region); the free cells at the neck's mouths also move onto the ridge, so that
+the links along the neck stay inside it. A non-convex obstacle whose grown shape does not cover
+its hull (or the map image) can pinch the free space by itself: then cells with free cells in
+two or more runs on rings around them are also probed on a 4 x 4 pattern refined twice (0.16 mm
+at 1 cm cells), and their nodes climb to the most room in the cell. What the grid still cannot
+honour: a neck whose ridge is not free anywhere in the cells across it (the true gap is closed)
+is closed, as it must be; a neck of a non-convex shape below about 0.2 mm at 1 cm cells may be
+missed, and the planner then goes around it. Segments that leave the grid (shortcuts,
+start/goal links, PRM edges) are checked exactly with :class:`FreeChecker`.
 """
 
 from __future__ import annotations
@@ -112,8 +120,7 @@ class FreeChecker:
         ok &= np.all(dx * dx + dy * dy >= self.disk_limit2, axis=1)
         if self.field.polygons is not None and ok.any():
             idx = np.nonzero(ok)[0]
-            lines = shapely.linestrings(np.stack([a[idx], b[idx]], axis=1))
-            ok[idx] = shapely.distance(self.field.polygons, lines) >= self.margin_m
+            ok[idx] = self.field.polygon_segment_distance(a[idx], b[idx]) >= self.margin_m
         if self.sector_check and ok.any():
             idx = np.nonzero(ok)[0]
             lengths = np.linalg.norm(b[idx] - a[idx], axis=1)
@@ -134,6 +141,7 @@ class FreeChecker:
         return bool(self.segments_free(p[:-1], p[1:]).all())
 
 
+@functools.lru_cache(maxsize=64)
 def _annulus_decides(robot: Scara, grid: Grid) -> bool:
     """True when, on this map, being in the reach annulus implies reachability (one branch).
 
@@ -185,9 +193,12 @@ class FreeSpace:
     spare_m : (rows, cols) ndarray of float
         Room to spare at each free cell's node [m] (module docstring); capped, 0 elsewhere.
     node_xy : (rows, cols, 2) ndarray of float
-        The point that stands for each cell [m]: its centre, or a free probe for bridge cells.
+        The point that stands for each cell [m]: its centre, or for bridge cells and the free
+        cells at their necks' mouths a point on the neck's ridge.
     bridges : (rows, cols) ndarray of bool
         The bridge cells (free, but not at the centre).
+    moved : (rows, cols) ndarray of bool
+        The cells whose node is not their centre.
     sector_tight : (rows, cols) ndarray of bool
         Cells next to a joint-1 limit; graph edges touching them are checked exactly.
     """
@@ -199,6 +210,7 @@ class FreeSpace:
     sector_tight: NDArray[np.bool_]
     node_xy: NDArray[np.float64]
     bridges: NDArray[np.bool_]
+    moved: NDArray[np.bool_]
 
     @functools.cached_property
     def clearance_m(self) -> NDArray[np.float64]:
@@ -240,7 +252,7 @@ def free_space(
         sector_tight = ~ndimage.binary_erosion(ok, structure=np.ones((3, 3), bool), border_value=1)
     margin = scenario.safety_margin_m
     cap = 2.0 * grid.resolution_m  # spares beyond a cell diagonal never matter for an edge
-    dist = checker.field.distance_on_grid(
+    dist, dist2 = checker.field.two_nearest_on_grid(
         centers[0, :, 0], centers[:, 0, 1], max_distance=margin + cap
     )
     free &= dist >= margin
@@ -248,9 +260,10 @@ def free_space(
     node_xy = centers.copy()
     bridges = np.zeros(free.shape, dtype=bool)
     if not checker.sector_check:
-        bridges = _bridges(free, spare, centers, checker, node_xy)
+        bridges = _bridges(free, spare, (dist - margin, dist2 - margin), centers, checker, node_xy)
         free |= bridges
-        spare[bridges] = _spare_at(node_xy[bridges], checker, cap=cap)
+    moved = np.any(node_xy != centers, axis=-1)
+    spare[moved] = _spare_at(node_xy[moved], checker, cap=cap)
     spare = np.where(free, np.minimum(spare, cap), 0.0)
     return FreeSpace(
         free=free,
@@ -260,6 +273,7 @@ def free_space(
         sector_tight=np.asarray(sector_tight & free),
         node_xy=node_xy,
         bridges=bridges,
+        moved=moved,
     )
 
 
@@ -278,8 +292,40 @@ def _spare_at(
     )
 
 
-#: Probes per cell side for bridge cells.
+def _shape_spares(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
+    """Room to spare at points ``(N, 2)`` against each shape that bounds the free space, ``(N, S)``.
+
+    The shapes: each obstacle (less the margin), the map image as one, the inner and the outer
+    reach circle, and the four sides of the map. The spare is the minimum over them.
+    """
+    field, robot = checker.field, checker.robot
+    r = np.hypot(points[:, 0], points[:, 1])
+    lo, hi = np.asarray(checker.grid.origin), np.asarray(checker.grid.origin) + checker.grid.size
+    parts = [
+        field.shape_distances(points) - checker.margin_m,
+        (r - robot.r_min_m)[:, None],
+        (robot.r_max_m - r)[:, None],
+        points - lo,
+        hi - points,
+    ]
+    if field.image_polygons is not None:
+        image = shapely.distance(field.image_polygons, shapely.points(points))
+        parts.append(np.asarray(image)[:, None] - checker.margin_m)
+    return np.hstack(parts)
+
+
+#: Probes per cell side for bridge cells (the first level of the search below).
 _PROBES = 4
+#: The bridge search's refinement: squares kept per cell and level, each split into
+#: ``_SPLIT x _SPLIT``, for ``_LEVELS`` levels (1 cm cells: 2.5 mm probe spacing, then 0.6 and
+#: 0.16 mm).
+_KEEP = 2
+_SPLIT = 4
+_LEVELS = 2
+#: Rings searched around a cell for separate free runs (catches necks up to about 2 n - 1 cells)
+_NECK_RINGS = 6
+#: A cell lies in a neck when a second shape comes within this many cells of its centre.
+_NECK_SECOND = 1.0
 
 
 def _ring(radius: int) -> list[tuple[int, int]]:
@@ -292,69 +338,244 @@ def _ring(radius: int) -> list[tuple[int, int]]:
 
 
 def _crossings(
-    mask: NDArray[np.bool_], cells: NDArray[np.intp], radius: int = 1
+    mask: NDArray[np.bool_], cells: NDArray[np.intp], radii: tuple[int, ...] = (1,)
 ) -> NDArray[np.intp]:
-    """Number of separate runs of ``mask`` on the square ring of ``radius`` around each cell."""
-    offsets = np.array(_ring(radius))
-    padded = np.pad(mask, radius, constant_values=False)
+    """Number of separate runs of ``mask`` on square rings around each cell, ``(n, len(radii))``."""
+    offsets, nxt, starts = _rings(radii)
+    pad = max(radii)
+    padded = np.pad(mask, pad, constant_values=False)
     ring = padded[
-        cells[:, 0:1] + radius + offsets[None, :, 0], cells[:, 1:2] + radius + offsets[None, :, 1]
+        cells[:, 0:1] + pad + offsets[None, :, 0], cells[:, 1:2] + pad + offsets[None, :, 1]
     ]
-    return np.asarray(np.count_nonzero(~ring & np.roll(ring, -1, axis=1), axis=1))
+    runs = (~ring & ring[:, nxt]).astype(np.intp)
+    return np.asarray(np.add.reduceat(runs, starts, axis=1))
+
+
+@functools.cache
+def _rings(
+    radii: tuple[int, ...],
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+    """The rings' cell offsets end to end, each entry's cyclic successor, and each ring's start."""
+    rings = [np.array(_ring(r)) for r in radii]
+    sizes = np.array([len(r) for r in rings])
+    starts = np.cumsum(sizes) - sizes
+    nxt = np.concatenate([s + (np.arange(n) + 1) % n for s, n in zip(starts, sizes, strict=True)])
+    return np.vstack(rings), nxt, starts
 
 
 def _bridges(
     free: NDArray[np.bool_],
     spare: NDArray[np.float64],
+    obstacles: tuple[NDArray[np.float64], NDArray[np.float64]],
     centers: NDArray[np.float64],
     checker: FreeChecker,
     node_xy: NDArray[np.float64],
 ) -> NDArray[np.bool_]:
-    """Find bridge cells (module docstring); write their node points into ``node_xy``."""
+    """Find bridge cells (module docstring); write their node points into ``node_xy``.
+
+    ``obstacles`` holds the room to spare at each centre against the nearest and the second
+    nearest obstacle.
+    """
     res = checker.grid.resolution_m
     bridges = np.zeros(free.shape, dtype=bool)
-    offsets = ((np.arange(_PROBES) + 0.5) / _PROBES - 0.5) * res
-    # spare is 1-Lipschitz: a probe can be free only if the centre's spare is >= -its offset.
-    reach = float(np.hypot(offsets[-1], offsets[-1]))
-    cells = np.argwhere(~free & (spare >= -reach))
-    # Only cells in a neck can join separate free parts: free cells in two or more runs on one of
-    # the rings around them (rings up to 3 cells out catch necks up to about 5 cells long).
-    necky = np.zeros(cells.shape[0], dtype=bool)
-    for radius in (1, 2, 3):
-        necky |= _crossings(free, cells, radius) >= 2
-    cells = cells[necky]
+    # spare is 1-Lipschitz: a cell holds a free point only if its centre's spare is at least
+    # minus its half-diagonal.
+    cells = np.argwhere(~free & (spare >= -res / np.sqrt(2.0)))
     if cells.size == 0:
         return bridges
-    ox, oy = np.meshgrid(offsets, offsets)
-    probes = (
-        centers[cells[:, 0], cells[:, 1]][:, None, :]
-        + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
+    c = centers[cells[:, 0], cells[:, 1]]
+    # A neck between two convex shapes: the second nearest of them comes within a cell too.
+    # Its ridge, where both are equally far, has the most room across the neck, and along it
+    # the room never drops below the neck's own: the ridge point across from the centre decides.
+    near = [o[cells[:, 0], cells[:, 1]] for o in obstacles]
+    second = np.partition(_boundary_spares(c, near, checker), 1)
+    two = np.nonzero(second[:, 1] <= _NECK_SECOND * res)[0]
+    nodes = np.zeros_like(c)
+    found = np.zeros(cells.shape[0], dtype=bool)
+    nodes[two], room = _to_ridge(c[two], c[two], res, checker)
+    found[two] = room >= 0.0
+    # A non-convex shape can make a neck on its own, where no second shape marks a ridge.
+    self_necks = checker.field.self_necks(checker.margin_m)
+    centre = _climb if self_necks else _to_ridge
+    if self_necks:
+        # Probe the cells with free cells in two or more runs on one of the rings around them
+        # (necks up to about 11 cells long), and climb to the most room in the cell.
+        rest = np.nonzero(~found)[0]
+        necky = np.any(_crossings(free, cells[rest], tuple(range(1, _NECK_RINGS + 1))) >= 2, 1)
+        rest = rest[necky]
+        offsets = ((np.arange(_PROBES) + 0.5) / _PROBES - 0.5) * res
+        probed, hit = _search_free(c[rest], offsets, checker)
+        rest = rest[hit]
+        nodes[rest], _ = _climb(probed[hit], c[rest], res, checker)
+        found[rest] = True
+    bridges[cells[found, 0], cells[found, 1]] = True
+    bridges = _in_necks(bridges, free)
+    keep = bridges[cells[:, 0], cells[:, 1]]
+    node_xy[cells[keep, 0], cells[keep, 1]] = nodes[keep]
+    # The free cells at the neck's mouths move onto its ridge too, where that gives them more
+    # room: their links to the bridge nodes then run along the neck, not across it.
+    mouth = np.argwhere(ndimage.binary_dilation(bridges, structure=_EIGHT) & free)
+    if mouth.size:
+        c = centers[mouth[:, 0], mouth[:, 1]]
+        node_xy[mouth[:, 0], mouth[:, 1]], _ = centre(c, c, res, checker)
+    return bridges
+
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def _in_necks(found: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The groups of ``found`` cells (8-connected) that join separate runs of ``free`` cells.
+
+    A group in a neck touches the free cells in two or more places that are apart around it; a
+    group along the rim of a free region touches one strip of them and is dropped.
+    """
+    labels, _ = ndimage.label(found, structure=_EIGHT)
+    keep = np.zeros_like(found)
+    for k, window in enumerate(ndimage.find_objects(labels), start=1):
+        rows, cols = (slice(max(s.start - 1, 0), s.stop + 1) for s in window)
+        group = labels[rows, cols] == k
+        touching = ndimage.binary_dilation(group, structure=_EIGHT) & free[rows, cols]
+        if ndimage.label(touching, structure=_EIGHT)[1] >= 2:
+            keep[rows, cols] |= group
+    return keep
+
+
+def _boundary_spares(
+    points: NDArray[np.float64], obstacles: list[NDArray[np.float64]], checker: FreeChecker
+) -> NDArray[np.float64]:
+    """Room at points ``(N, 2)`` against the given obstacle columns (the nearest ones), both reach
+    circles and the four map sides, ``(N, len(obstacles) + 6)``."""
+    robot = checker.robot
+    r = np.hypot(points[:, 0], points[:, 1])
+    lo = np.asarray(checker.grid.origin)
+    hi = lo + np.asarray(checker.grid.size)
+    return np.column_stack(
+        [*obstacles, r - robot.r_min_m, robot.r_max_m - r, points - lo, hi - points]
     )
+
+
+#: Newton steps that move a point onto the ridge of its neck.
+_RIDGE_STEPS = 3
+
+
+def _to_ridge(
+    points: NDArray[np.float64],
+    centres: NDArray[np.float64],
+    res: float,
+    checker: FreeChecker,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Move points ``(n, 2)`` onto the ridge of their neck, staying in their cells (``centres``).
+
+    The ridge is where the two shapes with the least room are equally far; a bridge node there
+    sees along the neck (both shapes curve away from it), where a node at the neck's edge sees
+    little. Newton steps on ``spare_a - spare_b`` (gradients by finite differences). Returns
+    the points and their room to spare; a point stays where it was if that has more room.
+    """
+    if points.shape[0] == 0:
+        return points, np.zeros(0)
+    rows = np.arange(points.shape[0])
+    eps = 1e-7
+    probe = np.array([[0.0, 0.0], [eps, 0.0], [0.0, eps]])
+    lo, hi = centres - res / 2, centres + res / 2
+    p = points.copy()
+    first = None
+    for _ in range(_RIDGE_STEPS):
+        s = _shape_spares((p[:, None, :] + probe).reshape(-1, 2), checker)
+        s = s.reshape(points.shape[0], 3, -1)
+        if first is None:
+            first = s[:, 0, :].min(axis=1)
+        grad = (s[:, 1:, :] - s[:, :1, :]) / eps  # (n, 2, shapes)
+        a, b = np.argsort(s[:, 0, :], axis=1)[:, :2].T
+        gap = s[rows, 0, a] - s[rows, 0, b]
+        dg = grad[rows, :, a] - grad[rows, :, b]
+        norm2 = np.maximum(np.einsum("ij,ij->i", dg, dg), 1e-12)
+        p = np.clip(p - (gap / norm2)[:, None] * dg, lo, hi)
+    assert first is not None  # _RIDGE_STEPS >= 1
+    room = _shape_spares(p, checker).min(axis=1)
+    better = room > first
+    return np.where(better[:, None], p, points), np.asarray(np.where(better, room, first))
+
+
+#: Steps of the compass search that centres a node in a neck of a non-convex shape.
+_CLIMB_STEPS = 10
+
+
+def _climb(
+    points: NDArray[np.float64],
+    centres: NDArray[np.float64],
+    res: float,
+    checker: FreeChecker,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Move points ``(n, 2)`` uphill in room to spare, staying in their cells (``centres``).
+
+    Compass search: try the eight neighbours at the current step, move to the best if it has
+    more room, else halve the step. Returns the points and their room.
+    """
+    if points.shape[0] == 0:
+        return points, np.zeros(0)
+    moves = np.array([[dx, dy] for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy], float)
+    lo, hi = centres - res / 2, centres + res / 2
+    rows = np.arange(points.shape[0])
+    p = points.copy()
+    room = _spare_at(p, checker, cap=res)
+    step = np.full(p.shape[0], res / _PROBES / 2)
+    for _ in range(_CLIMB_STEPS):
+        trial = np.clip(p[:, None, :] + step[:, None, None] * moves, lo[:, None], hi[:, None])
+        trial_room = _spare_at(trial, checker, cap=res)
+        best = np.argmax(trial_room, axis=1)
+        up = trial_room[rows, best] > room
+        p = np.where(up[:, None], trial[rows, best], p)
+        room = np.where(up, trial_room[rows, best], room)
+        step = np.where(up, step, step / 2)
+    return p, room
+
+
+def _search_free(
+    centers: NDArray[np.float64], offsets: NDArray[np.float64], checker: FreeChecker
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Look for a free point in each cell around ``centers`` ``(n, 2)``; return it and a mask.
+
+    The cell is split into ``_PROBES x _PROBES`` squares probed at their centres. The spare is
+    1-Lipschitz, so a square whose centre has spare ``s`` and half-diagonal ``h`` can hold a free
+    point only if ``s >= -h``. While a cell has no free probe but a square that may hold one, its
+    ``_KEEP`` most promising squares are split into ``_SPLIT x _SPLIT`` and probed, for up to
+    ``_LEVELS`` levels. A cell's point is its free probe of largest spare at the first level that
+    has one.
+    """
+    n = centers.shape[0]
+    ox, oy = np.meshgrid(offsets, offsets)
+    probes = centers[:, None, :] + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
+    step = float(offsets[1] - offsets[0])
+    res = checker.grid.resolution_m
     # Probes lie in map cells and no joint-1 limit crosses the map, so spare >= 0 means free.
     score = _spare_at(probes, checker, cap=res)
-    best = np.argmax(score, axis=1)
-    hit = np.nonzero(score[np.arange(cells.shape[0]), best] >= 0.0)[0]
-    probed = np.zeros(free.shape, dtype=bool)
-    probed[cells[hit, 0], cells[hit, 1]] = True
-    # Keep the probed cells that join separate runs of usable cells: those in necks.
-    keep = hit[_crossings(free | probed, cells[hit]) >= 2]
-    bridges[cells[keep, 0], cells[keep, 1]] = True
-    node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
-    return bridges
-    offsets = (np.arange(_PROBES) + 0.5) / _PROBES - 0.5
-    ox, oy = np.meshgrid(offsets * res, offsets * res)
-    probes = (
-        centers[cells[:, 0], cells[:, 1]][:, None, :]
-        + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
-    )
-    score = _spare_at(probes, checker)
-    score = np.where(checker.points_free(probes), score, -np.inf)
-    best = np.argmax(score, axis=1)
-    hit = np.nonzero(np.isfinite(score[np.arange(cells.shape[0]), best]))[0]
-    probed = np.zeros(free.shape, dtype=bool)
-    probed[cells[hit, 0], cells[hit, 1]] = True
-    # Keep the probed cells that join separate runs of usable cells: those in necks.
-    keep = hit[_crossings(free | probed, cells[hit]) >= 2]
-    bridges[cells[keep, 0], cells[keep, 1]] = True
-    node_xy[cells[keep, 0], cells[keep, 1]] = probes[keep, best[keep]]
-    return bridges
+    nodes = np.zeros((n, 2))
+    found = np.zeros(n, dtype=bool)
+    active = np.arange(n)
+    split = (np.arange(_SPLIT) + 0.5) / _SPLIT - 0.5
+    sx, sy = np.meshgrid(split, split)
+    children = np.stack([sx.ravel(), sy.ravel()], axis=1)  # in units of the parent's side
+    for level in range(_LEVELS + 1):
+        best = np.argmax(score, axis=1)
+        top = score[np.arange(active.size), best]
+        done = top >= 0.0
+        nodes[active[done]] = probes[done, best[done]]
+        found[active[done]] = True
+        half_diagonal = step / np.sqrt(2.0)
+        alive = ~done & (top >= -half_diagonal)
+        if level == _LEVELS or not alive.any():
+            break
+        keep = np.argsort(-score[alive], axis=1)[:, :_KEEP]
+        kept = np.take_along_axis(probes[alive], keep[:, :, None], axis=1)
+        kept_score = np.take_along_axis(score[alive], keep, axis=1)
+        probes = (kept[:, :, None, :] + step * children[None, None, :, :]).reshape(
+            kept.shape[0], -1, 2
+        )
+        active = active[alive]
+        step /= _SPLIT
+        score = _spare_at(probes, checker, cap=res)
+        # The children of a square that cannot hold a free point are never chosen.
+        hopeless = np.repeat(kept_score < -half_diagonal, children.shape[0], axis=1)
+        score = np.where(hopeless, -np.inf, score)
+    return nodes, found

@@ -6,6 +6,7 @@ polygons in shapely (GEOS). Nothing here depends on the raster resolution.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -56,6 +57,60 @@ def _polygon_distance(p: NDArray[np.float64], verts: NDArray[np.float64]) -> NDA
     x_cross = ax + (y - ay) * ex / safe_ey
     inside = (np.count_nonzero(crosses & (x < x_cross), axis=1) % 2).astype(bool)
     return np.where(inside, 0.0, np.sqrt(d2))
+
+
+@dataclass(frozen=True)
+class _Edges:
+    """The edges of several simple polygons end to end, for batched exact distances."""
+
+    a: NDArray[np.float64]  # (E, 2) first end of each edge
+    e: NDArray[np.float64]  # (E, 2) edge vector
+    inv_len2: NDArray[np.float64]  # (E,) 1 / |e|^2
+    starts: NDArray[np.intp]  # (P,) index of each polygon's first edge
+
+    @classmethod
+    def of(cls, polygons: tuple[NDArray[np.float64], ...]) -> _Edges:
+        a = np.vstack(polygons)
+        b = np.vstack([np.roll(v, -1, axis=0) for v in polygons])
+        e = b - a
+        sizes = np.array([v.shape[0] for v in polygons])
+        return cls(a, e, 1.0 / np.einsum("ij,ij->i", e, e), np.cumsum(sizes) - sizes)
+
+    def convex(self) -> bool:
+        """Whether every polygon turns one way only at all its vertices."""
+        e = self.e
+        sizes = np.diff(np.append(self.starts, e.shape[0]))
+        nxt = np.arange(e.shape[0]) + 1
+        nxt[self.starts + sizes - 1] = self.starts
+        turn = e[:, 0] * e[nxt, 1] - e[:, 1] * e[nxt, 0]
+        left = np.add.reduceat((turn > 0).astype(np.intp), self.starts)
+        right = np.add.reduceat((turn < 0).astype(np.intp), self.starts)
+        return bool(np.all((left == 0) | (right == 0)))
+
+    def distances(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Exact distance from points ``(N, 2)`` to each polygon, 0 inside it, ``(N, P)``."""
+        ax, ay = self.a[:, 0], self.a[:, 1]
+        ex, ey = self.e[:, 0], self.e[:, 1]
+        x, y = p[:, 0:1], p[:, 1:2]
+        t = ((x - ax) * ex + (y - ay) * ey) * self.inv_len2
+        t = np.minimum(np.maximum(t, 0.0), 1.0)
+        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
+        d2 = np.minimum.reduceat(dx * dx + dy * dy, self.starts, axis=1)
+        return np.asarray(np.sqrt(np.where(self._inside(x, y), 0.0, d2)))
+
+    def _inside(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether points (columns ``x``, ``y``, ``(N, 1)``) lie in each polygon, ``(N, P)``."""
+        ax, ay = self.a[:, 0], self.a[:, 1]
+        ex, ey = self.e[:, 0], self.e[:, 1]
+        # Even-odd rule: how many edges does a ray to +x cross?
+        crosses = (ay > y) != (ay + ey > y)
+        x_cross = ax + (y - ay) * ex / np.where(ey == 0, 1.0, ey)
+        hits = (crosses & (x < x_cross)).astype(np.intp)
+        return np.asarray(np.add.reduceat(hits, self.starts, axis=1) % 2 == 1)
+
+
+#: Above this many points, distances are taken obstacle by obstacle (bounded memory).
+_BATCH_POINTS = 4096
 
 
 def _image_polygons(scenario: Scenario) -> list[Any]:
@@ -115,6 +170,39 @@ class ObstacleField:
             image_polygons=image_geom,
         )
 
+    @functools.cached_property
+    def _edges(self) -> _Edges | None:
+        return _Edges.of(self.shape_vertices) if self.shape_vertices else None
+
+    def shape_distances(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Distance from points ``(N, 2)`` to each circle, then each polygon, ``(N, C + P)`` [m].
+
+        The map image's pixels are not included.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        dc = np.hypot(p[:, 0:1] - self.centers[:, 0], p[:, 1:2] - self.centers[:, 1])
+        parts = [np.maximum(dc - self.radii, 0.0)]
+        if self._edges is not None:
+            parts.append(self._edges.distances(p))
+        return np.hstack(parts)
+
+    def self_necks(self, margin_m: float) -> bool:
+        """Whether an obstacle grown by ``margin_m`` may pinch the free space on its own.
+
+        Only a non-convex shape can: one whose grown shape does not cover its convex hull (a
+        pocket deeper than the margin), or the map image. The test uses shapely's polygonal
+        buffer, a hair smaller than the true one, so it errs toward True.
+        """
+        if self.image_polygons is not None:
+            return True
+        if self._edges is None or self._edges.convex():
+            return False
+        for v in self.shape_vertices:
+            poly = shapely.Polygon(v)
+            if not poly.buffer(margin_m).covers(poly.convex_hull):
+                return True
+        return False
+
     @property
     def empty(self) -> bool:
         """True when there is no obstacle at all."""
@@ -139,15 +227,21 @@ class ObstacleField:
         p = np.asarray(points, dtype=float)
         flat = p.reshape(-1, 2)
         d = np.full(flat.shape[0], np.inf)
-        if self.radii.size:
+        if flat.shape[0] <= _BATCH_POINTS:
+            if self.radii.size:
+                dc = np.hypot(flat[:, 0:1] - self.centers[:, 0], flat[:, 1:2] - self.centers[:, 1])
+                d = np.maximum(dc - self.radii, 0.0).min(axis=1)
+            if self._edges is not None:
+                d = np.minimum(d, self._edges.distances(flat).min(axis=1))
+        else:
             for center, radius in zip(self.centers, self.radii, strict=True):
                 near = _near_box(flat, center - radius, center + radius, max_distance)
                 q = flat[near]
                 dc = np.hypot(q[:, 0] - center[0], q[:, 1] - center[1]) - radius
                 d[near] = np.minimum(d[near], np.maximum(dc, 0.0))
-        for verts in self.shape_vertices:
-            near = _near_box(flat, verts.min(axis=0), verts.max(axis=0), max_distance)
-            d[near] = np.minimum(d[near], _polygon_distance(flat[near], verts))
+            for verts in self.shape_vertices:
+                near = _near_box(flat, verts.min(axis=0), verts.max(axis=0), max_distance)
+                d[near] = np.minimum(d[near], _polygon_distance(flat[near], verts))
         if self.image_polygons is not None:
             lo = np.array(self.image_polygons.bounds[:2])
             hi = np.array(self.image_polygons.bounds[2:])
@@ -166,7 +260,17 @@ class ObstacleField:
         the block of grid points within ``max_distance`` of its bounding box, so large grids cost
         in proportion to the obstacles' neighbourhoods rather than the whole map.
         """
+        return self.two_nearest_on_grid(xs, ys, max_distance=max_distance)[0]
+
+    def two_nearest_on_grid(
+        self, xs: NDArray[np.float64], ys: NDArray[np.float64], *, max_distance: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Distances to the nearest and to the second nearest obstacle on the grid points.
+
+        As :meth:`distance_on_grid`; each shape counts once (the map image counts as one).
+        """
         d = np.full((ys.size, xs.size), np.inf)
+        d2 = np.full((ys.size, xs.size), np.inf)
 
         def block(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> tuple[slice, slice]:
             c0, c1 = np.searchsorted(xs, [lo[0] - max_distance, hi[0] + max_distance])
@@ -177,21 +281,26 @@ class ObstacleField:
             x, y = np.meshgrid(xs[cs], ys[rs])
             return np.stack([x.ravel(), y.ravel()], axis=1)
 
+        def add(rs: slice, cs: slice, new: NDArray[np.float64]) -> None:
+            near = d[rs, cs]
+            d2[rs, cs] = np.minimum(d2[rs, cs], np.maximum(near, new))
+            d[rs, cs] = np.minimum(near, new)
+
         for center, radius in zip(self.centers, self.radii, strict=True):
             rs, cs = block(center - radius, center + radius)
             x, y = np.meshgrid(xs[cs] - center[0], ys[rs] - center[1])
-            d[rs, cs] = np.minimum(d[rs, cs], np.maximum(np.hypot(x, y) - radius, 0.0))
+            add(rs, cs, np.maximum(np.hypot(x, y) - radius, 0.0))
         for verts in self.shape_vertices:
             rs, cs = block(verts.min(axis=0), verts.max(axis=0))
-            sub = d[rs, cs]
-            d[rs, cs] = np.minimum(sub, _polygon_distance(points(rs, cs), verts).reshape(sub.shape))
+            shape = d[rs, cs].shape
+            add(rs, cs, _polygon_distance(points(rs, cs), verts).reshape(shape))
         if self.image_polygons is not None:
             b = self.image_polygons.bounds
             rs, cs = block(np.array(b[:2]), np.array(b[2:]))
-            sub = d[rs, cs]
+            shape = d[rs, cs].shape
             dist = shapely.distance(self.image_polygons, shapely.points(points(rs, cs)))
-            d[rs, cs] = np.minimum(sub, np.asarray(dist).reshape(sub.shape))
-        return d
+            add(rs, cs, np.asarray(dist).reshape(shape))
+        return d, d2
 
     def segment_distance(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.float64]:
         """Return the smallest distance to the obstacles along each segment ``[a_k, b_k]`` [m].
@@ -214,9 +323,18 @@ class ObstacleField:
                 - self.radii[None, :]
             )
             d = np.minimum(d, np.maximum(dc, 0.0).min(axis=1))
-        if self.polygons is not None and a.shape[0]:
-            lines = shapely.linestrings(np.stack([a, b], axis=1))
-            d = np.minimum(d, shapely.distance(self.polygons, lines))
+        if a.shape[0]:
+            d = np.minimum(d, self.polygon_segment_distance(a, b))
+        return d
+
+    def polygon_segment_distance(
+        self, a: NDArray[np.float64], b: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Smallest distance to the polygonal obstacles (not circles) along ``[a_k, b_k]`` [m]."""
+        if self.polygons is None:
+            return np.full(a.shape[0], np.inf)
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        d = np.asarray(shapely.distance(self.polygons, lines), dtype=float)
         return d
 
     def polyline_distance(self, points: ArrayLike) -> float:

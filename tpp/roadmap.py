@@ -129,9 +129,9 @@ def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArra
     s = np.concatenate(src)
     d = np.concatenate(dst)
     w = np.concatenate(wts)
-    bridge = space.bridges[cells[:, 0], cells[:, 1]]
+    off_centre = space.moved[cells[:, 0], cells[:, 1]]
     xy = space.nodes(cells)
-    moved = np.nonzero(bridge[s] | bridge[d])[0]
+    moved = np.nonzero(off_centre[s] | off_centre[d])[0]
     w[moved] = np.linalg.norm(xy[s[moved]] - xy[d[moved]], axis=1)
     spare = space.spare_m[cells[:, 0], cells[:, 1]]
     tight = space.sector_tight[cells[:, 0], cells[:, 1]]
