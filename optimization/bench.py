@@ -56,6 +56,7 @@ class Row:
     energy_j: float
     path_m: float
     detail: str
+    detour: bool = False  # the trajectory follows a path re-planned around a thin neck
 
 
 def run(
@@ -113,6 +114,7 @@ def run(
                 energy_j=m["energy_j"],
                 path_m=length,
                 detail=res.detail,
+                detour=res.detour is not None,
             )
         )
     return rows
@@ -153,6 +155,7 @@ def summarise(rows: Sequence[Row]) -> dict[str, float]:
     energy = stat([r.energy_j for r in ok], "mean")
     return {
         "cases": float(n),
+        "detours": float(sum(r.detour for r in rows)),
         "certified_rate": len(ok) / n if n else math.nan,
         "optimized_rate": sum(r.status == OptimizeStatus.OPTIMIZED.value for r in rows) / n
         if n
@@ -177,14 +180,15 @@ def report(rows: Sequence[Row]) -> str:
     lines = [
         f"{r.name:>20} {r.status:>16} {r.route:>16}  wall {r.wall_s:6.3f} s  "
         f"T {r.duration_s:6.3f} s  ref {r.reference_s:6.3f} s  ratio {r.ratio:5.3f} "
-        f"(own path {r.same_path_ratio:5.3f})"
+        f"(own path {r.same_path_ratio:5.3f})" + ("  detour" if r.detour else "")
         for r in rows
     ]
     s = summarise(rows)
     paper = PAPER_TABLE4["tpp"]
     lines += [
         f"cases {int(s['cases'])}: certified {100 * s['certified_rate']:.0f} %, "
-        f"optimised by KTO {100 * s['optimized_rate']:.0f} %",
+        f"optimised by KTO {100 * s['optimized_rate']:.0f} %; detours around a neck too thin "
+        f"for a corridor: {int(s['detours'])}",
         f"end-to-end wall: median {s['wall_median_s']:.3f} [s], p95 {s['wall_p95_s']:.3f} [s]; "
         f"cpu: median {s['cpu_median_s']:.3f} [s], p95 {s['cpu_p95_s']:.3f} [s]",
         f"duration / toppra-optimal of the route: median {s['ratio_median']:.3f}, "

@@ -236,12 +236,16 @@ def _report_data(
     corridor = certificate = solver = None
     if optimized is not None:
         corridor = (optimized.corridor.centers, optimized.corridor.radii)
+        if optimized.detour is not None:  # the trajectory follows a re-planned path
+            others["detour"] = optimized.detour.points
         summary = optimized.summary_json()
         cert = summary["certificate"] or {}
         certificate = {"certified": bool(cert.get("ok", False)), **(cert.get("margins") or {})}
         info = dict(summary["solver"] or {})
         solver = {"solver status": info.pop("status", "-"), **info}
         solver.update(status=summary["status"], route=summary["route"])
+        if optimized.detour is not None:
+            solver["detour extra margin m"] = optimized.detour.extra_margin_m
     return ReportData.from_result_json(
         scenario,
         doc,

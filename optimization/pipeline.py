@@ -14,14 +14,19 @@
 A trajectory that fails its certificate is never returned. Repairs, in order: the rescale again
 with more slack (when only a rate limit failed), a second KTO solve with 10 more control points
 and three times as many corridor samples (also when the first result, though certified, is
-slower than its seed; the faster certified one is kept), then the fallbacks, both labelled
-``FALLBACK_TOPPRA``:
+slower than its seed; the faster certified one is kept), then the fallbacks (the first two
+labelled ``FALLBACK_TOPPRA``; the detour carries the status of its own route):
 
 - the smoothed toppra guess itself (the route through the corridor), also returned when it is
   faster than every certified KTO result;
 - the planner's polyline followed exactly, from rest to rest on each straight segment, each
   segment timed by smoothed toppra and rescaled to its binding limit (slow but collision-free by
-  construction: it needs no corridor, so it also serves when the corridor is too thin).
+  construction: it needs no corridor, so it also serves when the corridor is too thin);
+- when the corridor is too thin (the path squeezes through a neck narrower than a corridor
+  disk), also the corridor route of a *detour*: the path re-planned by TPP with the margin
+  widened by ``DETOUR_EXTRA_MARGIN_M``, certified against the scenario's own margin. The faster
+  of the two certified motions is returned; ``Optimized.detour`` (and ``detour`` in the summary)
+  then holds the re-planned path, which sets the trajectory's homotopy class.
 
 If every one of them fails, :class:`~optimization.errors.CertificationError` is raised (or, with
 ``raise_on_failure=False``, a result with status ``FAILED`` and no trajectory is returned).
@@ -120,6 +125,22 @@ class StageTimes:
 
 
 @dataclass(frozen=True)
+class Detour:
+    """A path re-planned around a neck too thin for a smooth route.
+
+    Attributes
+    ----------
+    extra_margin_m : float
+        Room added to the safety margin for the re-planning [m].
+    points : (N, 2) ndarray
+        The re-planned path (TPP, default parameters) [m]; the trajectory follows its corridor.
+    """
+
+    extra_margin_m: float
+    points: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class Optimized:
     """The outcome of :func:`optimize`.
 
@@ -145,6 +166,9 @@ class Optimized:
         Why the earlier routes were not used (empty for a first-try OPTIMIZED).
     robot : Scara
         The limits the trajectory obeys.
+    detour : Detour or None
+        Set when the trajectory follows a path re-planned with more room (see :func:`optimize`);
+        ``corridor`` is then that path's.
     """
 
     status: OptimizeStatus
@@ -158,6 +182,7 @@ class Optimized:
     route: str
     detail: str
     robot: Scara
+    detour: Detour | None = None
 
     @property
     def ok(self) -> bool:
@@ -200,8 +225,9 @@ class Optimized:
 
         Keys: ``status``, ``route``, ``duration``, ``reference_duration`` (toppra's optimum),
         ``duration_ratio``, ``solver`` (name, status, attempts, control points, order, or None),
-        ``corridor`` (status, disks, smallest radius), ``certificate`` (ok, dt, slacks), ``detail``.
-        Non-finite numbers become None.
+        ``corridor`` (status, disks, smallest radius), ``certificate`` (ok, dt, slacks), ``detail``,
+        ``detour`` (extra margin and points of a re-planned path, or None). Non-finite numbers
+        become None.
         """
 
         def num(x: float) -> float | None:
@@ -239,6 +265,12 @@ class Optimized:
                 "failures": list(cert.failures),
             },
             "detail": self.detail,
+            "detour": None
+            if self.detour is None
+            else {
+                "extra_margin": self.detour.extra_margin_m,
+                "points": self.detour.points.tolist(),
+            },
         }
 
     def timing_json(self) -> dict[str, float]:
@@ -460,6 +492,47 @@ def _along_polyline(run: _Run, path: Array) -> Optimized | None:
     return None
 
 
+#: Room added to the safety margin when re-planning around a neck too thin for a corridor [m]:
+#: twice what a corridor disk needs (its epsilon and smallest radius, 0.5 mm each).
+DETOUR_EXTRA_MARGIN_M = 2e-3
+
+
+def _around_neck(run: _Run, max_iterations: int) -> Optimized | None:
+    """Route 4: the corridor route of a path re-planned with more room; None if it fails.
+
+    A path through a neck thinner than a corridor disk leaves only the polyline, stopping at
+    every vertex. TPP with the margin widened by ``DETOUR_EXTRA_MARGIN_M`` avoids such necks;
+    the trajectory is still certified against the scenario's own margin.
+    """
+    from tpp.planner import Method, plan_path  # the planner is a lower layer
+
+    scenario = run.scenario
+    wide = dataclasses.replace(
+        scenario, safety_margin_m=scenario.safety_margin_m + DETOUR_EXTRA_MARGIN_M
+    )
+    planned = plan_path(wide, Method.TPP, robot=run.robot)
+    if not planned.ok:
+        run.notes.append(f"no detour with {DETOUR_EXTRA_MARGIN_M:g} m more margin")
+        return None
+    with run.clock.stage("corridor"):
+        corridor = build_corridor(planned.points, scenario, field=run.field, robot=run.robot)
+    detour = dataclasses.replace(run, corridor=corridor, notes=[], solver_runs=[])
+    detour.reference_s = math.nan
+    done = _through_corridor(detour, max_iterations)
+    run.notes.extend(f"detour: {note}" for note in detour.notes)
+    if done is None:
+        return None
+    run.notes.append(
+        f"the path passes a neck too thin for a corridor; the trajectory follows a path "
+        f"re-planned with {DETOUR_EXTRA_MARGIN_M:g} m more margin"
+    )
+    return dataclasses.replace(
+        done,
+        detail="; ".join(run.notes),
+        detour=Detour(DETOUR_EXTRA_MARGIN_M, np.asarray(planned.points, dtype=float)),
+    )
+
+
 def _disk_times(law: TimeLaw, disk_arc_m: Array) -> Array:
     """Normalised time at which the time law reaches each disk's arc length."""
     t = np.linspace(0.0, law.duration_s, 8001)
@@ -552,9 +625,15 @@ def optimize(
         max_duration_s=max_duration_s,
         clock=clock,
     )
-    done = _through_corridor(run, max_iterations) or _along_polyline(run, path)
+    done = _through_corridor(run, max_iterations)
     if done is not None:
         return done
+    slow = _along_polyline(run, path)
+    around = _around_neck(run, max_iterations) if not corridor.ok else None
+    if around is not None and (slow is None or around.duration_s < slow.duration_s):
+        return around
+    if slow is not None:
+        return slow
     if raise_on_failure:
         raise CertificationError("no trajectory could be certified: " + "; ".join(run.notes))
     return run.result(OptimizeStatus.FAILED, None, "")

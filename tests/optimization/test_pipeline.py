@@ -24,6 +24,7 @@ from tests.optimization.cases import (
 )
 from tpp import plan
 from tpp.errors import TppError
+from tpp.generate import random_scenarios
 from tpp.geometry import ObstacleField
 
 ROBOT = Scara()
@@ -135,6 +136,32 @@ def test_a_thin_corridor_falls_back_to_the_polyline():
     assert "corridor too thin" in res.detail
     assert_valid(res, scenario, corridor=False)
     assert res.solver is None
+    # A detour around the disks exists but is slower than this one straight segment.
+    assert res.detour is None
+
+
+def test_a_neck_too_thin_for_a_corridor_is_bypassed_when_that_is_faster(monkeypatch):
+    # Generated scenario 20 of seed 2023: the shortest path squeezes between an obstacle and
+    # the inner reach circle through a neck 0.5 mm wide, too thin for a corridor disk.
+    scenario = random_scenarios(21, 2023)[20]
+    path = plan(scenario).points
+    res = optimize(scenario, path)
+    assert res.detour is not None and res.status is OptimizeStatus.OPTIMIZED, res.detail
+    assert_valid(res, scenario)
+    assert 1.0 <= res.duration_ratio <= 1.6
+    # The detour keeps the wider margin it was planned with, along its whole polyline.
+    field = ObstacleField.from_scenario(scenario)
+    extra = res.detour.extra_margin_m
+    assert field.polyline_distance(res.detour.points) >= scenario.safety_margin_m + extra - 1e-9
+    summary = res.summary_json()
+    assert summary["detour"]["points"] == res.detour.points.tolist()
+    json.dumps(summary, allow_nan=False)
+    # Without the detour, the only certified motion follows the polyline, stopping at every
+    # vertex: slower.
+    monkeypatch.setattr(pipeline, "_around_neck", lambda run, iterations: None)
+    slow = optimize(scenario, path)
+    assert slow.route == "polyline_toppra" and slow.detour is None
+    assert res.duration_s < slow.duration_s
 
 
 def test_a_taut_path_through_a_narrow_channel_is_refined_not_stopped_at_every_vertex():
