@@ -63,8 +63,11 @@ class FreeChecker:
     margin_m: float
     sector_check: bool  # False when the reach annulus alone decides reachability on this map
     bounds: tuple[NDArray[np.float64], NDArray[np.float64]]  # map rectangle widened by HARD_TOL_M
-    disk_centers: NDArray[np.float64]  # circles, then the base (inner reach limit), (C + 1, 2)
-    disk_limit2: NDArray[np.float64]  # smallest allowed squared distance to each centre
+    # Shapes a segment must keep away from: the polygons, the circles' centres and the base (the
+    # inner reach limit), each with its clearance and its box grown by it, (S,), (S,), (S, 4).
+    keep_out: NDArray[np.object_]
+    keep_out_clearance: NDArray[np.float64]
+    keep_out_box: NDArray[np.float64]
 
     @classmethod
     def from_scenario(
@@ -76,6 +79,13 @@ class FreeChecker:
         lo = np.asarray(grid.origin) - HARD_TOL_M
         hi = np.asarray(grid.origin) + np.asarray(grid.size) + HARD_TOL_M
         inner = max(robot.r_min_m - HARD_TOL_M, 0.0)
+        centres = shapely.points(np.vstack([field.centers, np.zeros((1, 2))]))
+        keep_out = np.concatenate([field.parts, np.asarray(centres, dtype=object).reshape(-1)])
+        clearance = np.concatenate(
+            [np.full(field.parts.size, margin), field.radii + margin, [inner]]
+        )
+        box = np.asarray(shapely.bounds(keep_out)).reshape(-1, 4)
+        box = box + np.outer(clearance, [-1.0, -1.0, 1.0, 1.0])
         return cls(
             field=field,
             robot=robot,
@@ -83,8 +93,9 @@ class FreeChecker:
             margin_m=margin,
             sector_check=not _annulus_decides(robot, grid),
             bounds=(lo, hi),
-            disk_centers=np.vstack([field.centers, np.zeros((1, 2))]),
-            disk_limit2=np.append((field.radii + margin) ** 2, inner**2),
+            keep_out=keep_out,
+            keep_out_clearance=clearance,
+            keep_out_box=box,
         )
 
     def points_free(self, points: ArrayLike) -> NDArray[np.bool_]:
@@ -105,22 +116,26 @@ class FreeChecker:
         if a.shape[0] == 0:
             return np.zeros(0, dtype=bool)
         lo, hi = self.bounds
-        ok = np.all((a >= lo) & (a <= hi) & (b >= lo) & (b <= hi), axis=1)
+        s_min, s_max = np.minimum(a, b), np.maximum(a, b)
+        ok = np.all((s_min >= lo) & (s_max <= hi), axis=1)
         r_hi = (self.robot.r_max_m + HARD_TOL_M) ** 2  # the reach disk is convex: ends decide
         ok &= (np.einsum("ij,ij->i", a, a) <= r_hi) & (np.einsum("ij,ij->i", b, b) <= r_hi)
-        # Circles and the inner reach disk: squared distance from each centre to each segment
-        # against the squared limit (no square roots).
-        cx, cy = self.disk_centers[:, 0], self.disk_centers[:, 1]
-        ax, ay = a[:, 0:1], a[:, 1:2]
-        ex, ey = b[:, 0:1] - ax, b[:, 1:2] - ay
-        length2 = ex * ex + ey * ey
-        t = ((cx - ax) * ex + (cy - ay) * ey) / np.where(length2 > 0, length2, 1.0)
-        t = np.minimum(np.maximum(t, 0.0), 1.0)
-        dx, dy = cx - (ax + t * ex), cy - (ay + t * ey)
-        ok &= np.all(dx * dx + dy * dy >= self.disk_limit2, axis=1)
-        if self.field.polygons is not None and ok.any():
-            idx = np.nonzero(ok)[0]
-            ok[idx] = self.field.polygon_segment_distance(a[idx], b[idx]) >= self.margin_m
+        # Obstacles and the inner reach disk: exact distances (GEOS), measured only for the
+        # (segment, shape) pairs whose boxes meet.
+        idx = np.nonzero(ok)[0]
+        box = self.keep_out_box
+        near = (
+            (s_min[idx, None, 0] <= box[:, 2])
+            & (s_max[idx, None, 0] >= box[:, 0])
+            & (s_min[idx, None, 1] <= box[:, 3])
+            & (s_max[idx, None, 1] >= box[:, 1])
+        )
+        i, j = np.nonzero(near)
+        if i.size:
+            seg = idx[i]
+            lines = shapely.linestrings(np.stack([a[seg], b[seg]], axis=1))
+            bad = shapely.distance(self.keep_out[j], lines) < self.keep_out_clearance[j]
+            ok[seg[bad]] = False
         if self.sector_check and ok.any():
             idx = np.nonzero(ok)[0]
             lengths = np.linalg.norm(b[idx] - a[idx], axis=1)
@@ -326,6 +341,10 @@ _LEVELS = 2
 _NECK_RINGS = 6
 #: A cell lies in a neck when a second shape comes within this many cells of its centre.
 _NECK_SECOND = 1.0
+#: ... and the room against the two together is at least minus this many cells: across a neck
+#: the two shapes' rooms trade off (their gradients are opposite), so their sum stays near the
+#: neck's gap (less about d^2 / R for a centre d from the ridge and shapes of radius R).
+_SUM_TAU = 0.15
 
 
 def _ring(radius: int) -> list[tuple[int, int]]:
@@ -389,7 +408,9 @@ def _bridges(
     # the room never drops below the neck's own: the ridge point across from the centre decides.
     near = [o[cells[:, 0], cells[:, 1]] for o in obstacles]
     second = np.partition(_boundary_spares(c, near, checker), 1)
-    two = np.nonzero(second[:, 1] <= _NECK_SECOND * res)[0]
+    two = np.nonzero(
+        (second[:, 1] <= _NECK_SECOND * res) & (second[:, 0] + second[:, 1] >= -_SUM_TAU * res)
+    )[0]
     nodes = np.zeros_like(c)
     found = np.zeros(cells.shape[0], dtype=bool)
     nodes[two], room = _to_ridge(c[two], c[two], res, checker)
@@ -414,7 +435,10 @@ def _bridges(
     node_xy[cells[keep, 0], cells[keep, 1]] = nodes[keep]
     # The free cells at the neck's mouths move onto its ridge too, where that gives them more
     # room: their links to the bridge nodes then run along the neck, not across it.
-    mouth = np.argwhere(ndimage.binary_dilation(bridges, structure=_EIGHT) & free)
+    around = (np.argwhere(bridges)[:, None, :] + _NEIGHBOURHOOD[None, :, :]).reshape(-1, 2)
+    around = around[np.all((around >= 0) & (around < free.shape), axis=1)]
+    mouth = around[free[around[:, 0], around[:, 1]]]
+    mouth = np.unique(mouth, axis=0)
     if mouth.size:
         c = centers[mouth[:, 0], mouth[:, 1]]
         node_xy[mouth[:, 0], mouth[:, 1]], _ = centre(c, c, res, checker)
@@ -427,18 +451,31 @@ _EIGHT = np.ones((3, 3), dtype=bool)
 def _in_necks(found: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """The groups of ``found`` cells (8-connected) that join separate runs of ``free`` cells.
 
-    A group in a neck touches the free cells in two or more places that are apart around it; a
-    group along the rim of a free region touches one strip of them and is dropped.
+    A group in a neck touches the free cells in two or more places that are apart around it (two
+    8-connected pieces of the free cells next to found cells); a group along the rim of a free
+    region touches one strip of them and is dropped.
     """
-    labels, _ = ndimage.label(found, structure=_EIGHT)
-    keep = np.zeros_like(found)
-    for k, window in enumerate(ndimage.find_objects(labels), start=1):
-        rows, cols = (slice(max(s.start - 1, 0), s.stop + 1) for s in window)
-        group = labels[rows, cols] == k
-        touching = ndimage.binary_dilation(group, structure=_EIGHT) & free[rows, cols]
-        if ndimage.label(touching, structure=_EIGHT)[1] >= 2:
-            keep[rows, cols] |= group
-    return keep
+    groups, count = ndimage.label(found, structure=_EIGHT)
+    if count == 0:
+        return found
+    cells = np.argwhere(found)
+    # The 3 x 3 neighbourhoods of the found cells, on a grid padded by one cell.
+    around = (cells[:, None, :] + 1 + _NEIGHBOURHOOD[None, :, :]).reshape(-1, 2)
+    touching = np.zeros((found.shape[0] + 2, found.shape[1] + 2), dtype=bool)
+    touching[around[:, 0], around[:, 1]] = True
+    touching[1:-1, 1:-1] &= free
+    touching[[0, -1], :] = False
+    touching[:, [0, -1]] = False
+    strips, n_strips = ndimage.label(touching, structure=_EIGHT)
+    strip = strips[around[:, 0], around[:, 1]].reshape(cells.shape[0], -1)
+    group = np.repeat(groups[cells[:, 0], cells[:, 1]], strip.shape[1]).reshape(strip.shape)
+    pairs = np.unique((group * (n_strips + 1) + strip)[strip > 0])
+    neck = np.bincount(pairs // (n_strips + 1), minlength=count + 1) >= 2
+    neck[0] = False
+    return np.asarray(neck[groups])
+
+
+_NEIGHBOURHOOD = np.array([[dr, dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)])
 
 
 def _boundary_spares(
@@ -456,7 +493,7 @@ def _boundary_spares(
 
 
 #: Newton steps that move a point onto the ridge of its neck.
-_RIDGE_STEPS = 3
+_RIDGE_STEPS = 2
 
 
 def _to_ridge(

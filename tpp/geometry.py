@@ -138,13 +138,17 @@ class ObstacleField:
         Circle centres [m].
     radii : (C,) ndarray
         Circle radii [m].
-    polygons : shapely geometry or None
-        Union of the polygonal obstacles (rectangles, polygons, image pixels), or None.
+    parts : (P,) ndarray of shapely Polygon
+        The polygonal obstacles one by one (rectangles, polygons, then the map image's pieces).
+    shape_vertices : tuple of (K, 2) ndarray
+        The vertices of the rectangles and polygons [m].
+    image_polygons : shapely geometry or None
+        The map image's dark pixels as polygons, or None.
     """
 
     centers: NDArray[np.float64]
     radii: NDArray[np.float64]
-    polygons: Any
+    parts: NDArray[np.object_]
     shape_vertices: tuple[NDArray[np.float64], ...] = ()
     image_polygons: Any = None
 
@@ -156,19 +160,56 @@ class ObstacleField:
             o.vertices() for o in scenario.obstacles if isinstance(o, Rectangle | Polygon)
         )
         image = _image_polygons(scenario)
-        polys = [shapely.Polygon(v) for v in verts] + image
-        geom = shapely.union_all(polys) if polys else None
+        parts = np.array([shapely.Polygon(v) for v in verts] + image, dtype=object)
         image_geom = shapely.union_all(image) if image else None
-        for g in (geom, image_geom):
-            if g is not None:
-                shapely.prepare(g)
+        if image_geom is not None:
+            shapely.prepare(image_geom)
         return cls(
             centers=np.array([c.center for c in circles], dtype=float).reshape(-1, 2),
             radii=np.array([c.radius_m for c in circles], dtype=float),
-            polygons=geom,
+            parts=parts,
             shape_vertices=verts,
             image_polygons=image_geom,
         )
+
+    @functools.cached_property
+    def polygons(self) -> Any:
+        """Union of the polygonal obstacles (rectangles, polygons, image pixels), or None."""
+        if self.parts.size == 0:
+            return None
+        union = shapely.union_all(self.parts)
+        shapely.prepare(union)
+        return union
+
+    @functools.cached_property
+    def _part_bounds(self) -> NDArray[np.float64]:
+        return np.asarray(shapely.bounds(self.parts)).reshape(-1, 4)
+
+    def polygons_clear(
+        self, a: NDArray[np.float64], b: NDArray[np.float64], clearance_m: float
+    ) -> NDArray[np.bool_]:
+        """Whether each segment ``[a_k, b_k]`` stays ``>= clearance_m`` from the polygons.
+
+        Exact (GEOS), but only the (segment, polygon) pairs whose boxes come within
+        ``clearance_m`` of each other are measured.
+        """
+        ok = np.ones(a.shape[0], dtype=bool)
+        if self.parts.size == 0 or a.shape[0] == 0:
+            return ok
+        lo = np.minimum(a, b) - clearance_m
+        hi = np.maximum(a, b) + clearance_m
+        pb = self._part_bounds
+        near = (
+            (lo[:, None, 0] <= pb[None, :, 2])
+            & (hi[:, None, 0] >= pb[None, :, 0])
+            & (lo[:, None, 1] <= pb[None, :, 3])
+            & (hi[:, None, 1] >= pb[None, :, 1])
+        )
+        i, j = np.nonzero(near)
+        if i.size:
+            lines = shapely.linestrings(np.stack([a[i], b[i]], axis=1))
+            ok[i[shapely.distance(self.parts[j], lines) < clearance_m]] = False
+        return ok
 
     @functools.cached_property
     def _edges(self) -> _Edges | None:
@@ -206,7 +247,7 @@ class ObstacleField:
     @property
     def empty(self) -> bool:
         """True when there is no obstacle at all."""
-        return self.radii.size == 0 and self.polygons is None
+        return self.radii.size == 0 and self.parts.size == 0
 
     def distance(self, points: ArrayLike, *, max_distance: float = np.inf) -> NDArray[np.float64]:
         """Return the Euclidean distance from each point to the nearest obstacle [m].
