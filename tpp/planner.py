@@ -170,11 +170,15 @@ def _graph_path(
         cols.append(np.array([g_idx]))
         vals.append(np.array([float(np.linalg.norm(goal - start))]))
     r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-    graph = sparse.csr_matrix(
-        (np.concatenate([v, v]), (np.concatenate([r, c]), np.concatenate([c, r]))),
-        shape=(n + 2, n + 2),
+    graph = _symmetric_csr(r, c, v, n + 2)
+    # Dijkstra settles nodes in order of distance: a bound on the path length lets it stop early;
+    # if the goal lies beyond the bound, search again without it.
+    bound = 3.0 * float(np.linalg.norm(goal - start)) + 2.0 * CONNECT_RADIUS_M
+    dist, pred = dijkstra(
+        graph, directed=True, indices=s_idx, return_predecessors=True, limit=bound
     )
-    dist, pred = dijkstra(graph, directed=True, indices=s_idx, return_predecessors=True)
+    if not np.isfinite(dist[g_idx]):
+        dist, pred = dijkstra(graph, directed=True, indices=s_idx, return_predecessors=True)
     if not np.isfinite(dist[g_idx]):
         return None
     chain = [g_idx]
@@ -183,6 +187,19 @@ def _graph_path(
     chain.reverse()
     inner = [nodes_xy[i] for i in chain[1:-1]]
     return np.array([start, *inner, goal])
+
+
+def _symmetric_csr(
+    rows: NDArray[np.intp], cols: NDArray[np.intp], weights: NDArray[np.float64], n: int
+) -> sparse.csr_matrix:
+    """The ``n x n`` CSR matrix with both ``(rows, cols)`` and ``(cols, rows)`` set to the weights
+    (pairs are distinct; built directly, without scipy's sum of duplicates)."""
+    r = np.concatenate([rows, cols])
+    c = np.concatenate([cols, rows])
+    order = np.argsort(r, kind="stable")
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(r, minlength=n), out=indptr[1:])
+    return sparse.csr_matrix((np.concatenate([weights, weights])[order], c[order], indptr), (n, n))
 
 
 def _connected_in_free_space(
