@@ -41,72 +41,67 @@ def _near_box(
     return np.all((p >= lo - pad) & (p <= hi + pad), axis=1)
 
 
-def _polygon_distance(p: NDArray[np.float64], verts: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Exact distance from points ``(N, 2)`` to a simple polygon ``(K, 2)``, 0 inside."""
-    ax, ay = verts[:, 0], verts[:, 1]
-    b = np.concatenate([verts[1:], verts[:1]])
-    ex, ey = b[:, 0] - ax, b[:, 1] - ay  # (K,) edges
-    x, y = p[:, 0:1], p[:, 1:2]  # (N, 1) against (K,)
-    t = ((x - ax) * ex + (y - ay) * ey) / (ex * ex + ey * ey)
-    t = np.minimum(np.maximum(t, 0.0), 1.0)
-    dx, dy = x - (ax + t * ex), y - (ay + t * ey)
-    d2 = (dx * dx + dy * dy).min(axis=1)
-    # Even-odd rule: how many edges does a ray to +x cross?
-    crosses = (ay > y) != (b[:, 1] > y)
-    safe_ey = np.where(ey == 0, 1.0, ey)
-    x_cross = ax + (y - ay) * ex / safe_ey
-    inside = (np.count_nonzero(crosses & (x < x_cross), axis=1) % 2).astype(bool)
-    return np.where(inside, 0.0, np.sqrt(d2))
-
-
 @dataclass(frozen=True)
 class _Edges:
-    """The edges of several simple polygons end to end, for batched exact distances."""
+    """The edges of several simple polygons end to end, for batched exact distances.
 
-    a: NDArray[np.float64]  # (E, 2) first end of each edge
-    e: NDArray[np.float64]  # (E, 2) edge vector
-    inv_len2: NDArray[np.float64]  # (E,) 1 / |e|^2
+    Arrays are columns ``(E, 1)``: the work runs over ``(E, N)`` arrays whose rows are long and
+    contiguous (numpy is slow on a short inner axis).
+    """
+
+    ax: NDArray[np.float64]  # first end of each edge
+    ay: NDArray[np.float64]
+    ex: NDArray[np.float64]  # edge vector
+    ey: NDArray[np.float64]
+    inv_len2: NDArray[np.float64]  # 1 / |e|^2
+    by: NDArray[np.float64]  # ay + ey
+    slope: NDArray[np.float64]  # ex / ey (0 for horizontal edges)
     starts: NDArray[np.intp]  # (P,) index of each polygon's first edge
 
     @classmethod
     def of(cls, polygons: tuple[NDArray[np.float64], ...]) -> _Edges:
         a = np.vstack(polygons)
-        b = np.vstack([np.roll(v, -1, axis=0) for v in polygons])
-        e = b - a
+        e = np.vstack([np.roll(v, -1, axis=0) for v in polygons]) - a
         sizes = np.array([v.shape[0] for v in polygons])
-        return cls(a, e, 1.0 / np.einsum("ij,ij->i", e, e), np.cumsum(sizes) - sizes)
+        ey = e[:, 1:2]
+        flat = ey == 0
+        return cls(
+            ax=a[:, 0:1].copy(),
+            ay=a[:, 1:2].copy(),
+            ex=e[:, 0:1].copy(),
+            ey=ey.copy(),
+            inv_len2=1.0 / np.einsum("ij,ij->i", e, e)[:, None],
+            by=a[:, 1:2] + ey,
+            slope=np.where(flat, 0.0, e[:, 0:1] / np.where(flat, 1.0, ey)),
+            starts=np.cumsum(sizes) - sizes,
+        )
 
     def convex(self) -> bool:
         """Whether every polygon turns one way only at all its vertices."""
-        e = self.e
-        sizes = np.diff(np.append(self.starts, e.shape[0]))
-        nxt = np.arange(e.shape[0]) + 1
+        ex, ey = self.ex[:, 0], self.ey[:, 0]
+        sizes = np.diff(np.append(self.starts, ex.shape[0]))
+        nxt = np.arange(ex.shape[0]) + 1
         nxt[self.starts + sizes - 1] = self.starts
-        turn = e[:, 0] * e[nxt, 1] - e[:, 1] * e[nxt, 0]
+        turn = ex * ey[nxt] - ey * ex[nxt]
         left = np.add.reduceat((turn > 0).astype(np.intp), self.starts)
         right = np.add.reduceat((turn < 0).astype(np.intp), self.starts)
         return bool(np.all((left == 0) | (right == 0)))
 
     def distances(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """Exact distance from points ``(N, 2)`` to each polygon, 0 inside it, ``(N, P)``."""
-        ax, ay = self.a[:, 0], self.a[:, 1]
-        ex, ey = self.e[:, 0], self.e[:, 1]
-        x, y = p[:, 0:1], p[:, 1:2]
-        t = ((x - ax) * ex + (y - ay) * ey) * self.inv_len2
-        t = np.minimum(np.maximum(t, 0.0), 1.0)
-        dx, dy = x - (ax + t * ex), y - (ay + t * ey)
-        d2 = np.minimum.reduceat(dx * dx + dy * dy, self.starts, axis=1)
-        return np.asarray(np.sqrt(np.where(self._inside(x, y), 0.0, d2)))
+        return self.distances_xy(p[:, 0], p[:, 1])
 
-    def _inside(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Whether points (columns ``x``, ``y``, ``(N, 1)``) lie in each polygon, ``(N, P)``."""
-        ax, ay = self.a[:, 0], self.a[:, 1]
-        ex, ey = self.e[:, 0], self.e[:, 1]
-        # Even-odd rule: how many edges does a ray to +x cross?
-        crosses = (ay > y) != (ay + ey > y)
-        x_cross = ax + (y - ay) * ex / np.where(ey == 0, 1.0, ey)
-        hits = (crosses & (x < x_cross)).astype(np.intp)
-        return np.asarray(np.add.reduceat(hits, self.starts, axis=1) % 2 == 1)
+    def distances_xy(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+        """As :meth:`distances` for points given as coordinate arrays ``(N,)``."""
+        rx, ry = x - self.ax, y - self.ay  # (E, N)
+        t = (rx * self.ex + ry * self.ey) * self.inv_len2
+        np.clip(t, 0.0, 1.0, out=t)
+        dx, dy = rx - t * self.ex, ry - t * self.ey
+        d2 = np.minimum.reduceat(dx * dx + dy * dy, self.starts, axis=0)
+        # Even-odd rule: does the ray to +x cross an odd number of a polygon's edges?
+        hit = ((self.ay > y) != (self.by > y)) & (rx < ry * self.slope)
+        inside = np.logical_xor.reduceat(hit, self.starts, axis=0)
+        return np.asarray(np.sqrt(np.where(inside, 0.0, d2)).T)
 
 
 #: Above this many points, distances are taken obstacle by obstacle (bounded memory).
@@ -212,6 +207,10 @@ class ObstacleField:
         return ok
 
     @functools.cached_property
+    def _polygon_edges(self) -> tuple[_Edges, ...]:
+        return tuple(_Edges.of((v,)) for v in self.shape_vertices)
+
+    @functools.cached_property
     def _edges(self) -> _Edges | None:
         return _Edges.of(self.shape_vertices) if self.shape_vertices else None
 
@@ -280,9 +279,9 @@ class ObstacleField:
                 q = flat[near]
                 dc = np.hypot(q[:, 0] - center[0], q[:, 1] - center[1]) - radius
                 d[near] = np.minimum(d[near], np.maximum(dc, 0.0))
-            for verts in self.shape_vertices:
+            for verts, edges in zip(self.shape_vertices, self._polygon_edges, strict=True):
                 near = _near_box(flat, verts.min(axis=0), verts.max(axis=0), max_distance)
-                d[near] = np.minimum(d[near], _polygon_distance(flat[near], verts))
+                d[near] = np.minimum(d[near], edges.distances(flat[near])[:, 0])
         if self.image_polygons is not None:
             lo = np.array(self.image_polygons.bounds[:2])
             hi = np.array(self.image_polygons.bounds[2:])
@@ -322,6 +321,10 @@ class ObstacleField:
             x, y = np.meshgrid(xs[cs], ys[rs])
             return np.stack([x.ravel(), y.ravel()], axis=1)
 
+        def coordinates(rs: slice, cs: slice) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+            x, y = xs[cs], ys[rs]
+            return np.tile(x, y.size), np.repeat(y, x.size)
+
         def add(rs: slice, cs: slice, new: NDArray[np.float64]) -> None:
             near = d[rs, cs]
             d2[rs, cs] = np.minimum(d2[rs, cs], np.maximum(near, new))
@@ -329,12 +332,12 @@ class ObstacleField:
 
         for center, radius in zip(self.centers, self.radii, strict=True):
             rs, cs = block(center - radius, center + radius)
-            x, y = np.meshgrid(xs[cs] - center[0], ys[rs] - center[1])
-            add(rs, cs, np.maximum(np.hypot(x, y) - radius, 0.0))
-        for verts in self.shape_vertices:
+            r = np.hypot(xs[cs] - center[0], (ys[rs] - center[1])[:, None])
+            add(rs, cs, np.maximum(r - radius, 0.0))
+        for verts, edges in zip(self.shape_vertices, self._polygon_edges, strict=True):
             rs, cs = block(verts.min(axis=0), verts.max(axis=0))
             shape = d[rs, cs].shape
-            add(rs, cs, _polygon_distance(points(rs, cs), verts).reshape(shape))
+            add(rs, cs, edges.distances_xy(*coordinates(rs, cs))[:, 0].reshape(shape))
         if self.image_polygons is not None:
             b = self.image_polygons.bounds
             rs, cs = block(np.array(b[:2]), np.array(b[2:]))
