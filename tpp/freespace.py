@@ -308,25 +308,25 @@ def _spare_at(
 
 
 def _shape_spares(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
-    """Room to spare at points ``(N, 2)`` against each shape that bounds the free space, ``(N, S)``.
+    """Room to spare at points ``(N, 2)`` against each shape that bounds the free space, ``(S, N)``.
 
     The shapes: each obstacle (less the margin), the map image as one, the inner and the outer
     reach circle, and the four sides of the map. The spare is the minimum over them.
     """
     field, robot = checker.field, checker.robot
-    r = np.hypot(points[:, 0], points[:, 1])
+    x, y = points[:, 0], points[:, 1]
+    r = np.hypot(x, y)
     lo, hi = np.asarray(checker.grid.origin), np.asarray(checker.grid.origin) + checker.grid.size
     parts = [
         field.shape_distances(points) - checker.margin_m,
-        (r - robot.r_min_m)[:, None],
-        (robot.r_max_m - r)[:, None],
-        points - lo,
-        hi - points,
+        np.stack(
+            [r - robot.r_min_m, robot.r_max_m - r, x - lo[0], y - lo[1], hi[0] - x, hi[1] - y]
+        ),
     ]
     if field.image_polygons is not None:
         image = shapely.distance(field.image_polygons, shapely.points(points))
-        parts.append(np.asarray(image)[:, None] - checker.margin_m)
-    return np.hstack(parts)
+        parts.append(np.asarray(image)[None, :] - checker.margin_m)
+    return np.vstack(parts)
 
 
 #: Probes per cell side for bridge cells (the first level of the search below).
@@ -407,9 +407,9 @@ def _bridges(
     # Its ridge, where both are equally far, has the most room across the neck, and along it
     # the room never drops below the neck's own: the ridge point across from the centre decides.
     near = [o[cells[:, 0], cells[:, 1]] for o in obstacles]
-    second = np.partition(_boundary_spares(c, near, checker), 1)
+    second = np.partition(_boundary_spares(c, near, checker), 1, axis=0)
     two = np.nonzero(
-        (second[:, 1] <= _NECK_SECOND * res) & (second[:, 0] + second[:, 1] >= -_SUM_TAU * res)
+        (second[1] <= _NECK_SECOND * res) & (second[0] + second[1] >= -_SUM_TAU * res)
     )[0]
     nodes = np.zeros_like(c)
     found = np.zeros(cells.shape[0], dtype=bool)
@@ -481,15 +481,15 @@ _NEIGHBOURHOOD = np.array([[dr, dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)])
 def _boundary_spares(
     points: NDArray[np.float64], obstacles: list[NDArray[np.float64]], checker: FreeChecker
 ) -> NDArray[np.float64]:
-    """Room at points ``(N, 2)`` against the given obstacle columns (the nearest ones), both reach
-    circles and the four map sides, ``(N, len(obstacles) + 6)``."""
+    """Room at points ``(N, 2)`` against the given obstacle rows (the nearest ones), both reach
+    circles and the four map sides, ``(len(obstacles) + 6, N)``."""
     robot = checker.robot
-    r = np.hypot(points[:, 0], points[:, 1])
+    x, y = points[:, 0], points[:, 1]
+    r = np.hypot(x, y)
     lo = np.asarray(checker.grid.origin)
     hi = lo + np.asarray(checker.grid.size)
-    return np.column_stack(
-        [*obstacles, r - robot.r_min_m, robot.r_max_m - r, points - lo, hi - points]
-    )
+    rows = [r - robot.r_min_m, robot.r_max_m - r, x - lo[0], y - lo[1], hi[0] - x, hi[1] - y]
+    return np.stack([*obstacles, *rows])
 
 
 #: Newton steps that move a point onto the ridge of its neck.
@@ -519,17 +519,18 @@ def _to_ridge(
     first = None
     for _ in range(_RIDGE_STEPS):
         s = _shape_spares((p[:, None, :] + probe).reshape(-1, 2), checker)
-        s = s.reshape(points.shape[0], 3, -1)
+        s = s.reshape(s.shape[0], points.shape[0], 3)  # (shapes, n, probe)
+        here = s[:, :, 0]
         if first is None:
-            first = s[:, 0, :].min(axis=1)
-        grad = (s[:, 1:, :] - s[:, :1, :]) / eps  # (n, 2, shapes)
-        a, b = np.argsort(s[:, 0, :], axis=1)[:, :2].T
-        gap = s[rows, 0, a] - s[rows, 0, b]
-        dg = grad[rows, :, a] - grad[rows, :, b]
+            first = here.min(axis=0)
+        grad = (s[:, :, 1:] - s[:, :, :1]) / eps  # (shapes, n, 2)
+        a, b = np.argsort(here, axis=0)[:2]
+        gap = here[a, rows] - here[b, rows]
+        dg = grad[a, rows] - grad[b, rows]
         norm2 = np.maximum(np.einsum("ij,ij->i", dg, dg), 1e-12)
         p = np.clip(p - (gap / norm2)[:, None] * dg, lo, hi)
     assert first is not None  # _RIDGE_STEPS >= 1
-    room = _shape_spares(p, checker).min(axis=1)
+    room = _shape_spares(p, checker).min(axis=0)
     better = room > first
     return np.where(better[:, None], p, points), np.asarray(np.where(better, room, first))
 

@@ -88,7 +88,7 @@ class _Edges:
         return bool(np.all((left == 0) | (right == 0)))
 
     def distances(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Exact distance from points ``(N, 2)`` to each polygon, 0 inside it, ``(N, P)``."""
+        """Exact distance from points ``(N, 2)`` to each polygon, 0 inside it, ``(P, N)``."""
         return self.distances_xy(p[:, 0], p[:, 1])
 
     def distances_xy(self, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -101,7 +101,7 @@ class _Edges:
         # Even-odd rule: does the ray to +x cross an odd number of a polygon's edges?
         hit = ((self.ay > y) != (self.by > y)) & (rx < ry * self.slope)
         inside = np.logical_xor.reduceat(hit, self.starts, axis=0)
-        return np.asarray(np.sqrt(np.where(inside, 0.0, d2)).T)
+        return np.asarray(np.sqrt(np.where(inside, 0.0, d2)))
 
 
 #: Above this many points, distances are taken obstacle by obstacle (bounded memory).
@@ -207,6 +207,18 @@ class ObstacleField:
         return ok
 
     @functools.cached_property
+    def _cx(self) -> NDArray[np.float64]:
+        return self.centers[:, 0:1].copy()
+
+    @functools.cached_property
+    def _cy(self) -> NDArray[np.float64]:
+        return self.centers[:, 1:2].copy()
+
+    @functools.cached_property
+    def _r(self) -> NDArray[np.float64]:
+        return self.radii[:, None].copy()
+
+    @functools.cached_property
     def _polygon_edges(self) -> tuple[_Edges, ...]:
         return tuple(_Edges.of((v,)) for v in self.shape_vertices)
 
@@ -215,16 +227,16 @@ class ObstacleField:
         return _Edges.of(self.shape_vertices) if self.shape_vertices else None
 
     def shape_distances(self, points: ArrayLike) -> NDArray[np.float64]:
-        """Distance from points ``(N, 2)`` to each circle, then each polygon, ``(N, C + P)`` [m].
+        """Distance from points ``(N, 2)`` to each circle, then each polygon, ``(C + P, N)`` [m].
 
         The map image's pixels are not included.
         """
         p = np.asarray(points, dtype=float).reshape(-1, 2)
-        dc = np.hypot(p[:, 0:1] - self.centers[:, 0], p[:, 1:2] - self.centers[:, 1])
-        parts = [np.maximum(dc - self.radii, 0.0)]
+        dc = np.hypot(p[:, 0] - self._cx, p[:, 1] - self._cy)
+        parts = [np.maximum(dc - self._r, 0.0)]
         if self._edges is not None:
             parts.append(self._edges.distances(p))
-        return np.hstack(parts)
+        return np.vstack(parts)
 
     def self_necks(self, margin_m: float) -> bool:
         """Whether an obstacle grown by ``margin_m`` may pinch the free space on its own.
@@ -269,10 +281,10 @@ class ObstacleField:
         d = np.full(flat.shape[0], np.inf)
         if flat.shape[0] <= _BATCH_POINTS:
             if self.radii.size:
-                dc = np.hypot(flat[:, 0:1] - self.centers[:, 0], flat[:, 1:2] - self.centers[:, 1])
-                d = np.maximum(dc - self.radii, 0.0).min(axis=1)
+                dc = np.hypot(flat[:, 0] - self._cx, flat[:, 1] - self._cy)
+                d = np.maximum(dc - self._r, 0.0).min(axis=0)
             if self._edges is not None:
-                d = np.minimum(d, self._edges.distances(flat).min(axis=1))
+                d = np.minimum(d, self._edges.distances(flat).min(axis=0))
         else:
             for center, radius in zip(self.centers, self.radii, strict=True):
                 near = _near_box(flat, center - radius, center + radius, max_distance)
@@ -281,7 +293,7 @@ class ObstacleField:
                 d[near] = np.minimum(d[near], np.maximum(dc, 0.0))
             for verts, edges in zip(self.shape_vertices, self._polygon_edges, strict=True):
                 near = _near_box(flat, verts.min(axis=0), verts.max(axis=0), max_distance)
-                d[near] = np.minimum(d[near], edges.distances(flat[near])[:, 0])
+                d[near] = np.minimum(d[near], edges.distances(flat[near])[0])
         if self.image_polygons is not None:
             lo = np.array(self.image_polygons.bounds[:2])
             hi = np.array(self.image_polygons.bounds[2:])
@@ -337,7 +349,7 @@ class ObstacleField:
         for verts, edges in zip(self.shape_vertices, self._polygon_edges, strict=True):
             rs, cs = block(verts.min(axis=0), verts.max(axis=0))
             shape = d[rs, cs].shape
-            add(rs, cs, edges.distances_xy(*coordinates(rs, cs))[:, 0].reshape(shape))
+            add(rs, cs, edges.distances_xy(*coordinates(rs, cs))[0].reshape(shape))
         if self.image_polygons is not None:
             b = self.image_polygons.bounds
             rs, cs = block(np.array(b[:2]), np.array(b[2:]))
