@@ -69,6 +69,11 @@ class FreeChecker:
     keep_out_clearance: NDArray[np.float64]
     keep_out_box: NDArray[np.float64]
 
+    @functools.cached_property
+    def keep_out_box_t(self) -> NDArray[np.float64]:
+        """``keep_out_box`` as four columns ``(4, S, 1)`` (x0, y0, x1, y1)."""
+        return np.ascontiguousarray(self.keep_out_box.T[:, :, None])
+
     @classmethod
     def from_scenario(
         cls, scenario: Scenario, robot: Scara, field: ObstacleField | None = None
@@ -123,14 +128,14 @@ class FreeChecker:
         # Obstacles and the inner reach disk: exact distances (GEOS), measured only for the
         # (segment, shape) pairs whose boxes meet.
         idx = np.nonzero(ok)[0]
-        box = self.keep_out_box
+        box = self.keep_out_box_t
         near = (
-            (s_min[idx, None, 0] <= box[:, 2])
-            & (s_max[idx, None, 0] >= box[:, 0])
-            & (s_min[idx, None, 1] <= box[:, 3])
-            & (s_max[idx, None, 1] >= box[:, 1])
-        )
-        i, j = np.nonzero(near)
+            (s_min[idx, 0] <= box[2])
+            & (s_max[idx, 0] >= box[0])
+            & (s_min[idx, 1] <= box[3])
+            & (s_max[idx, 1] >= box[1])
+        )  # (shapes, segments)
+        j, i = np.nonzero(near)
         if i.size:
             seg = idx[i]
             lines = shapely.linestrings(np.stack([a[seg], b[seg]], axis=1))

@@ -61,8 +61,11 @@ class _Edges:
     @classmethod
     def of(cls, polygons: tuple[NDArray[np.float64], ...]) -> _Edges:
         a = np.vstack(polygons)
-        e = np.vstack([np.roll(v, -1, axis=0) for v in polygons]) - a
         sizes = np.array([v.shape[0] for v in polygons])
+        starts = np.cumsum(sizes) - sizes
+        following = np.arange(a.shape[0]) + 1
+        following[starts + sizes - 1] = starts
+        e = a[following] - a
         ey = e[:, 1:2]
         flat = ey == 0
         return cls(
@@ -73,7 +76,23 @@ class _Edges:
             inv_len2=1.0 / np.einsum("ij,ij->i", e, e)[:, None],
             by=a[:, 1:2] + ey,
             slope=np.where(flat, 0.0, e[:, 0:1] / np.where(flat, 1.0, ey)),
-            starts=np.cumsum(sizes) - sizes,
+            starts=starts,
+        )
+
+    def part(self, k: int) -> _Edges:
+        """The edges of polygon ``k`` alone (views)."""
+        lo = int(self.starts[k])
+        hi = int(self.starts[k + 1]) if k + 1 < self.starts.size else self.ax.shape[0]
+        rows = slice(lo, hi)
+        return _Edges(
+            ax=self.ax[rows],
+            ay=self.ay[rows],
+            ex=self.ex[rows],
+            ey=self.ey[rows],
+            inv_len2=self.inv_len2[rows],
+            by=self.by[rows],
+            slope=self.slope[rows],
+            starts=np.zeros(1, dtype=np.intp),
         )
 
     def convex(self) -> bool:
@@ -220,7 +239,8 @@ class ObstacleField:
 
     @functools.cached_property
     def _polygon_edges(self) -> tuple[_Edges, ...]:
-        return tuple(_Edges.of((v,)) for v in self.shape_vertices)
+        edges = self._edges
+        return () if edges is None else tuple(edges.part(k) for k in range(edges.starts.size))
 
     @functools.cached_property
     def _edges(self) -> _Edges | None:
