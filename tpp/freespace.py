@@ -434,6 +434,8 @@ def _bridges(
         rest = rest[hit]
         nodes[rest], _ = _climb(probed[hit], c[rest], res, checker)
         found[rest] = True
+    if not found.any():
+        return bridges
     bridges[cells[found, 0], cells[found, 1]] = True
     bridges = _in_necks(bridges, free)
     keep = bridges[cells[:, 0], cells[:, 1]]
