@@ -170,15 +170,18 @@ def _graph_path(
         cols.append(np.array([g_idx]))
         vals.append(np.array([float(np.linalg.norm(goal - start))]))
     r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-    graph = _symmetric_csr(r, c, v, n + 2)
+    if r.size <= _SMALL_GRAPH_EDGES:
+        graph, directed = _symmetric_csr(r, c, v, n + 2), True
+    else:  # scipy's linear-time build of one direction; Dijkstra then reads it both ways
+        graph, directed = sparse.csr_matrix((v, (r, c)), shape=(n + 2, n + 2)), False
     # Dijkstra settles nodes in order of distance: a bound on the path length lets it stop early;
     # if the goal lies beyond the bound, search again without it.
     bound = 3.0 * float(np.linalg.norm(goal - start)) + 2.0 * CONNECT_RADIUS_M
     dist, pred = dijkstra(
-        graph, directed=True, indices=s_idx, return_predecessors=True, limit=bound
+        graph, directed=directed, indices=s_idx, return_predecessors=True, limit=bound
     )
     if not np.isfinite(dist[g_idx]):
-        dist, pred = dijkstra(graph, directed=True, indices=s_idx, return_predecessors=True)
+        dist, pred = dijkstra(graph, directed=directed, indices=s_idx, return_predecessors=True)
     if not np.isfinite(dist[g_idx]):
         return None
     chain = [g_idx]
@@ -187,6 +190,10 @@ def _graph_path(
     chain.reverse()
     inner = [nodes_xy[i] for i in chain[1:-1]]
     return np.array([start, *inner, goal])
+
+
+#: Up to this many edges the graph is built in both directions by a sort (fast on small graphs).
+_SMALL_GRAPH_EDGES = 100_000
 
 
 def _symmetric_csr(
