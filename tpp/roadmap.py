@@ -113,35 +113,46 @@ def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArra
     index = np.full(mask.shape, -1, dtype=np.intp)
     cells = np.argwhere(mask)
     index[cells[:, 0], cells[:, 1]] = np.arange(cells.shape[0])
+    # Per-cell flags that make an edge need a closer look: its node is not the cell centre (the
+    # edge's length differs), or it lies next to a joint-1 limit.
+    odd = space.moved | space.sector_tight
     src: list[NDArray[np.intp]] = []
     dst: list[NDArray[np.intp]] = []
     wts: list[NDArray[np.float64]] = []
+    looks: list[NDArray[np.bool_]] = []
     diag = resolution_m * math.sqrt(2.0)
     for dr, dc, step in ((0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)):
         r0, r1 = max(0, -dr), rows - max(0, dr)
         c0, c1 = max(0, -dc), cols - max(0, dc)
-        a = index[r0:r1, c0:c1]
-        b = index[r0 + dr : r1 + dr, c0 + dc : c1 + dc]
+        at_a = (slice(r0, r1), slice(c0, c1))
+        at_b = (slice(r0 + dr, r1 + dr), slice(c0 + dc, c1 + dc))
+        a, b = index[at_a], index[at_b]
         both = (a >= 0) & (b >= 0)
+        # The room at both ends proves the edge free unless it is short of the length (module
+        # docstring of tpp.freespace); those edges, and the odd ones, get a closer look.
+        look = (space.spare_m[at_a] + space.spare_m[at_b] < step) | odd[at_a] | odd[at_b]
         src.append(a[both])
         dst.append(b[both])
-        wts.append(np.full(int(both.sum()), step))
+        wts.append(np.full(src[-1].size, step))
+        looks.append(look[both])
     s = np.concatenate(src)
     d = np.concatenate(dst)
     w = np.concatenate(wts)
-    off_centre = space.moved[cells[:, 0], cells[:, 1]]
-    xy = space.nodes(cells)
-    moved = np.nonzero(off_centre[s] | off_centre[d])[0]
-    w[moved] = np.linalg.norm(xy[s[moved]] - xy[d[moved]], axis=1)
-    spare = space.spare_m[cells[:, 0], cells[:, 1]]
-    tight = space.sector_tight[cells[:, 0], cells[:, 1]]
-    check = np.nonzero((spare[s] + spare[d] < w) | tight[s] | tight[d])[0]
-    if check.size:
-        bad = check[~space.checker.segments_free(xy[s[check]], xy[d[check]])]
-        if bad.size:
-            keep = np.ones(s.size, dtype=bool)
-            keep[bad] = False
-            s, d, w = s[keep], d[keep], w[keep]
+    pick = np.nonzero(np.concatenate(looks))[0]
+    if pick.size:
+        ca, cb = cells[s[pick]], cells[d[pick]]
+        xa, xb = space.nodes(ca), space.nodes(cb)
+        moved = space.moved[ca[:, 0], ca[:, 1]] | space.moved[cb[:, 0], cb[:, 1]]
+        w[pick[moved]] = np.linalg.norm(xa[moved] - xb[moved], axis=1)
+        spare = space.spare_m[ca[:, 0], ca[:, 1]] + space.spare_m[cb[:, 0], cb[:, 1]]
+        tight = space.sector_tight[ca[:, 0], ca[:, 1]] | space.sector_tight[cb[:, 0], cb[:, 1]]
+        test = np.nonzero((spare < w[pick]) | tight)[0]
+        if test.size:
+            bad = pick[test[~space.checker.segments_free(xa[test], xb[test])]]
+            if bad.size:
+                keep = np.ones(s.size, dtype=bool)
+                keep[bad] = False
+                s, d, w = s[keep], d[keep], w[keep]
     return (s, d, w), cells
 
 
