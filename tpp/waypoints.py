@@ -67,7 +67,7 @@ def tighten(
     stays free (so the path can wrap around a curved margin). Vertices whose neighbours see each
     other are dropped. ``rounds`` of cutting, each followed by ``passes`` of sliding.
     """
-    p = _pull(points, checker, passes)
+    p = points
     for _ in range(rounds):
         before = path_length(p)
         p = _pull(_cut(p, checker), checker, passes)
