@@ -32,6 +32,7 @@ start/goal links, PRM edges) are checked exactly with :class:`FreeChecker`.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -271,7 +272,7 @@ def free_space(
         free &= ok
         sector_tight = ~ndimage.binary_erosion(ok, structure=np.ones((3, 3), bool), border_value=1)
     margin = scenario.safety_margin_m
-    cap = 2.0 * grid.resolution_m  # spares beyond a cell diagonal never matter for an edge
+    cap = math.sqrt(2.0) * grid.resolution_m  # spares beyond a cell diagonal never matter
     dist, dist2 = checker.field.two_nearest_on_grid(
         centers[0, :, 0], centers[:, 0, 1], max_distance=margin + cap
     )
