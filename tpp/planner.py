@@ -115,32 +115,45 @@ class PlanResult:
         return out
 
 
+Link = tuple[NDArray[np.intp], NDArray[np.float64]]
+
+
 def _connections(
-    point: NDArray[np.float64],
+    start: NDArray[np.float64],
+    goal: NDArray[np.float64],
     xy: NDArray[np.float64],
     space: FreeSpace,
     lattice: NDArray[np.bool_],
     anchor: NDArray[np.bool_],
-) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
-    """Roadmap nodes that ``point`` is joined to by free segments, and the segment lengths.
+) -> tuple[Link, Link, bool]:
+    """Roadmap nodes that start and goal are joined to by free segments, with the lengths, and
+    whether the straight segment from start to goal is free.
 
-    All lattice nodes within ``CONNECT_RADIUS_M`` that it sees; if none of them is an ``anchor``
-    node, also the nearest visible anchor node however far. The anchor links do not depend on
-    what else the roadmap holds.
+    All lattice nodes within ``CONNECT_RADIUS_M`` that an end sees; if none of them is an
+    ``anchor`` node, also the nearest visible anchor node however far. The anchor links do not
+    depend on what else the roadmap holds. The segments are checked in one batch.
     """
-    d = np.linalg.norm(xy - point, axis=1)
-    near = np.nonzero((d <= CONNECT_RADIUS_M) & lattice)[0]
-    visible = near[space.checker.segments_free(np.repeat(point[None], near.size, 0), xy[near])]
-    if not anchor[visible].any():
-        candidates = np.nonzero(anchor)[0]
-        order = candidates[np.argsort(d[candidates], kind="stable")]
-        for first in range(0, order.size, 256):
-            batch = order[first : first + 256]
-            ok = space.checker.segments_free(np.repeat(point[None], batch.size, 0), xy[batch])
-            if ok.any():
-                visible = np.union1d(visible, batch[ok][:1])
-                break
-    return visible, d[visible]
+    ends = (start, goal)
+    dists = [np.linalg.norm(xy - p, axis=1) for p in ends]
+    near = [np.nonzero((d <= CONNECT_RADIUS_M) & lattice)[0] for d in dists]
+    a = np.vstack([np.repeat(start[None], near[0].size, 0), np.repeat(goal[None], near[1].size, 0)])
+    a = np.vstack([a, start[None]])
+    b = np.vstack([xy[near[0]], xy[near[1]], goal[None]])
+    ok = space.checker.segments_free(a, b)
+    seen = (near[0][ok[: near[0].size]], near[1][ok[near[0].size : -1]])
+    links = []
+    for p, d, visible in zip(ends, dists, seen, strict=True):
+        if not anchor[visible].any():
+            candidates = np.nonzero(anchor)[0]
+            order = candidates[np.argsort(d[candidates], kind="stable")]
+            for first in range(0, order.size, 256):
+                batch = order[first : first + 256]
+                hit = space.checker.segments_free(np.repeat(p[None], batch.size, 0), xy[batch])
+                if hit.any():
+                    visible = np.union1d(visible, batch[hit][:1])
+                    break
+        links.append((visible, d[visible]))
+    return links[0], links[1], bool(ok[-1])
 
 
 def _graph_path(
@@ -217,12 +230,8 @@ def _connected_in_free_space(
     xy = space.nodes(cells)
     lattice = _stride_mask(cells, space.grid.resolution_m)
     everything = np.ones(cells.shape[0], dtype=bool)
-    links = (
-        _connections(start, xy, space, lattice, everything),
-        _connections(goal, xy, space, lattice, everything),
-    )
-    direct = bool(space.checker.segments_free(start[None], goal[None])[0])
-    return _graph_path(edges, xy, start, goal, links, direct) is not None
+    from_start, to_goal, direct = _connections(start, goal, xy, space, lattice, everything)
+    return _graph_path(edges, xy, start, goal, (from_start, to_goal), direct) is not None
 
 
 def _stride_mask(cells: NDArray[np.intp], resolution_m: float) -> NDArray[np.bool_]:
@@ -244,9 +253,8 @@ def _roadmap_path(
     # Links to the skeleton (``anchor``) do not depend on alpha, so a larger roadmap only ever
     # adds edges and the graph distance cannot grow with alpha.
     on_anchor = anchor[cells[:, 0], cells[:, 1]]
-    links = [_connections(p, xy, space, lattice, on_anchor) for p in (start, goal)]
-    direct = bool(space.checker.segments_free(start[None], goal[None])[0])
-    return _graph_path(edges, xy, start, goal, (links[0], links[1]), direct)
+    from_start, to_goal, direct = _connections(start, goal, xy, space, lattice, on_anchor)
+    return _graph_path(edges, xy, start, goal, (from_start, to_goal), direct)
 
 
 def _prm(
