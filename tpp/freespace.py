@@ -122,23 +122,18 @@ class FreeChecker:
         if a.shape[0] == 0:
             return np.zeros(0, dtype=bool)
         lo, hi = self.bounds
-        s_min, s_max = np.minimum(a, b), np.maximum(a, b)
-        ok = np.all((s_min >= lo) & (s_max <= hi), axis=1)
+        ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+        x0, x1 = np.minimum(ax, bx), np.maximum(ax, bx)
+        y0, y1 = np.minimum(ay, by), np.maximum(ay, by)
         r_hi = (self.robot.r_max_m + HARD_TOL_M) ** 2  # the reach disk is convex: ends decide
-        ok &= (np.einsum("ij,ij->i", a, a) <= r_hi) & (np.einsum("ij,ij->i", b, b) <= r_hi)
+        ok = (x0 >= lo[0]) & (x1 <= hi[0]) & (y0 >= lo[1]) & (y1 <= hi[1])
+        ok &= (ax * ax + ay * ay <= r_hi) & (bx * bx + by * by <= r_hi)
         # Obstacles and the inner reach disk: exact distances (GEOS), measured only for the
-        # (segment, shape) pairs whose boxes meet.
-        idx = np.nonzero(ok)[0]
+        # (shape, segment) pairs whose boxes meet.
         box = self.keep_out_box_t
-        near = (
-            (s_min[idx, 0] <= box[2])
-            & (s_max[idx, 0] >= box[0])
-            & (s_min[idx, 1] <= box[3])
-            & (s_max[idx, 1] >= box[1])
-        )  # (shapes, segments)
-        j, i = np.nonzero(near)
-        if i.size:
-            seg = idx[i]
+        near = (x0 <= box[2]) & (x1 >= box[0]) & (y0 <= box[3]) & (y1 >= box[1]) & ok
+        j, seg = np.nonzero(near)
+        if seg.size:
             lines = shapely.linestrings(np.stack([a[seg], b[seg]], axis=1))
             bad = shapely.distance(self.keep_out[j], lines) < self.keep_out_clearance[j]
             ok[seg[bad]] = False
