@@ -412,6 +412,13 @@ def _bridges(
     two = np.nonzero(
         (second[1] <= _NECK_SECOND * res) & (second[0] + second[1] >= -_SUM_TAU * res)
     )[0]
+    if two.size:
+        # Only groups of candidates that join free cells apart around them can hold a neck
+        # (the test below, on the cells found free, then keeps the open ones).
+        candidate = np.zeros(free.shape, dtype=bool)
+        candidate[cells[two, 0], cells[two, 1]] = True
+        necky = _in_necks(candidate, free)
+        two = two[necky[cells[two, 0], cells[two, 1]]]
     nodes = np.zeros_like(c)
     found = np.zeros(cells.shape[0], dtype=bool)
     nodes[two], room = _to_ridge(c[two], c[two], res, checker)
