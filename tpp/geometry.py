@@ -196,36 +196,6 @@ class ObstacleField:
         return union
 
     @functools.cached_property
-    def _part_bounds(self) -> NDArray[np.float64]:
-        return np.asarray(shapely.bounds(self.parts)).reshape(-1, 4)
-
-    def polygons_clear(
-        self, a: NDArray[np.float64], b: NDArray[np.float64], clearance_m: float
-    ) -> NDArray[np.bool_]:
-        """Whether each segment ``[a_k, b_k]`` stays ``>= clearance_m`` from the polygons.
-
-        Exact (GEOS), but only the (segment, polygon) pairs whose boxes come within
-        ``clearance_m`` of each other are measured.
-        """
-        ok = np.ones(a.shape[0], dtype=bool)
-        if self.parts.size == 0 or a.shape[0] == 0:
-            return ok
-        lo = np.minimum(a, b) - clearance_m
-        hi = np.maximum(a, b) + clearance_m
-        pb = self._part_bounds
-        near = (
-            (lo[:, None, 0] <= pb[None, :, 2])
-            & (hi[:, None, 0] >= pb[None, :, 0])
-            & (lo[:, None, 1] <= pb[None, :, 3])
-            & (hi[:, None, 1] >= pb[None, :, 1])
-        )
-        i, j = np.nonzero(near)
-        if i.size:
-            lines = shapely.linestrings(np.stack([a[i], b[i]], axis=1))
-            ok[i[shapely.distance(self.parts[j], lines) < clearance_m]] = False
-        return ok
-
-    @functools.cached_property
     def _cx(self) -> NDArray[np.float64]:
         return self.centers[:, 0:1].copy()
 
