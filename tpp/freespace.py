@@ -440,15 +440,17 @@ def _bridges(
     if not found.any():
         return bridges
     bridges[cells[found, 0], cells[found, 1]] = True
-    bridges = _in_necks(bridges, free)
+    if not (found[two].all() and np.count_nonzero(found) == two.size):
+        bridges = _in_necks(bridges, free)  # else these are the groups kept above
     keep = bridges[cells[:, 0], cells[:, 1]]
     node_xy[cells[keep, 0], cells[keep, 1]] = nodes[keep]
     # The free cells at the neck's mouths move onto its ridge too, where that gives them more
     # room: their links to the bridge nodes then run along the neck, not across it.
     around = (np.argwhere(bridges)[:, None, :] + _NEIGHBOURHOOD[None, :, :]).reshape(-1, 2)
     around = around[np.all((around >= 0) & (around < free.shape), axis=1)]
-    mouth = around[free[around[:, 0], around[:, 1]]]
-    mouth = np.unique(mouth, axis=0)
+    mouth = np.unique(np.ravel_multi_index(tuple(around.T), free.shape))
+    mouth = np.column_stack(np.unravel_index(mouth, free.shape))
+    mouth = mouth[free[mouth[:, 0], mouth[:, 1]]]
     if mouth.size:
         c = centers[mouth[:, 0], mouth[:, 1]]
         node_xy[mouth[:, 0], mouth[:, 1]], _ = centre(c, c, res, checker)
