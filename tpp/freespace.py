@@ -279,7 +279,8 @@ def free_space(
         bridges = _bridges(free, spare, (dist - margin, dist2 - margin), centers, checker, node_xy)
         free |= bridges
     moved = np.any(node_xy != centers, axis=-1)
-    spare[moved] = _spare_at(node_xy[moved], checker, cap=cap)
+    if bridges.any():
+        spare[moved] = _spare_at(node_xy[moved], checker, cap=cap)
     spare = np.where(free, np.minimum(spare, cap), 0.0)
     return FreeSpace(
         free=free,

@@ -116,11 +116,20 @@ class _Edges:
         t = (rx * self.ex + ry * self.ey) * self.inv_len2
         np.clip(t, 0.0, 1.0, out=t)
         dx, dy = rx - t * self.ex, ry - t * self.ey
-        d2 = np.minimum.reduceat(dx * dx + dy * dy, self.starts, axis=0)
+        dx *= dx
+        dy *= dy
+        dx += dy
         # Even-odd rule: does the ray to +x cross an odd number of a polygon's edges?
-        hit = ((self.ay > y) != (self.by > y)) & (rx < ry * self.slope)
-        inside = np.logical_xor.reduceat(hit, self.starts, axis=0)
-        return np.asarray(np.sqrt(np.where(inside, 0.0, d2)))
+        hit = (self.ay > y) != (self.by > y)
+        hit &= rx < ry * self.slope
+        if self.starts.size == 1:  # one polygon: plain reductions are much cheaper
+            d2 = dx.min(axis=0, keepdims=True)
+            inside = np.logical_xor.reduce(hit, axis=0, keepdims=True)
+        else:
+            d2 = np.minimum.reduceat(dx, self.starts, axis=0)
+            inside = np.logical_xor.reduceat(hit, self.starts, axis=0)
+        d2[inside] = 0.0
+        return np.sqrt(d2, out=d2)
 
 
 #: Above this many points, distances are taken obstacle by obstacle (bounded memory).
