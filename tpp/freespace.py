@@ -25,8 +25,9 @@ two or more runs on rings around them are also probed on a 4 x 4 pattern refined
 at 1 cm cells), and their nodes climb to the most room in the cell. What the grid still cannot
 honour: a neck whose ridge is not free anywhere in the cells across it (the true gap is closed)
 is closed, as it must be; a neck of a non-convex shape below about 0.2 mm at 1 cm cells may be
-missed, and the planner then goes around it. Segments that leave the grid (shortcuts,
-start/goal links, PRM edges) are checked exactly with :class:`FreeChecker`.
+missed, and the planner then goes around it. On maps that a joint-1 limit crosses no bridges
+are made (the grid alone decides there). Segments that leave the grid (shortcuts, start/goal
+links, PRM edges) are checked exactly with :class:`FreeChecker`.
 """
 
 from __future__ import annotations
