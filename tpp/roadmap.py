@@ -110,31 +110,33 @@ def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArra
     """
     rows, cols = mask.shape
     resolution_m = space.grid.resolution_m
-    index = np.full(mask.shape, -1, dtype=np.intp)
+    # The index map is padded by one cell, so that every neighbour lookup lands in it.
+    index = np.full((rows + 2, cols + 2), -1, dtype=np.intp)
     cells = np.argwhere(mask)
-    index[cells[:, 0], cells[:, 1]] = np.arange(cells.shape[0])
+    flat = (cells[:, 0] + 1) * (cols + 2) + cells[:, 1] + 1
+    index.ravel()[flat] = np.arange(cells.shape[0])
+    index = index.ravel()
     # Per-cell flags that make an edge need a closer look: its node is not the cell centre (the
     # edge's length differs), or it lies next to a joint-1 limit.
-    odd = space.moved | space.sector_tight
+    odd = (space.moved | space.sector_tight)[cells[:, 0], cells[:, 1]]
+    room = space.spare_m[cells[:, 0], cells[:, 1]]
     src: list[NDArray[np.intp]] = []
     dst: list[NDArray[np.intp]] = []
     wts: list[NDArray[np.float64]] = []
     looks: list[NDArray[np.bool_]] = []
     diag = resolution_m * math.sqrt(2.0)
     for dr, dc, step in ((0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)):
-        r0, r1 = max(0, -dr), rows - max(0, dr)
-        c0, c1 = max(0, -dc), cols - max(0, dc)
-        at_a = (slice(r0, r1), slice(c0, c1))
-        at_b = (slice(r0 + dr, r1 + dr), slice(c0 + dc, c1 + dc))
-        a, b = index[at_a], index[at_b]
-        both = (a >= 0) & (b >= 0)
+        # Cells in row-major order, each with its neighbour in this direction: the edges come
+        # out sorted by their first cell.
+        other = index.take(flat + (dr * (cols + 2) + dc))
+        s_k = np.nonzero(other >= 0)[0]
+        d_k = other[s_k]
         # The room at both ends proves the edge free unless it is short of the length (module
         # docstring of tpp.freespace); those edges, and the odd ones, get a closer look.
-        look = (space.spare_m[at_a] + space.spare_m[at_b] < step) | odd[at_a] | odd[at_b]
-        src.append(a[both])
-        dst.append(b[both])
-        wts.append(np.full(src[-1].size, step))
-        looks.append(look[both])
+        src.append(s_k)
+        dst.append(d_k)
+        wts.append(np.full(s_k.size, step))
+        looks.append((room[s_k] + room[d_k] < step) | odd[s_k] | odd[d_k])
     s = np.concatenate(src)
     d = np.concatenate(dst)
     w = np.concatenate(wts)
