@@ -59,6 +59,7 @@ from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
 from optimization.trajectory import Trajectory, sample_trajectory
 from scara import Scara, UnreachableError
 from tpp.geometry import ObstacleField
+from tpp.planner import Method, plan_path
 from tpp.scenario import Scenario
 
 __all__ = ["OptimizeStatus", "Optimized", "SolverInfo", "StageTimes", "optimize"]
@@ -504,8 +505,6 @@ def _around_neck(run: _Run, max_iterations: int) -> Optimized | None:
     every vertex. TPP with the margin widened by ``DETOUR_EXTRA_MARGIN_M`` avoids such necks;
     the trajectory is still certified against the scenario's own margin.
     """
-    from tpp.planner import Method, plan_path  # the planner is a lower layer
-
     scenario = run.scenario
     wide = dataclasses.replace(
         scenario, safety_margin_m=scenario.safety_margin_m + DETOUR_EXTRA_MARGIN_M
