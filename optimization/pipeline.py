@@ -515,8 +515,9 @@ def _around_neck(run: _Run, max_iterations: int) -> Optimized | None:
         return None
     with run.clock.stage("corridor"):
         corridor = build_corridor(planned.points, scenario, field=run.field, robot=run.robot)
-    detour = dataclasses.replace(run, corridor=corridor, notes=[], solver_runs=[])
-    detour.reference_s = math.nan
+    detour = dataclasses.replace(
+        run, corridor=corridor, notes=[], solver_runs=[], reference_s=math.nan
+    )
     done = _through_corridor(detour, max_iterations)
     run.notes.extend(f"detour: {note}" for note in detour.notes)
     if done is None:

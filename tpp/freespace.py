@@ -66,15 +66,11 @@ class FreeChecker:
     sector_check: bool  # False when the reach annulus alone decides reachability on this map
     bounds: tuple[NDArray[np.float64], NDArray[np.float64]]  # map rectangle widened by HARD_TOL_M
     # Shapes a segment must keep away from: the polygons, the circles' centres and the base (the
-    # inner reach limit), each with its clearance and its box grown by it, (S,), (S,), (S, 4).
+    # inner reach limit), each with its clearance, (S,), and its box grown by it as four columns
+    # x0, y0, x1, y1, (4, S, 1).
     keep_out: NDArray[np.object_]
     keep_out_clearance: NDArray[np.float64]
     keep_out_box: NDArray[np.float64]
-
-    @functools.cached_property
-    def keep_out_box_t(self) -> NDArray[np.float64]:
-        """``keep_out_box`` as four columns ``(4, S, 1)`` (x0, y0, x1, y1)."""
-        return np.ascontiguousarray(self.keep_out_box.T[:, :, None])
 
     @classmethod
     def from_scenario(
@@ -93,6 +89,7 @@ class FreeChecker:
         )
         box = np.asarray(shapely.bounds(keep_out)).reshape(-1, 4)
         box = box + np.outer(clearance, [-1.0, -1.0, 1.0, 1.0])
+        box = np.ascontiguousarray(box.T[:, :, None])
         return cls(
             field=field,
             robot=robot,
@@ -131,7 +128,7 @@ class FreeChecker:
         ok &= (ax * ax + ay * ay <= r_hi) & (bx * bx + by * by <= r_hi)
         # Obstacles and the inner reach disk: exact distances (GEOS), measured only for the
         # (shape, segment) pairs whose boxes meet.
-        box = self.keep_out_box_t
+        box = self.keep_out_box
         near = (x0 <= box[2]) & (x1 >= box[0]) & (y0 <= box[3]) & (y1 >= box[1]) & ok
         j, seg = np.nonzero(near)
         if seg.size:
@@ -316,20 +313,24 @@ def _shape_spares(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[
     The shapes: each obstacle (less the margin), the map image as one, the inner and the outer
     reach circle, and the four sides of the map. The spare is the minimum over them.
     """
-    field, robot = checker.field, checker.robot
-    x, y = points[:, 0], points[:, 1]
-    r = np.hypot(x, y)
-    lo, hi = np.asarray(checker.grid.origin), np.asarray(checker.grid.origin) + checker.grid.size
-    parts = [
-        field.shape_distances(points) - checker.margin_m,
-        np.stack(
-            [r - robot.r_min_m, robot.r_max_m - r, x - lo[0], y - lo[1], hi[0] - x, hi[1] - y]
-        ),
-    ]
+    field = checker.field
+    parts = [field.shape_distances(points) - checker.margin_m, _boundary_rows(points, checker)]
     if field.image_polygons is not None:
         image = shapely.distance(field.image_polygons, shapely.points(points))
         parts.append(np.asarray(image)[None, :] - checker.margin_m)
     return np.vstack(parts)
+
+
+def _boundary_rows(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
+    """Room at points ``(N, 2)`` against both reach circles and the four map sides, ``(6, N)``."""
+    robot = checker.robot
+    x, y = points[:, 0], points[:, 1]
+    r = np.hypot(x, y)
+    lo = np.asarray(checker.grid.origin)
+    hi = lo + np.asarray(checker.grid.size)
+    return np.stack(
+        [r - robot.r_min_m, robot.r_max_m - r, x - lo[0], y - lo[1], hi[0] - x, hi[1] - y]
+    )
 
 
 #: Probes per cell side for bridge cells (the first level of the search below).
@@ -410,7 +411,7 @@ def _bridges(
     # Its ridge, where both are equally far, has the most room across the neck, and along it
     # the room never drops below the neck's own: the ridge point across from the centre decides.
     near = [o[cells[:, 0], cells[:, 1]] for o in obstacles]
-    second = np.partition(_boundary_spares(c, near, checker), 1, axis=0)
+    second = np.partition(np.vstack([*near, _boundary_rows(c, checker)]), 1, axis=0)
     two = np.nonzero(
         (second[1] <= _NECK_SECOND * res) & (second[0] + second[1] >= -_SUM_TAU * res)
     )[0]
@@ -490,20 +491,6 @@ def _in_necks(found: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.b
 
 
 _NEIGHBOURHOOD = np.array([[dr, dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)])
-
-
-def _boundary_spares(
-    points: NDArray[np.float64], obstacles: list[NDArray[np.float64]], checker: FreeChecker
-) -> NDArray[np.float64]:
-    """Room at points ``(N, 2)`` against the given obstacle rows (the nearest ones), both reach
-    circles and the four map sides, ``(len(obstacles) + 6, N)``."""
-    robot = checker.robot
-    x, y = points[:, 0], points[:, 1]
-    r = np.hypot(x, y)
-    lo = np.asarray(checker.grid.origin)
-    hi = lo + np.asarray(checker.grid.size)
-    rows = [r - robot.r_min_m, robot.r_max_m - r, x - lo[0], y - lo[1], hi[0] - x, hi[1] - y]
-    return np.stack([*obstacles, *rows])
 
 
 #: Newton steps that move a point onto the ridge of its neck.

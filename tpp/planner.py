@@ -136,9 +136,10 @@ def _connections(
     ends = (start, goal)
     dists = [np.linalg.norm(xy - p, axis=1) for p in ends]
     near = [np.nonzero((d <= CONNECT_RADIUS_M) & lattice)[0] for d in dists]
-    a = np.vstack([np.repeat(start[None], near[0].size, 0), np.repeat(goal[None], near[1].size, 0)])
-    a = np.vstack([a, start[None]])
-    b = np.vstack([xy[near[0]], xy[near[1]], goal[None]])
+    a = np.vstack(
+        [np.repeat(start[None], near[0].size, 0), np.repeat(goal[None], near[1].size, 0), start]
+    )
+    b = np.vstack([xy[near[0]], xy[near[1]], goal])
     ok = space.checker.segments_free(a, b)
     seen = (near[0][ok[: near[0].size]], near[1][ok[near[0].size : -1]])
     links = []
