@@ -3,8 +3,12 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+# The report tests drive Debian's headless Chromium (no browser download); override to use another.
+SCARA_TPP_CHROMIUM ?= /usr/bin/chromium
+export SCARA_TPP_CHROMIUM
+SOURCES := scara tpp optimization urdf tests examples
 
-.PHONY: test demo lint bench clean
+.PHONY: test test-fast lint browser demo bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -12,12 +16,34 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 lint: $(STAMP)
-	$(BIN)/ruff check scara tpp optimization tests examples
-	$(BIN)/ruff format --check scara tpp optimization tests examples
+	$(BIN)/ruff check $(SOURCES)
+	$(BIN)/ruff format --check $(SOURCES)
 	$(BIN)/mypy
 
-test: lint
+# Installs Debian's chromium when it is missing and this user may (root, or sudo without a
+# password); otherwise stops with the one command to run. The browser tests never skip.
+browser:
+	@if command -v "$(SCARA_TPP_CHROMIUM)" >/dev/null 2>&1; then :; \
+	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		echo "installing Debian's chromium for the report tests (apt-get install chromium)"; \
+		DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	elif command -v apt-get >/dev/null 2>&1 && command -v sudo >/dev/null 2>&1 \
+		&& sudo -n true 2>/dev/null; then \
+		echo "installing Debian's chromium for the report tests (sudo apt-get install chromium)"; \
+		sudo DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+		sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	fi
+	@command -v "$(SCARA_TPP_CHROMIUM)" >/dev/null 2>&1 || { echo "error: the report tests need a headless Chromium at \
+	$(SCARA_TPP_CHROMIUM): run 'sudo apt-get install chromium' (Debian/Ubuntu) or set \
+	SCARA_TPP_CHROMIUM=/path/to/chromium, then make test again" >&2; exit 2; }
+
+test: lint browser
 	$(BIN)/python -m pytest
+
+# Everyday loop: no browser, no many-scenario sweeps, stop at the first failure.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -x -m "not browser and not slow"
 
 demo: $(STAMP)
 	mkdir -p out

@@ -1,6 +1,7 @@
 """The SCARA's URDF, written from a :class:`Scara` so that the file and the model cannot drift.
 
-``urdf/scara.urdf`` in the repository is ``urdf_text(Scara())``; a test keeps them equal.
+``urdf/scara.urdf`` (package data of the ``urdf`` package) is ``urdf_text(Scara())``; a test keeps
+them equal; ``python -m scara.urdf`` regenerates it.
 Inertia is exactly the point-mass model of :mod:`scara.dynamics`: ``m1`` at the tip of link 1,
 ``m2`` split between link 2 and the quill, both on the tip axis, all rotational inertias zero.
 Geometry is visual/collision only and does not enter the dynamics.
@@ -8,29 +9,32 @@ Geometry is visual/collision only and does not enter the dynamics.
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 from pathlib import Path
 
 from scara.robot import Scara
 
-__all__ = ["QUILL_MASS_KG", "default_urdf_path", "urdf_text"]
+__all__ = ["QUILL_MASS_KG", "URDF_NAME", "default_urdf_path", "urdf_text"]
+
+#: File name of the packaged robot description.
+URDF_NAME = "scara.urdf"
 
 #: Part of ``m2`` carried by the quill and tool (the rest sits at the tip of link 2) [kg].
 QUILL_MASS_KG = 0.5
 
 
 def default_urdf_path() -> Path:
-    """Return the path of ``urdf/scara.urdf`` (repository checkout or installed data files)."""
-    import sys
+    """Return the path of the packaged ``scara.urdf`` (package data of the ``urdf`` package).
 
-    candidates = [
-        Path(__file__).resolve().parents[1] / "urdf" / "scara.urdf",
-        Path(sys.prefix) / "share" / "scara-tpp" / "urdf" / "scara.urdf",
-    ]
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise FileNotFoundError("urdf/scara.urdf not found in " + ", ".join(map(str, candidates)))
+    Found through :mod:`importlib.resources`, so a checkout, an editable install and a wheel all
+    give the file that ships with this version of the toolkit.
+    """
+    resource = importlib.resources.files("urdf").joinpath(URDF_NAME)
+    path = Path(str(resource))
+    if not path.is_file():
+        raise FileNotFoundError(f"the packaged robot description {URDF_NAME} is missing: {path}")
+    return path
 
 
 def _f(x: float) -> str:
@@ -146,4 +150,4 @@ def write_default_urdf(path: Path) -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover - maintenance entry point
-    write_default_urdf(Path(__file__).resolve().parents[1] / "urdf" / "scara.urdf")
+    write_default_urdf(default_urdf_path())
