@@ -1,7 +1,8 @@
-"""Free space of a scenario: a grid that honours the true geometry, and exact checks.
+"""Free space of a scenario: a grid that honours the true geometry.
 
-A point is **free** when it lies in the map rectangle, in the arm's reachable workspace and at
-Euclidean distance >= ``safety_margin`` from every obstacle's true shape (interface contract).
+"Free" is :mod:`tpp.free`: a point in the map rectangle and the arm's reachable workspace (hard
+limits, tolerance 1e-6 m) at Euclidean distance >= ``safety_margin`` from every obstacle's true
+shape (``docs/formats.md``).
 
 A grid cell is free when its *centre* is free, tested exactly (no raster of the obstacles is
 involved). Each free cell also stores its room to spare, ``spare = min(distance to the obstacles
@@ -11,23 +12,11 @@ free when ``sa + sb >= L`` (the outer reach disk and the map rectangle are conve
 decide those). The few graph edges that fail this bound, or touch a cell near a joint-1 limit, are
 checked exactly and dropped when they fail. So every roadmap edge is free in the true geometry.
 
-**Bridge cells.** A gap narrower than a cell can hold no free cell centre although the true
-geometry leaves it open. Such a neck runs between two shapes (obstacles, the reach circles, the
-map's sides) that both come within a cell of the non-free cells in it. On the neck's *ridge*,
-where the two are equally far, the room across the neck is largest, and along the ridge it never
-drops below the room at the neck's narrowest point; so each such cell's centre is moved onto the
-ridge (Newton steps, exact distances) and the cell joins the grid when that point is free. Groups
-of these cells are kept only when they join free cells that are apart around them (a neck, not
-the rim of a free region); the free cells at the neck's mouths also move onto the ridge, so that
-the links along the neck stay inside it. A non-convex obstacle whose grown shape does not cover
-its hull (or the map image) can pinch the free space by itself: then cells with free cells in
-two or more runs on rings around them are also probed on a 4 x 4 pattern refined twice (0.16 mm
-at 1 cm cells), and their nodes climb to the most room in the cell. What the grid still cannot
-honour: a neck whose ridge is not free anywhere in the cells across it (the true gap is closed)
-is closed, as it must be; a neck of a non-convex shape below about 0.2 mm at 1 cm cells may be
-missed, and the planner then goes around it. On maps that a joint-1 limit crosses no bridges
-are made (the grid alone decides there). Segments that leave the grid (shortcuts, start/goal
-links, PRM edges) are checked exactly with :class:`FreeChecker`.
+A gap narrower than a cell can hold no free cell centre although the true geometry leaves it
+open; :mod:`tpp.bridges` finds the cells across such necks and moves their nodes onto the neck's
+ridge (not on maps that a joint-1 limit crosses: the grid alone decides there). Segments that
+leave the grid (shortcuts, start/goal links, PRM edges) are checked exactly with
+:class:`~tpp.free.FreeChecker`.
 """
 
 from __future__ import annotations
@@ -37,156 +26,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 from scipy import ndimage
 
 from scara import Scara
-from scara.kinematics import reachable
+from tpp.bridges import bridge_cells, spare_at
+from tpp.free import FreeChecker
 from tpp.geometry import ObstacleField
 from tpp.grid import Grid
 from tpp.scenario import Scenario
 
-__all__ = ["FreeChecker", "FreeSpace", "free_space"]
-
-#: Tolerance of the hard limits (map rectangle, reach) [m], as in the interface contract.
-HARD_TOL_M = 1e-6
-#: Spacing of the joint-limit samples along a segment when the map crosses a joint-1 limit [m].
-SECTOR_SAMPLE_M = 1e-3
-
-
-@dataclass(frozen=True)
-class FreeChecker:
-    """Exact free-space tests for points and straight segments of one scenario."""
-
-    field: ObstacleField
-    robot: Scara
-    grid: Grid
-    margin_m: float
-    sector_check: bool  # False when the reach annulus alone decides reachability on this map
-    bounds: tuple[NDArray[np.float64], NDArray[np.float64]]  # map rectangle widened by HARD_TOL_M
-    # Shapes a segment must keep away from: the polygons, the circles' centres and the base (the
-    # inner reach limit), each with its clearance, (S,), and its box grown by it as four columns
-    # x0, y0, x1, y1, (4, S, 1).
-    keep_out: NDArray[np.object_]
-    keep_out_clearance: NDArray[np.float64]
-    keep_out_box: NDArray[np.float64]
-
-    @classmethod
-    def from_scenario(
-        cls, scenario: Scenario, robot: Scara, field: ObstacleField | None = None
-    ) -> FreeChecker:
-        grid = Grid.from_map(scenario.map)
-        field = field or ObstacleField.from_scenario(scenario)
-        margin = scenario.safety_margin_m
-        lo = np.asarray(grid.origin) - HARD_TOL_M
-        hi = np.asarray(grid.origin) + np.asarray(grid.size) + HARD_TOL_M
-        inner = max(robot.r_min_m - HARD_TOL_M, 0.0)
-        centres = shapely.points(np.vstack([field.centers, np.zeros((1, 2))]))
-        keep_out = np.concatenate([field.parts, np.asarray(centres, dtype=object).reshape(-1)])
-        clearance = np.concatenate(
-            [np.full(field.parts.size, margin), field.radii + margin, [inner]]
-        )
-        box = np.asarray(shapely.bounds(keep_out)).reshape(-1, 4)
-        box = box + np.outer(clearance, [-1.0, -1.0, 1.0, 1.0])
-        box = np.ascontiguousarray(box.T[:, :, None])
-        return cls(
-            field=field,
-            robot=robot,
-            grid=grid,
-            margin_m=margin,
-            sector_check=not _annulus_decides(robot, grid),
-            bounds=(lo, hi),
-            keep_out=keep_out,
-            keep_out_clearance=clearance,
-            keep_out_box=box,
-        )
-
-    def points_free(self, points: ArrayLike) -> NDArray[np.bool_]:
-        """Whether each point ``(..., 2)`` is free (exact geometry)."""
-        p = np.asarray(points, dtype=float)
-        ok = self.grid.contains(p, tol=HARD_TOL_M)
-        r = np.hypot(p[..., 0], p[..., 1])
-        ok &= (r >= self.robot.r_min_m - HARD_TOL_M) & (r <= self.robot.r_max_m + HARD_TOL_M)
-        if self.sector_check:
-            ok &= reachable(self.robot, p)
-        ok &= self.field.distance(p, max_distance=self.margin_m + 1.0) >= self.margin_m
-        return np.asarray(ok)
-
-    def segments_free(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.bool_]:
-        """Whether each segment ``[a_k, b_k]`` (``(N, 2)`` each) is free along its length."""
-        a = np.atleast_2d(np.asarray(a, dtype=float))
-        b = np.atleast_2d(np.asarray(b, dtype=float))
-        if a.shape[0] == 0:
-            return np.zeros(0, dtype=bool)
-        lo, hi = self.bounds
-        ax, ay, bx, by = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
-        x0, x1 = np.minimum(ax, bx), np.maximum(ax, bx)
-        y0, y1 = np.minimum(ay, by), np.maximum(ay, by)
-        r_hi = (self.robot.r_max_m + HARD_TOL_M) ** 2  # the reach disk is convex: ends decide
-        ok = (x0 >= lo[0]) & (x1 <= hi[0]) & (y0 >= lo[1]) & (y1 <= hi[1])
-        ok &= (ax * ax + ay * ay <= r_hi) & (bx * bx + by * by <= r_hi)
-        # Obstacles and the inner reach disk: exact distances (GEOS), measured only for the
-        # (shape, segment) pairs whose boxes meet.
-        box = self.keep_out_box
-        near = (x0 <= box[2]) & (x1 >= box[0]) & (y0 <= box[3]) & (y1 >= box[1]) & ok
-        j, seg = np.nonzero(near)
-        if seg.size:
-            lines = shapely.linestrings(np.stack([a[seg], b[seg]], axis=1))
-            bad = shapely.distance(self.keep_out[j], lines) < self.keep_out_clearance[j]
-            ok[seg[bad]] = False
-        if self.sector_check and ok.any():
-            idx = np.nonzero(ok)[0]
-            lengths = np.linalg.norm(b[idx] - a[idx], axis=1)
-            counts = np.maximum(2, np.ceil(lengths / SECTOR_SAMPLE_M).astype(int) + 1)
-            seg = np.repeat(np.arange(idx.size), counts)
-            first = np.repeat(np.cumsum(counts) - counts, counts)
-            frac = (np.arange(seg.size) - first) / np.repeat(counts - 1, counts)
-            samples = a[idx][seg] + frac[:, None] * (b[idx] - a[idx])[seg]
-            bad = ~reachable(self.robot, samples)
-            ok[idx[np.unique(seg[bad])]] = False
-        return np.asarray(ok)
-
-    def polyline_free(self, points: ArrayLike) -> bool:
-        """Whether a polyline ``(N, 2)`` is free along its whole length."""
-        p = np.asarray(points, dtype=float)
-        if p.shape[0] == 1:
-            return bool(self.points_free(p).all())
-        return bool(self.segments_free(p[:-1], p[1:]).all())
-
-
-@functools.lru_cache(maxsize=64)
-def _annulus_decides(robot: Scara, grid: Grid) -> bool:
-    """True when, on this map, being in the reach annulus implies reachability (one branch).
-
-    With theta2 limited to ``[0, q_max2]`` the elbow-up branch puts theta1 at ``phi - beta`` with
-    ``beta`` in ``[0, beta_max]``; if every polar angle ``phi`` of the map rectangle lies in
-    ``[q_min1 + beta_max, q_max1]``, that branch reaches every annulus point (and symmetrically
-    for the other branch).
-    """
-    x0, y0 = grid.origin
-    x1, y1 = x0 + grid.size[0], y0 + grid.size[1]
-    if x0 < 0.0 < x1 and y0 < 0.0 < y1:
-        return False  # the base is inside the map: every polar angle occurs
-    if x1 <= 0.0 and y0 < 0.0 < y1:
-        return False  # straddles the negative x axis: angles wrap
-    corners = np.array([[x0, y0], [x1, y0], [x0, y1], [x1, y1]])
-    corners = corners[np.any(corners != 0.0, axis=1)]  # a corner at the base has no angle
-    phi = np.arctan2(corners[:, 1], corners[:, 0])
-    lo, hi = float(phi.min()), float(phi.max())
-    l1, l2 = robot.l1_m, robot.l2_m
-
-    def beta(t2: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.asarray(np.arctan2(l2 * np.sin(t2), l1 + l2 * np.cos(t2)))
-
-    q_min1, q_max1 = robot.q_min[0], robot.q_max[0]
-    if robot.q_min[1] <= 0.0 <= robot.q_max[1]:
-        b_up = float(beta(np.linspace(0.0, robot.q_max[1], 256)).max())
-        b_down = float(beta(np.linspace(robot.q_min[1], 0.0, 256)).min())
-        up = q_min1 + b_up <= lo and hi <= q_max1
-        down = q_min1 <= lo and hi <= q_max1 + b_down
-        return bool(up or down)
-    return False
+__all__ = ["FreeChecker", "FreeSpace", "free_space"]  # FreeChecker: the type of FreeSpace.checker
 
 
 @dataclass(frozen=True)
@@ -256,14 +106,12 @@ def free_space(
     grid = checker.grid
     centers = grid.centers()
     r = np.hypot(centers[..., 0], centers[..., 1])
-    tol = HARD_TOL_M
-    free = (r >= robot.r_min_m - tol) & (r <= robot.r_max_m + tol)
+    free = checker.in_reach(centers)  # centres lie in the map; obstacles follow on the grid
     sector_tight = np.zeros(free.shape, dtype=bool)
     if checker.sector_check:
         # Joint-1 limits cross the map: cells next to an unreachable one are checked exactly.
-        ok = reachable(robot, centers)
-        free &= ok
-        sector_tight = ~ndimage.binary_erosion(ok, structure=np.ones((3, 3), bool), border_value=1)
+        eight = np.ones((3, 3), dtype=bool)
+        sector_tight = ~ndimage.binary_erosion(free, structure=eight, border_value=1)
     margin = scenario.safety_margin_m
     cap = math.sqrt(2.0) * grid.resolution_m  # spares beyond a cell diagonal never matter
     dist, dist2 = checker.field.two_nearest_on_grid(
@@ -274,11 +122,12 @@ def free_space(
     node_xy = centers.copy()
     bridges = np.zeros(free.shape, dtype=bool)
     if not checker.sector_check:
-        bridges = _bridges(free, spare, (dist - margin, dist2 - margin), centers, checker, node_xy)
+        rooms = (dist - margin, dist2 - margin)
+        bridges = bridge_cells(free, spare, rooms, centers, checker, node_xy)
         free |= bridges
     moved = np.any(node_xy != centers, axis=-1)
     if bridges.any():
-        spare[moved] = _spare_at(node_xy[moved], checker, cap=cap)
+        spare[moved] = spare_at(node_xy[moved], checker, cap=cap)
     spare = np.where(free, np.minimum(spare, cap), 0.0)
     return FreeSpace(
         free=free,
@@ -290,331 +139,3 @@ def free_space(
         bridges=bridges,
         moved=moved,
     )
-
-
-def _spare_at(
-    points: NDArray[np.float64], checker: FreeChecker, *, cap: float = 1.0
-) -> NDArray[np.float64]:
-    """Room to spare at points ``(..., 2)`` [m] (obstacle margin and both reach circles).
-
-    Exact below ``cap``; larger values may come back as any value ``>= cap``.
-    """
-    r = np.hypot(points[..., 0], points[..., 1])
-    d = checker.field.distance(points, max_distance=checker.margin_m + cap)
-    robot = checker.robot
-    return np.asarray(
-        np.minimum(np.minimum(d - checker.margin_m, r - robot.r_min_m), robot.r_max_m - r)
-    )
-
-
-def _shape_spares(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
-    """Room to spare at points ``(N, 2)`` against each shape that bounds the free space, ``(S, N)``.
-
-    The shapes: each obstacle (less the margin), the map image as one, the inner and the outer
-    reach circle, and the four sides of the map. The spare is the minimum over them.
-    """
-    field = checker.field
-    parts = [field.shape_distances(points) - checker.margin_m, _boundary_rows(points, checker)]
-    if field.image_polygons is not None:
-        image = shapely.distance(field.image_polygons, shapely.points(points))
-        parts.append(np.asarray(image)[None, :] - checker.margin_m)
-    return np.vstack(parts)
-
-
-def _boundary_rows(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
-    """Room at points ``(N, 2)`` against both reach circles and the four map sides, ``(6, N)``."""
-    robot = checker.robot
-    x, y = points[:, 0], points[:, 1]
-    r = np.hypot(x, y)
-    lo = np.asarray(checker.grid.origin)
-    hi = lo + np.asarray(checker.grid.size)
-    return np.stack(
-        [r - robot.r_min_m, robot.r_max_m - r, x - lo[0], y - lo[1], hi[0] - x, hi[1] - y]
-    )
-
-
-#: Probes per cell side for bridge cells (the first level of the search below).
-_PROBES = 4
-#: The bridge search's refinement: squares kept per cell and level, each split into
-#: ``_SPLIT x _SPLIT``, for ``_LEVELS`` levels (1 cm cells: 2.5 mm probe spacing, then 0.6 and
-#: 0.16 mm).
-_KEEP = 2
-_SPLIT = 4
-_LEVELS = 2
-#: Rings searched around a cell for separate free runs (catches necks up to about 2 n - 1 cells)
-_NECK_RINGS = 6
-#: A cell lies in a neck when a second shape comes within this many cells of its centre.
-_NECK_SECOND = 1.0
-#: ... and the room against the two together is at least minus this many cells: across a neck
-#: the two shapes' rooms trade off (their gradients are opposite), so their sum stays near the
-#: neck's gap (less about d^2 / R for a centre d from the ridge and shapes of radius R).
-_SUM_TAU = 0.15
-
-
-def _ring(radius: int) -> list[tuple[int, int]]:
-    """The square ring of cells at Chebyshev distance ``radius``, in cyclic order."""
-    top = [(-radius, c) for c in range(-radius, radius)]
-    right = [(r, radius) for r in range(-radius, radius)]
-    bottom = [(radius, c) for c in range(radius, -radius, -1)]
-    left = [(r, -radius) for r in range(radius, -radius, -1)]
-    return top + right + bottom + left
-
-
-def _crossings(
-    mask: NDArray[np.bool_], cells: NDArray[np.intp], radii: tuple[int, ...] = (1,)
-) -> NDArray[np.intp]:
-    """Number of separate runs of ``mask`` on square rings around each cell, ``(n, len(radii))``."""
-    offsets, nxt, starts = _rings(radii)
-    pad = max(radii)
-    padded = np.pad(mask, pad, constant_values=False)
-    ring = padded[
-        cells[:, 0:1] + pad + offsets[None, :, 0], cells[:, 1:2] + pad + offsets[None, :, 1]
-    ]
-    runs = (~ring & ring[:, nxt]).astype(np.intp)
-    return np.asarray(np.add.reduceat(runs, starts, axis=1))
-
-
-@functools.cache
-def _rings(
-    radii: tuple[int, ...],
-) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
-    """The rings' cell offsets end to end, each entry's cyclic successor, and each ring's start."""
-    rings = [np.array(_ring(r)) for r in radii]
-    sizes = np.array([len(r) for r in rings])
-    starts = np.cumsum(sizes) - sizes
-    nxt = np.concatenate([s + (np.arange(n) + 1) % n for s, n in zip(starts, sizes, strict=True)])
-    return np.vstack(rings), nxt, starts
-
-
-def _bridges(
-    free: NDArray[np.bool_],
-    spare: NDArray[np.float64],
-    obstacles: tuple[NDArray[np.float64], NDArray[np.float64]],
-    centers: NDArray[np.float64],
-    checker: FreeChecker,
-    node_xy: NDArray[np.float64],
-) -> NDArray[np.bool_]:
-    """Find bridge cells (module docstring); write their node points into ``node_xy``.
-
-    ``obstacles`` holds the room to spare at each centre against the nearest and the second
-    nearest obstacle.
-    """
-    res = checker.grid.resolution_m
-    bridges = np.zeros(free.shape, dtype=bool)
-    # spare is 1-Lipschitz: a cell holds a free point only if its centre's spare is at least
-    # minus its half-diagonal.
-    cells = np.argwhere(~free & (spare >= -res / np.sqrt(2.0)))
-    if cells.size == 0:
-        return bridges
-    c = centers[cells[:, 0], cells[:, 1]]
-    # A neck between two convex shapes: the second nearest of them comes within a cell too.
-    # Its ridge, where both are equally far, has the most room across the neck, and along it
-    # the room never drops below the neck's own: the ridge point across from the centre decides.
-    near = [o[cells[:, 0], cells[:, 1]] for o in obstacles]
-    second = np.partition(np.vstack([*near, _boundary_rows(c, checker)]), 1, axis=0)
-    two = np.nonzero(
-        (second[1] <= _NECK_SECOND * res) & (second[0] + second[1] >= -_SUM_TAU * res)
-    )[0]
-    if two.size:
-        # Only groups of candidates that join free cells apart around them can hold a neck
-        # (the test below, on the cells found free, then keeps the open ones).
-        candidate = np.zeros(free.shape, dtype=bool)
-        candidate[cells[two, 0], cells[two, 1]] = True
-        necky = _in_necks(candidate, free)
-        two = two[necky[cells[two, 0], cells[two, 1]]]
-    nodes = np.zeros_like(c)
-    found = np.zeros(cells.shape[0], dtype=bool)
-    nodes[two], room = _to_ridge(c[two], c[two], res, checker)
-    found[two] = room >= 0.0
-    # A non-convex shape can make a neck on its own, where no second shape marks a ridge.
-    self_necks = checker.field.self_necks(checker.margin_m)
-    centre = _climb if self_necks else _to_ridge
-    if self_necks:
-        # Probe the cells with free cells in two or more runs on one of the rings around them
-        # (necks up to about 11 cells long), and climb to the most room in the cell.
-        rest = np.nonzero(~found)[0]
-        necky = np.any(_crossings(free, cells[rest], tuple(range(1, _NECK_RINGS + 1))) >= 2, 1)
-        rest = rest[necky]
-        offsets = ((np.arange(_PROBES) + 0.5) / _PROBES - 0.5) * res
-        probed, hit = _search_free(c[rest], offsets, checker)
-        rest = rest[hit]
-        nodes[rest], _ = _climb(probed[hit], c[rest], res, checker)
-        found[rest] = True
-    if not found.any():
-        return bridges
-    bridges[cells[found, 0], cells[found, 1]] = True
-    if not (found[two].all() and np.count_nonzero(found) == two.size):
-        bridges = _in_necks(bridges, free)  # else these are the groups kept above
-    keep = bridges[cells[:, 0], cells[:, 1]]
-    node_xy[cells[keep, 0], cells[keep, 1]] = nodes[keep]
-    # The free cells at the neck's mouths move onto its ridge too, where that gives them more
-    # room: their links to the bridge nodes then run along the neck, not across it.
-    around = (np.argwhere(bridges)[:, None, :] + _NEIGHBOURHOOD[None, :, :]).reshape(-1, 2)
-    around = around[np.all((around >= 0) & (around < free.shape), axis=1)]
-    mouth = np.unique(np.ravel_multi_index(tuple(around.T), free.shape))
-    mouth = np.column_stack(np.unravel_index(mouth, free.shape))
-    mouth = mouth[free[mouth[:, 0], mouth[:, 1]]]
-    if mouth.size:
-        c = centers[mouth[:, 0], mouth[:, 1]]
-        node_xy[mouth[:, 0], mouth[:, 1]], _ = centre(c, c, res, checker)
-    return bridges
-
-
-_EIGHT = np.ones((3, 3), dtype=bool)
-
-
-def _in_necks(found: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """The groups of ``found`` cells (8-connected) that join separate runs of ``free`` cells.
-
-    A group in a neck touches the free cells in two or more places that are apart around it (two
-    8-connected pieces of the free cells next to found cells); a group along the rim of a free
-    region touches one strip of them and is dropped.
-    """
-    groups, count = ndimage.label(found, structure=_EIGHT)
-    if count == 0:
-        return found
-    cells = np.argwhere(found)
-    # The 3 x 3 neighbourhoods of the found cells, on a grid padded by one cell.
-    around = (cells[:, None, :] + 1 + _NEIGHBOURHOOD[None, :, :]).reshape(-1, 2)
-    touching = np.zeros((found.shape[0] + 2, found.shape[1] + 2), dtype=bool)
-    touching[around[:, 0], around[:, 1]] = True
-    touching[1:-1, 1:-1] &= free
-    touching[[0, -1], :] = False
-    touching[:, [0, -1]] = False
-    strips, n_strips = ndimage.label(touching, structure=_EIGHT)
-    strip = strips[around[:, 0], around[:, 1]].reshape(cells.shape[0], -1)
-    group = np.repeat(groups[cells[:, 0], cells[:, 1]], strip.shape[1]).reshape(strip.shape)
-    pairs = np.unique((group * (n_strips + 1) + strip)[strip > 0])
-    neck = np.bincount(pairs // (n_strips + 1), minlength=count + 1) >= 2
-    neck[0] = False
-    return np.asarray(neck[groups])
-
-
-_NEIGHBOURHOOD = np.array([[dr, dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)])
-
-
-#: Newton steps that move a point onto the ridge of its neck.
-_RIDGE_STEPS = 2
-
-
-def _to_ridge(
-    points: NDArray[np.float64],
-    centres: NDArray[np.float64],
-    res: float,
-    checker: FreeChecker,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Move points ``(n, 2)`` onto the ridge of their neck, staying in their cells (``centres``).
-
-    The ridge is where the two shapes with the least room are equally far; a bridge node there
-    sees along the neck (both shapes curve away from it), where a node at the neck's edge sees
-    little. Newton steps on ``spare_a - spare_b`` (gradients by finite differences). Returns
-    the points and their room to spare; a point stays where it was if that has more room.
-    """
-    if points.shape[0] == 0:
-        return points, np.zeros(0)
-    rows = np.arange(points.shape[0])
-    eps = 1e-7
-    probe = np.array([[0.0, 0.0], [eps, 0.0], [0.0, eps]])
-    lo, hi = centres - res / 2, centres + res / 2
-    p = points.copy()
-    first = None
-    for _ in range(_RIDGE_STEPS):
-        s = _shape_spares((p[:, None, :] + probe).reshape(-1, 2), checker)
-        s = s.reshape(s.shape[0], points.shape[0], 3)  # (shapes, n, probe)
-        here = s[:, :, 0]
-        if first is None:
-            first = here.min(axis=0)
-        grad = (s[:, :, 1:] - s[:, :, :1]) / eps  # (shapes, n, 2)
-        a, b = np.argsort(here, axis=0)[:2]
-        gap = here[a, rows] - here[b, rows]
-        dg = grad[a, rows] - grad[b, rows]
-        norm2 = np.maximum(np.einsum("ij,ij->i", dg, dg), 1e-12)
-        p = np.clip(p - (gap / norm2)[:, None] * dg, lo, hi)
-    assert first is not None  # _RIDGE_STEPS >= 1
-    room = _shape_spares(p, checker).min(axis=0)
-    better = room > first
-    return np.where(better[:, None], p, points), np.asarray(np.where(better, room, first))
-
-
-#: Steps of the compass search that centres a node in a neck of a non-convex shape.
-_CLIMB_STEPS = 10
-
-
-def _climb(
-    points: NDArray[np.float64],
-    centres: NDArray[np.float64],
-    res: float,
-    checker: FreeChecker,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Move points ``(n, 2)`` uphill in room to spare, staying in their cells (``centres``).
-
-    Compass search: try the eight neighbours at the current step, move to the best if it has
-    more room, else halve the step. Returns the points and their room.
-    """
-    if points.shape[0] == 0:
-        return points, np.zeros(0)
-    moves = np.array([[dx, dy] for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy], float)
-    lo, hi = centres - res / 2, centres + res / 2
-    rows = np.arange(points.shape[0])
-    p = points.copy()
-    room = _spare_at(p, checker, cap=res)
-    step = np.full(p.shape[0], res / _PROBES / 2)
-    for _ in range(_CLIMB_STEPS):
-        trial = np.clip(p[:, None, :] + step[:, None, None] * moves, lo[:, None], hi[:, None])
-        trial_room = _spare_at(trial, checker, cap=res)
-        best = np.argmax(trial_room, axis=1)
-        up = trial_room[rows, best] > room
-        p = np.where(up[:, None], trial[rows, best], p)
-        room = np.where(up, trial_room[rows, best], room)
-        step = np.where(up, step, step / 2)
-    return p, room
-
-
-def _search_free(
-    centers: NDArray[np.float64], offsets: NDArray[np.float64], checker: FreeChecker
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """Look for a free point in each cell around ``centers`` ``(n, 2)``; return it and a mask.
-
-    The cell is split into ``_PROBES x _PROBES`` squares probed at their centres. The spare is
-    1-Lipschitz, so a square whose centre has spare ``s`` and half-diagonal ``h`` can hold a free
-    point only if ``s >= -h``. While a cell has no free probe but a square that may hold one, its
-    ``_KEEP`` most promising squares are split into ``_SPLIT x _SPLIT`` and probed, for up to
-    ``_LEVELS`` levels. A cell's point is its free probe of largest spare at the first level that
-    has one.
-    """
-    n = centers.shape[0]
-    ox, oy = np.meshgrid(offsets, offsets)
-    probes = centers[:, None, :] + np.stack([ox.ravel(), oy.ravel()], axis=1)[None, :, :]
-    step = float(offsets[1] - offsets[0])
-    res = checker.grid.resolution_m
-    # Probes lie in map cells and no joint-1 limit crosses the map, so spare >= 0 means free.
-    score = _spare_at(probes, checker, cap=res)
-    nodes = np.zeros((n, 2))
-    found = np.zeros(n, dtype=bool)
-    active = np.arange(n)
-    split = (np.arange(_SPLIT) + 0.5) / _SPLIT - 0.5
-    sx, sy = np.meshgrid(split, split)
-    children = np.stack([sx.ravel(), sy.ravel()], axis=1)  # in units of the parent's side
-    for level in range(_LEVELS + 1):
-        best = np.argmax(score, axis=1)
-        top = score[np.arange(active.size), best]
-        done = top >= 0.0
-        nodes[active[done]] = probes[done, best[done]]
-        found[active[done]] = True
-        half_diagonal = step / np.sqrt(2.0)
-        alive = ~done & (top >= -half_diagonal)
-        if level == _LEVELS or not alive.any():
-            break
-        keep = np.argsort(-score[alive], axis=1)[:, :_KEEP]
-        kept = np.take_along_axis(probes[alive], keep[:, :, None], axis=1)
-        kept_score = np.take_along_axis(score[alive], keep, axis=1)
-        probes = (kept[:, :, None, :] + step * children[None, None, :, :]).reshape(
-            kept.shape[0], -1, 2
-        )
-        active = active[alive]
-        step /= _SPLIT
-        score = _spare_at(probes, checker, cap=res)
-        # The children of a square that cannot hold a free point are never chosen.
-        hopeless = np.repeat(kept_score < -half_diagonal, children.shape[0], axis=1)
-        score = np.where(hopeless, -np.inf, score)
-    return nodes, found

@@ -13,14 +13,12 @@ import math
 import numpy as np
 
 from scara import Scara
-from tpp.freespace import FreeChecker
-from tpp.scenario import Circle, MapSpec, Obstacle, Polygon, Rectangle, Scenario
+from tpp.free import FreeChecker
+from tpp.paper import TABLE3_MAP, TABLE3_MARGIN_M, TABLE3_OBSTACLES, TABLE3_START
+from tpp.scenario import Circle, Obstacle, Polygon, Rectangle, Scenario
 
-__all__ = ["PAPER_MAP", "random_scenario", "random_scenarios"]
+__all__ = ["random_scenario", "random_scenarios"]
 
-PAPER_MAP = MapSpec(size=(0.60, 0.60), resolution_m=0.01)
-PAPER_START = (0.15, 0.15)
-PAPER_MARGIN_M = 0.04
 #: Goals closer than this to the start are redrawn (the paper's paths are ~43 cm) [m].
 MIN_GOAL_DISTANCE_M = 0.20
 _KINDS = ("circle", "rectangle", "triangle", "polygon")
@@ -60,9 +58,9 @@ def random_scenario(
 
     rng = np.random.default_rng(rng)
     robot = robot or Scara()
-    w, h = PAPER_MAP.size
+    w, h = TABLE3_MAP.size
     while True:
-        kinds = [_KINDS[i % 4] for i in range(6)]
+        kinds = [_KINDS[i % 4] for i in range(TABLE3_OBSTACLES)]
         rng.shuffle(kinds)
         obstacles: list[Obstacle] = []
         for kind in kinds:
@@ -72,26 +70,26 @@ def random_scenario(
             )
             obstacles.append(_obstacle(kind, center, rng))
         base = Scenario(
-            map=PAPER_MAP,
-            safety_margin_m=PAPER_MARGIN_M,
-            start=PAPER_START,
-            goal=PAPER_START,
+            map=TABLE3_MAP,
+            safety_margin_m=TABLE3_MARGIN_M,
+            start=TABLE3_START,
+            goal=TABLE3_START,
             obstacles=tuple(obstacles),
             name=name,
         )
         checker = FreeChecker.from_scenario(base, robot)
-        if not checker.points_free(np.array(PAPER_START)):
+        if not checker.points_free(np.array(TABLE3_START)):
             continue
         for _ in range(200):
             goal = (round(float(rng.uniform(0, w)), 4), round(float(rng.uniform(0, h)), 4))
-            if math.dist(goal, PAPER_START) < MIN_GOAL_DISTANCE_M:
+            if math.dist(goal, TABLE3_START) < MIN_GOAL_DISTANCE_M:
                 continue
             if not checker.points_free(np.array(goal)):
                 continue
             candidate = Scenario(
-                map=PAPER_MAP,
-                safety_margin_m=PAPER_MARGIN_M,
-                start=PAPER_START,
+                map=TABLE3_MAP,
+                safety_margin_m=TABLE3_MARGIN_M,
+                start=TABLE3_START,
                 goal=goal,
                 obstacles=base.obstacles,
                 name=name,

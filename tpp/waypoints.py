@@ -1,7 +1,7 @@
 """From a roadmap path to waypoints: collision-checked shortcutting, or the paper's spacing.
 
 Every segment these functions emit is checked against the true geometry with
-:class:`tpp.freespace.FreeChecker`.
+:class:`tpp.free.FreeChecker`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from tpp.freespace import FreeChecker
+from tpp.free import FreeChecker
 
 __all__ = ["paper_waypoints", "path_length", "shortcut", "tighten"]
 

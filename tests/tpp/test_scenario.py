@@ -15,19 +15,10 @@ from PIL import Image
 from scara import Scara
 from tests.tpp.bad_scenarios import BAD_CASES, BASE, IMAGE_CASES, scenario_text, write_image_case
 from tpp.errors import ScenarioError, TppError
+from tpp.free import why_not_free
 from tpp.geometry import ObstacleField
-from tpp.scenario import (
-    Circle,
-    MapSpec,
-    Polygon,
-    Rectangle,
-    Scenario,
-    dump_scenario,
-    load_scenario,
-    parse_scenario,
-    read_occupancy,
-    why_not_free,
-)
+from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tpp.scenario_file import dump_scenario, load_scenario, parse_scenario, read_occupancy
 
 
 def write(tmp_path: Path, text: str, name: str = "scenario.json") -> Path:
@@ -429,7 +420,7 @@ def random_scenarios(draw) -> Scenario:
     )
     points = draw(st.lists(st.tuples(coord, coord), min_size=2, max_size=12, unique=True))
     free = [p for p in points if why_not_free(draft, p) is None]
-    assume(len(free) >= 2)
+    assume(len(free) >= 2 and math.dist(free[0], free[1]) > 1e-6)  # start == goal is bad input
     return Scenario(**{**draft.__dict__, "start": free[0], "goal": free[1]})
 
 
