@@ -17,10 +17,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from optimization.report import write_report
-from scara import fk
+from optimization.report import synthetic_report_data, write_report
+from scara import Scara, fk
 
-from .synthetic import ROBOT, example_data
+pytestmark = pytest.mark.browser
+
+ROBOT = Scara()
 
 CHROMIUM = os.environ.get("SCARA_TPP_CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -72,7 +74,7 @@ def browser():
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    data = example_data(duration_s=3.0)
+    data = synthetic_report_data(duration_s=3.0)
     return data, write_report(data, tmp_path_factory.mktemp("report") / "report.html")
 
 
@@ -236,7 +238,7 @@ def test_no_errors_after_interaction(visit):
 
 
 def test_path_only_report_loads_offline(browser, tmp_path):
-    path = write_report(example_data(with_trajectory=False), tmp_path / "path_only.html")
+    path = write_report(synthetic_report_data(with_trajectory=False), tmp_path / "path_only.html")
     page = browser.new_page(viewport=VIEWPORT)
     errors: list[str] = []
     blocked: list[str] = []

@@ -9,24 +9,32 @@ import html
 import os
 import time
 from html.parser import HTMLParser
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
 
-from optimization import report as report_module
+import optimization.report
 from optimization.report import (
     ReportData,
     ReportError,
     ReportTrajectory,
     meshcat_scene_html,
     render_html,
+    synthetic_report_data,
     workspace_region,
     write_report,
 )
+from optimization.report import page as page_module
+from optimization.report import scene as scene_module
+from optimization.report import shapes as shapes_module
+from optimization.report.synthetic import synthetic_scenario, synthetic_trajectory
+from scara import Scara
+from tpp import files as files_module
 
-from .synthetic import ROBOT, example_data, example_scenario, quintic_trajectory
+ROBOT = Scara()
 
 URL_ATTRIBUTES = {"src", "href", "srcset", "action", "poster", "data", "formaction", "background"}
 REMOTE = ("http:", "https:", "ws:", "wss:", "ftp:", "//")
@@ -67,7 +75,7 @@ def _parse(page: str) -> _Tags:
 
 @pytest.fixture(scope="module")
 def data():
-    return example_data()
+    return synthetic_report_data(duration_s=3.0)
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +127,7 @@ def test_metrics_certificate_solver_and_timing_are_tabled(page, data):
 
 
 def test_path_only_report_has_the_map_and_no_joint_figure(tmp_path):
-    d = example_data(with_trajectory=False)
+    d = synthetic_report_data(with_trajectory=False)
     out = write_report(d, tmp_path / "r.html")
     page = out.read_text(encoding="utf-8")
     assert sum(t == "img" for t, _ in _parse(page).tags) == 1
@@ -170,7 +178,7 @@ def test_failure_while_writing_keeps_the_old_file_and_no_partial(tmp_path, data,
             self._f.flush()
             raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(report_module.os, "fdopen", Full)
+    monkeypatch.setattr(files_module.os, "fdopen", Full)
     with pytest.raises(OSError, match="No space"):
         write_report(data, target)
     assert target.read_text() == "old report"
@@ -181,7 +189,7 @@ def test_failure_of_the_final_rename_removes_the_temp_file(tmp_path, data, monke
     def refuse(src, dst):
         raise PermissionError(13, "Permission denied", str(dst))
 
-    monkeypatch.setattr(report_module.os, "replace", refuse)
+    monkeypatch.setattr(files_module.os, "replace", refuse)
     with pytest.raises(PermissionError):
         write_report(data, tmp_path / "r.html")
     assert list(tmp_path.iterdir()) == []
@@ -266,7 +274,7 @@ def test_bad_input_is_rejected_with_the_field_named(data, change, message):
 
 
 def test_trajectory_shapes_and_times_are_checked():
-    traj = quintic_trajectory(example_scenario(), duration_s=1.0)
+    traj = synthetic_trajectory(synthetic_scenario(), duration_s=1.0)
     with pytest.raises(ReportError, match=r"trajectory.tau must have shape \(1001, 2\)"):
         dataclasses.replace(traj, tau=traj.tau[:-1])
     with pytest.raises(ReportError, match="increasing"):
@@ -281,21 +289,21 @@ def test_default_limits_are_the_robot_limits(data):
 
 
 def test_roadmap_row_zero_is_the_bottom_of_the_map():
-    scenario = example_scenario()
+    scenario = synthetic_scenario()
     grid = np.zeros(scenario.map.shape, dtype=bool)
     grid[0, 2] = True  # bottom row, third column
     grid[59, 0] = True  # top row
     d = ReportData(
         scenario=scenario, robot=ROBOT, paths={"tpp": [[0.15, 0.15]]}, primary="tpp", roadmap=grid
     )
-    pts = report_module._roadmap_points(d)
+    pts = shapes_module.roadmap_points(d)
     np.testing.assert_allclose(
         sorted(map(tuple, pts)), [(0.005, 0.595), (0.025, 0.005)], atol=1e-12
     )
 
 
 def test_workspace_is_the_annulus_clipped_to_the_map_for_the_default_arm():
-    scenario = example_scenario()
+    scenario = synthetic_scenario()
     region = workspace_region(ROBOT, scenario)
     annulus = (
         shapely.Point(0, 0)
@@ -312,8 +320,8 @@ def test_workspace_leaves_out_the_wedge_behind_the_base():
     # A map around the base: theta1 in [-150, 150] deg leaves a wedge on the -x axis at full
     # reach (only the elbow bend reaches past it).
     scenario = dataclasses.replace(
-        example_scenario(),
-        map=dataclasses.replace(example_scenario().map, size=(1.4, 1.4), origin=(-0.7, -0.7)),
+        synthetic_scenario(),
+        map=dataclasses.replace(synthetic_scenario().map, size=(1.4, 1.4), origin=(-0.7, -0.7)),
     )
     region = workspace_region(ROBOT, scenario)
     assert not region.contains(shapely.Point(-0.64, 0.0))
@@ -322,8 +330,8 @@ def test_workspace_leaves_out_the_wedge_behind_the_base():
 
 
 def test_animation_frames_end_at_the_final_pose():
-    traj = quintic_trajectory(example_scenario(), duration_s=1.01)
-    times, q = report_module._sample_frames(traj, 30.0)
+    traj = synthetic_trajectory(synthetic_scenario(), duration_s=1.01)
+    times, q = scene_module._sample_frames(traj, 30.0)
     np.testing.assert_allclose(np.diff(times), 1.0 / 30.0)
     assert times[-1] >= traj.duration_s
     np.testing.assert_allclose(q[-1], traj.q[-1])
@@ -377,3 +385,57 @@ def test_from_result_json_names_what_is_missing(data):
 def test_an_empty_path_is_rejected(data):
     with pytest.raises(ReportError, match=r"paths\['tpp'\] is empty"):
         dataclasses.replace(data, paths={"tpp": np.zeros((0, 2))})
+
+
+def test_the_package_exports_its_public_names():
+    assert set(optimization.report.__all__) == {
+        "ANIMATION_FPS",
+        "ARM_OPACITY",
+        "OBSTACLE_HEIGHT_M",
+        "PATH_COLORS",
+        "ReportData",
+        "ReportError",
+        "ReportTrajectory",
+        "meshcat_scene_html",
+        "render_html",
+        "synthetic_report_data",
+        "workspace_region",
+        "write_report",
+    }
+    for name in optimization.report.__all__:
+        assert getattr(optimization.report, name) is not None
+
+
+def test_the_page_embeds_the_static_css_and_script_verbatim(page):
+    static = resources.files("optimization.report") / "static"
+    css = (static / "report.css").read_text(encoding="utf-8")
+    script = (static / "controls.js").read_text(encoding="utf-8")
+    assert css.startswith("body {") and "viewer.animator" in script
+    assert page.count(f"<style>\n{css}</style>") == 1
+    assert page.count(f"<script>\n{script}</script>") == 1
+
+
+def test_write_report_goes_through_the_atomic_writer(tmp_path, data, monkeypatch):
+    calls = []
+
+    def record(path, text):
+        calls.append((path, text))
+        return files_module.write_atomic(path, text)
+
+    monkeypatch.setattr(page_module, "render_html", lambda d: "<!DOCTYPE html><p>page</p>")
+    monkeypatch.setattr(page_module, "write_atomic", record)
+    out = write_report(data, tmp_path / "r.html")
+    assert calls == [(tmp_path / "r.html", "<!DOCTYPE html><p>page</p>")]
+    assert out == tmp_path / "r.html"
+    assert out.read_text(encoding="utf-8") == "<!DOCTYPE html><p>page</p>"
+
+
+def test_synthetic_data_defaults_to_a_five_second_move():
+    d = synthetic_report_data()
+    assert d.trajectory is not None
+    assert d.trajectory.duration_s == pytest.approx(5.0)
+    assert d.trajectory.t.size == 5001
+    assert list(d.paths) == ["tpp", "tpp-star", "prm"]
+    path_only = synthetic_report_data(with_trajectory=False)
+    assert path_only.trajectory is None
+    assert path_only.certificate is None
