@@ -8,11 +8,13 @@ velocity, acceleration, jerk and torque limits and the obstacles' true shapes be
 
 import argparse
 import csv
+import io
 import math
 from pathlib import Path
 
 from optimization.pipeline import optimize
 from tpp import load_scenario, plan
+from tpp.files import write_atomic
 
 HERE = Path(__file__).resolve().parent
 HEADER = [
@@ -42,15 +44,16 @@ def main() -> None:
     scenario = load_scenario(args.scenario)
     result = optimize(scenario, plan(scenario, method="tpp").points, dt_s=args.period)
     traj = result.trajectory
-    with args.out.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(HEADER)
-        for k in range(traj.num_samples):
-            writer.writerow(
-                [f"{traj.t[k]:.6f}"]
-                + [f"{v:.9f}" for v in (*traj.q[k], *traj.qd[k], *traj.qdd[k])]
-                + [f"{v:.6f}" for v in (*traj.tau[k], *traj.ee[k])]
-            )
+    text = io.StringIO()
+    writer = csv.writer(text)
+    writer.writerow(HEADER)
+    for k in range(traj.num_samples):
+        writer.writerow(
+            [f"{traj.t[k]:.6f}"]
+            + [f"{v:.9f}" for v in (*traj.q[k], *traj.qd[k], *traj.qdd[k])]
+            + [f"{v:.6f}" for v in (*traj.tau[k], *traj.ee[k])]
+        )
+    write_atomic(args.out, text.getvalue())  # never a half-written file for the controller
     print(
         f"wrote {traj.num_samples} set-points every {args.period * 1e3:g} ms "
         f"({traj.duration_s:.3f} s, certified) to {args.out}"

@@ -4,12 +4,12 @@ python examples/plan_and_optimize.py [SCENARIO.json] [--out-dir out]
 """
 
 import argparse
-import json
 from pathlib import Path
 
 from optimization.pipeline import optimize
 from optimization.report import ReportData, write_report
-from tpp import load_scenario, path_metrics, plan
+from optimization.result import result_document, write_result
+from tpp import load_scenario, plan
 
 HERE = Path(__file__).resolve().parent
 
@@ -35,18 +35,9 @@ def main() -> None:
         f"clearance margin {cert.margins()['clearance_m'] * 1e3:.1f} mm"
     )
 
-    doc = {
-        "version": 1,
-        "status": "ok",
-        "method": "tpp",
-        "parameters": path.parameters(),
-        "path": {"points": path.points.tolist(), "length": path.length},
-        "trajectory": result.trajectory_json(),
-        "limits": result.limits_json(),
-        "metrics": path_metrics(path.points, result.robot, compute_time_s=path.compute_time_s),
-    }
+    doc = result_document(path, robot=result.robot, optimized=result)  # the documented JSON
     args.out_dir.mkdir(parents=True, exist_ok=True)
-    (args.out_dir / "result.json").write_text(json.dumps(doc, indent=1))
+    write_result(args.out_dir / "result.json", doc)
     report = write_report(
         ReportData.from_result_json(
             scenario,

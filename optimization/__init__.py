@@ -1,57 +1,47 @@
-"""Drake refinement inside the TPP corridor, toppra timing, certification and reports.
+"""Drake refinement inside the TPP corridor, toppra timing, certification, result files, reports.
 
-The stage's public API (imported on first use, so ``import optimization`` stays light and never
-loads Drake or toppra)::
+The stage's public API::
 
-    from optimization import optimize, certify, build_corridor, trajectory_metrics
-    result = optimize(scenario, path_points)       # -> Optimized (raises CertificationError)
-    result.trajectory_json(), result.limits_json()  # the result file's blocks
+    from optimization import optimize, result_document, write_result
+    result = optimize(scenario, path_points)            # -> Optimized (raises CertificationError)
+    write_result("result.json", result_document(planned, robot=robot, optimized=result))
 
-Modules: :mod:`~optimization.corridor` (free disks around the path), :mod:`~optimization.geometric`
-(joint paths), :mod:`~optimization.timing` (toppra, rescaling), :mod:`~optimization.refine` (Drake
-KTO), :mod:`~optimization.effort` (vectorised torque bounds), :mod:`~optimization.certify`,
-:mod:`~optimization.pipeline`, :mod:`~optimization.metrics`, :mod:`~optimization.bench`.
+Importing the package loads numpy, scipy and shapely but neither Drake nor toppra: those are
+imported by the functions that need them, on first use.
+
+Modules, in the order data flows: :mod:`~optimization.corridor` (free disks around the path),
+:mod:`~optimization.joint_paths` (joint paths through the corridor and along the polyline),
+:mod:`~optimization.motion` (continuous motions), :mod:`~optimization.timing` (toppra,
+rescaling), :mod:`~optimization.refine` (Drake KTO) with :mod:`~optimization.effort` (vectorised
+torque bounds), :mod:`~optimization.certify`, :mod:`~optimization.samples` (the sampled
+trajectory and its metrics), :mod:`~optimization.pipeline` (``optimize``),
+:mod:`~optimization.outcome` (what it returns), :mod:`~optimization.result` (the result file),
+:mod:`~optimization.report` (HTML), :mod:`~optimization.bench` and :mod:`~optimization.cli`.
 """
 
-from __future__ import annotations
-
-import importlib
-from typing import Any
+from optimization.certify import Certificate, certify
+from optimization.corridor import Corridor, CorridorStatus, build_corridor
+from optimization.errors import CertificationError
+from optimization.outcome import Optimized, OptimizeStatus, Route
+from optimization.pipeline import optimize
+from optimization.refine import Effort
+from optimization.result import result_document, write_result
+from optimization.samples import SampledTrajectory, trajectory_metrics
 
 __all__ = [
     "Certificate",
     "CertificationError",
     "Corridor",
     "CorridorStatus",
+    "Effort",
     "OptimizeStatus",
     "Optimized",
-    "Trajectory",
+    "Route",
+    "SampledTrajectory",
     "build_corridor",
     "certify",
     "optimize",
+    "result_document",
     "trajectory_metrics",
+    "write_result",
 ]
-
-_WHERE = {
-    "CertificationError": "optimization.errors",
-    "Certificate": "optimization.certify",
-    "certify": "optimization.certify",
-    "Corridor": "optimization.corridor",
-    "CorridorStatus": "optimization.corridor",
-    "build_corridor": "optimization.corridor",
-    "OptimizeStatus": "optimization.pipeline",
-    "Optimized": "optimization.pipeline",
-    "optimize": "optimization.pipeline",
-    "Trajectory": "optimization.trajectory",
-    "trajectory_metrics": "optimization.metrics",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _WHERE:
-        return getattr(importlib.import_module(_WHERE[name]), name)
-    raise AttributeError(f"module 'optimization' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted([*globals(), *__all__])

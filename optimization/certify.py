@@ -9,7 +9,7 @@ duration; ``dt`` = 1 ms by default) with analytic derivatives, and the torque co
 - joint angles in their box; the tool point at least ``safety_margin`` from the obstacles' true
   shapes, inside the map rectangle and inside the reachable annulus ``[r_min, r_max]``, at every
   sample **and between samples**, each to :data:`GEOMETRIC_TOLERANCE_M` (1e-6 m or rad, the
-  interface's tolerance on the hard workspace limits);
+  documented tolerance on the hard workspace limits, ``docs/formats.md``);
 - optionally, the tool point inside the corridor (grown by its ``epsilon_m``: its disks were
   shrunk by that much from the free space);
 - start and goal reached to 1e-6 m, at rest (``|qd|``, ``|qdd|`` <= 1e-9) at both ends.
@@ -35,9 +35,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from optimization.corridor import Corridor
-from optimization.model import drake_model
 from optimization.motion import Motion, sample_times, tool_derivatives
 from scara import Scara
+from scara.drake_model import cached_drake_model
 from tpp.geometry import ObstacleField, point_segment_distance
 from tpp.scenario import Scenario
 
@@ -180,7 +180,7 @@ def certify(
     """
     robot = robot if robot is not None else Scara()
     field = field if field is not None else ObstacleField.from_scenario(scenario)
-    idyn = drake_model(robot).inverse_dynamics
+    idyn = cached_drake_model(robot).inverse_dynamics
     failures: list[str] = []
     checks: list[str] = []
 

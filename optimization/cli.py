@@ -8,11 +8,9 @@ to ``--out`` or ``--html`` unless the whole run succeeds, and files are replaced
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -45,6 +43,8 @@ _SCEN_EXAMPLES = """examples:
 _BENCH_EXAMPLES = """examples:
   scara-tpp bench plan --count 100 --seed 2023
   scara-tpp bench optimize --count 100 --seed 2023
+  scara-tpp bench report --runs 7
+  scara-tpp bench golden --count 100 --seed 2023 --out new/ --against old/
 """
 
 
@@ -124,13 +124,22 @@ def build_parser() -> argparse.ArgumentParser:
         "bench",
         help="reproduce the paper's tables 4 and 5, and more",
         description="Benchmarks: planners against the exact optimum (plan), the whole pipeline "
-        "(optimize). Figures are medians over runs in one process.",
+        "(optimize), the HTML report's size and writing time (report); golden records the "
+        "result files of many runs and compares them with an earlier recording. Figures are "
+        "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
     )
-    b.add_argument("which", choices=["plan", "optimize"])
-    b.add_argument("--count", type=_finite(int, low=1), default=100)
-    b.add_argument("--seed", type=_finite(int, low=0), default=2023)
+    b.add_argument("which", choices=["plan", "optimize", "report", "golden"])
+    b.add_argument(
+        "--count", type=_finite(int, low=1), default=100, help="scenarios (plan, optimize)"
+    )
+    b.add_argument("--seed", type=_finite(int, low=0), default=2023, help="generator seed")
+    b.add_argument("--runs", type=_finite(int, low=1), default=7, help="repeats (report)")
+    b.add_argument("--out", metavar="DIR", help="directory for the recorded results (golden)")
+    b.add_argument(
+        "--against", metavar="DIR", help="compare with a directory recorded before (golden)"
+    )
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -151,21 +160,11 @@ def _check_writable(option: str, target: str | None) -> Path | None:
     return path
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _plan(args: argparse.Namespace) -> int:
+    from optimization.result import dumps_result, result_document
     from scara import Scara
-    from tpp import DEFAULT_ALPHA, load_scenario, path_metrics, plan
+    from tpp import DEFAULT_ALPHA, load_scenario, plan
+    from tpp.files import write_atomic
 
     out = _check_writable("--out", args.out)
     html = _check_writable("--html", args.html)
@@ -179,33 +178,25 @@ def _plan(args: argparse.Namespace) -> int:
         scenario, args.method, alpha=alpha, seed=args.seed, waypoints=args.waypoints, robot=robot
     )
     t_plan = time.perf_counter() - t_start
-    doc: dict[str, Any] = {
-        "version": 1,
-        "status": "ok",
-        "method": args.method,
-        "parameters": result.parameters(),
-        "path": {"points": result.points.tolist(), "length": result.length},
-    }
-    timing: dict[str, float] = {"plan": t_plan}
     optimized = None
     if not args.no_optimize:
         from optimization.pipeline import optimize
 
         optimized = optimize(scenario, result.points, robot=robot, dt_s=args.dt)
-        doc["trajectory"] = optimized.trajectory_json()
-        doc["limits"] = optimized.limits_json()
-        doc["optimization"] = optimized.summary_json()
-        timing.update(optimized.timing_json())
-    doc["metrics"] = path_metrics(result.points, robot, compute_time_s=result.compute_time_s)
-    timing["total"] = time.perf_counter() - t_start
-    doc["timing"] = timing
-    text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    doc = result_document(
+        result,
+        robot=robot,
+        optimized=optimized,
+        plan_s=t_plan,
+        total_s=time.perf_counter() - t_start,
+    )
+    text = dumps_result(doc)
     if html is not None:
         from optimization.report import write_report
 
         write_report(_report_data(scenario, robot, result, optimized, doc, args.seed), html)
     if out is not None:
-        _atomic_write(out, text)
+        write_atomic(out, text)
     if not args.quiet:
         line = (
             f"{args.method}: {result.points.shape[0]} points, {result.length:.4f} m, "
@@ -285,13 +276,29 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    progress = not args.quiet
     if args.which == "plan":
-        from tpp.bench import main as plan_bench
+        from optimization.bench.plan import main as plan_bench
 
-        return plan_bench(count=args.count, seed=args.seed, progress=not args.quiet)
-    from optimization.bench import main as optimize_bench
+        return plan_bench(count=args.count, seed=args.seed, progress=progress)
+    if args.which == "optimize":
+        from optimization.bench.optimize import main as optimize_bench
 
-    return optimize_bench(count=args.count, seed=args.seed, progress=not args.quiet)
+        return optimize_bench(count=args.count, seed=args.seed, progress=progress)
+    if args.which == "golden":
+        from optimization.bench.golden import main as golden_bench
+
+        if args.out is None:
+            raise UsageError("--out: required by bench golden")
+        against = Path(args.against) if args.against is not None else None
+        if against is not None and not (against / "golden.json").is_file():
+            raise UsageError(f"--against: {args.against} holds no golden.json")
+        return golden_bench(
+            main, out=Path(args.out), count=args.count, seed=args.seed, against=against
+        )
+    from optimization.bench.report import main as report_bench
+
+    return report_bench(runs=args.runs)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

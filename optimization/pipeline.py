@@ -3,7 +3,7 @@
 ``optimize(scenario, path_points)`` runs, in order:
 
 1. :func:`~optimization.corridor.build_corridor` - free disks around the path;
-2. :func:`~optimization.geometric.corridor_route` - a smooth joint path through the disks;
+2. :func:`~optimization.joint_paths.corridor_route` - a smooth joint path through the disks;
 3. :func:`~optimization.timing.time_optimal` (toppra) - the reference time-optimal duration,
    then the profile smoothed by two moving averages and rescaled to the binding limit: a
    jerk-bounded guess;
@@ -37,12 +37,10 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import enum
 import math
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,235 +48,24 @@ from numpy.typing import ArrayLike, NDArray
 from optimization.certify import Certificate, certify
 from optimization.corridor import Corridor, build_corridor
 from optimization.errors import CertificationError
-from optimization.geometric import corridor_route, polyline_segments
-from optimization.metrics import trajectory_metrics
-from optimization.model import DrakeModel, drake_model
+from optimization.joint_paths import corridor_route, polyline_segments
 from optimization.motion import ChainMotion, Motion, PathMotion, TimeLaw
+from optimization.outcome import Detour, Optimized, OptimizeStatus, Route, SolverInfo, StageTimes
 from optimization.refine import RefineResult, default_num_control_points, refine
+from optimization.samples import sample_trajectory
 from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
-from optimization.trajectory import Trajectory, sample_trajectory
 from scara import Scara, UnreachableError
+from scara.drake_model import DrakeModel, cached_drake_model
 from tpp.geometry import ObstacleField
 from tpp.planner import Method, plan_path
 from tpp.scenario import Scenario
 
-__all__ = ["OptimizeStatus", "Optimized", "SolverInfo", "StageTimes", "optimize"]
+__all__ = ["DETOUR_EXTRA_MARGIN_M", "optimize"]
 
 Array = NDArray[np.float64]
 
 #: Largest distance between the path's ends and the scenario's start and goal [m].
 _END_TOL_M = 1e-6
-
-
-class OptimizeStatus(enum.Enum):
-    """How the returned trajectory was made."""
-
-    OPTIMIZED = "optimized"  # Drake refinement inside the corridor, certified
-    FALLBACK_TOPPRA = "fallback_toppra"  # smoothed toppra + slow-down, certified
-    FAILED = "failed"  # nothing could be certified (only with raise_on_failure=False)
-
-
-@dataclass(frozen=True)
-class SolverInfo:
-    """The trajectory optimiser's runs.
-
-    Attributes
-    ----------
-    name : str
-        ``"SNOPT"``.
-    status : str
-        The last solve's result (``SolutionResult`` and SNOPT info code).
-    solve_time_s : float
-        Total solve wall time over all attempts [s].
-    attempts : int
-    num_control_points : int
-        Of the last attempt.
-    order : int
-        B-spline order.
-    """
-
-    name: str
-    status: str
-    solve_time_s: float
-    attempts: int
-    num_control_points: int
-    order: int
-
-
-@dataclass(frozen=True)
-class StageTimes:
-    """Wall time per stage [s] (reported, never used for a decision)."""
-
-    corridor: float = 0.0
-    parameterize: float = 0.0
-    optimize: float = 0.0
-    certify: float = 0.0
-    total: float = 0.0
-
-    def to_json(self) -> dict[str, float]:
-        return {
-            "corridor": self.corridor,
-            "parameterize": self.parameterize,
-            "optimize": self.optimize,
-            "certify": self.certify,
-            "total": self.total,
-        }
-
-
-@dataclass(frozen=True)
-class Detour:
-    """A path re-planned around a neck too thin for a smooth route.
-
-    Attributes
-    ----------
-    extra_margin_m : float
-        Room added to the safety margin for the re-planning [m].
-    points : (N, 2) ndarray
-        The re-planned path (TPP, default parameters) [m]; the trajectory follows its corridor.
-    """
-
-    extra_margin_m: float
-    points: NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Optimized:
-    """The outcome of :func:`optimize`.
-
-    Attributes
-    ----------
-    status : OptimizeStatus
-    trajectory : Trajectory or None
-        Sampled at ``dt_s`` (None when FAILED).
-    motion : Motion or None
-        The continuous trajectory that was certified.
-    certificate : Certificate or None
-        The certificate of ``motion`` at ``certify_dt_s`` (for FAILED, the last failing one).
-    corridor : Corridor
-    solver : SolverInfo or None
-        None if the optimiser never ran.
-    times : StageTimes
-    reference_duration_s : float
-        toppra's time-optimal duration (no jerk limit) of the geometric path the guess was timed
-        on (the corridor route, or the polyline with stops when only that was available) [s].
-    route : str
-        ``"kto"``, ``"corridor_toppra"``, ``"polyline_toppra"`` or ``""`` (FAILED).
-    detail : str
-        Why the earlier routes were not used (empty for a first-try OPTIMIZED).
-    robot : Scara
-        The limits the trajectory obeys.
-    detour : Detour or None
-        Set when the trajectory follows a path re-planned with more room (see :func:`optimize`);
-        ``corridor`` is then that path's.
-    """
-
-    status: OptimizeStatus
-    trajectory: Trajectory | None
-    motion: Motion | None
-    certificate: Certificate | None
-    corridor: Corridor
-    solver: SolverInfo | None
-    times: StageTimes
-    reference_duration_s: float
-    route: str
-    detail: str
-    robot: Scara
-    detour: Detour | None = None
-
-    @property
-    def ok(self) -> bool:
-        """True when a certified trajectory is returned."""
-        return self.status is not OptimizeStatus.FAILED
-
-    @property
-    def duration_s(self) -> float:
-        """Duration of the returned trajectory (``nan`` when FAILED) [s]."""
-        return self.motion.duration_s if self.motion is not None else math.nan
-
-    @property
-    def duration_ratio(self) -> float:
-        """Duration over the toppra-optimal reference duration."""
-        return self.duration_s / self.reference_duration_s
-
-    def trajectory_json(self) -> dict[str, Any]:
-        """Return the result file's ``trajectory`` block, with its own ``metrics`` block.
-
-        The metrics are :func:`optimization.metrics.trajectory_metrics` of the samples, with
-        ``compute_time_s`` the optimisation stage's wall time.
-
-        Raises
-        ------
-        CertificationError
-            If there is no certified trajectory (status FAILED).
-        """
-        if self.trajectory is None:
-            raise CertificationError(f"no certified trajectory: {self.detail}")
-        out = self.trajectory.to_json()
-        out["metrics"] = trajectory_metrics(self.trajectory, compute_time_s=self.times.total)
-        return out
-
-    def limits_json(self) -> dict[str, list[float]]:
-        """Return the result file's ``limits`` block: the limits the trajectory obeys (SI)."""
-        return self.robot.limits_dict()
-
-    def summary_json(self) -> dict[str, Any]:
-        """Return how the trajectory was made, deterministic (no wall times), JSON-safe.
-
-        Keys: ``status``, ``route``, ``duration``, ``reference_duration`` (toppra's optimum),
-        ``duration_ratio``, ``solver`` (name, status, attempts, control points, order, or None),
-        ``corridor`` (status, disks, smallest radius), ``certificate`` (ok, dt, slacks), ``detail``,
-        ``detour`` (extra margin and points of a re-planned path, or None). Non-finite numbers
-        become None.
-        """
-
-        def num(x: float) -> float | None:
-            return float(x) if math.isfinite(x) else None
-
-        cert = self.certificate
-        solver = self.solver
-        return {
-            "status": self.status.value,
-            "route": self.route,
-            "duration": num(self.duration_s),
-            "reference_duration": num(self.reference_duration_s),
-            "duration_ratio": num(self.duration_ratio),
-            "solver": None
-            if solver is None
-            else {
-                "name": solver.name,
-                "status": solver.status,
-                "attempts": solver.attempts,
-                "control_points": solver.num_control_points,
-                "order": solver.order,
-            },
-            "corridor": {
-                "status": self.corridor.status.value,
-                "disks": self.corridor.num_disks,
-                "min_radius": num(self.corridor.min_radius_m),
-            },
-            "certificate": None
-            if cert is None
-            else {
-                "ok": cert.ok,
-                "dt": cert.dt_s,
-                "samples": cert.num_samples,
-                "margins": {k: num(v) for k, v in cert.margins().items()},
-                "failures": list(cert.failures),
-            },
-            "detail": self.detail,
-            "detour": None
-            if self.detour is None
-            else {
-                "extra_margin": self.detour.extra_margin_m,
-                "points": self.detour.points.tolist(),
-            },
-        }
-
-    def timing_json(self) -> dict[str, float]:
-        """Return the ``timing`` entries of this stage [s]: ``optimize`` (corridor, KTO and
-        certification) and ``parameterize`` (toppra, smoothing and rescaling)."""
-        t = self.times
-        return {"optimize": t.corridor + t.optimize + t.certify, "parameterize": t.parameterize}
 
 
 class _Clock:
@@ -369,7 +156,7 @@ class _Run:
         )
 
     def result(
-        self, status: OptimizeStatus, got: tuple[Motion, Certificate] | None, route: str
+        self, status: OptimizeStatus, got: tuple[Motion, Certificate] | None, route: Route | None
     ) -> Optimized:
         traj = None
         motion, cert = got if got is not None else (None, self.last_certificate)
@@ -444,7 +231,7 @@ def _through_corridor(run: _Run, max_iterations: int) -> Optimized | None:
         if got is not None and (best is None or got[0].duration_s < best[0].duration_s):
             best = got
         if best is not None and best[0].duration_s <= guess.duration_s:
-            return run.result(OptimizeStatus.OPTIMIZED, best, "kto")
+            return run.result(OptimizeStatus.OPTIMIZED, best, Route.KTO)
         if got is not None:
             run.notes.append(
                 f"{label}: {got[0].duration_s:.4g} s, slower than its seed "
@@ -452,9 +239,9 @@ def _through_corridor(run: _Run, max_iterations: int) -> Optimized | None:
             )
     seed = run.certified(guess, with_corridor=True, label="smoothed toppra in the corridor")
     if seed is not None and (best is None or seed[0].duration_s < best[0].duration_s):
-        return run.result(OptimizeStatus.FALLBACK_TOPPRA, seed, "corridor_toppra")
+        return run.result(OptimizeStatus.FALLBACK_TOPPRA, seed, Route.CORRIDOR_TOPPRA)
     if best is not None:
-        return run.result(OptimizeStatus.OPTIMIZED, best, "kto")
+        return run.result(OptimizeStatus.OPTIMIZED, best, Route.KTO)
     return None
 
 
@@ -489,7 +276,7 @@ def _along_polyline(run: _Run, path: Array) -> Optimized | None:
         ChainMotion(tuple(parts)), with_corridor=False, label="smoothed toppra on the polyline"
     )
     if got is not None:
-        return run.result(OptimizeStatus.FALLBACK_TOPPRA, got, "polyline_toppra")
+        return run.result(OptimizeStatus.FALLBACK_TOPPRA, got, Route.POLYLINE_TOPPRA)
     return None
 
 
@@ -585,7 +372,7 @@ def optimize(
     field : ObstacleField, keyword-only
         Exact distances; built from ``scenario`` when omitted.
     dt_s : float, keyword-only
-        Sampling step of the returned :class:`Trajectory` [s].
+        Sampling step of the returned :class:`~optimization.samples.SampledTrajectory` [s].
     certify_dt_s : float, keyword-only
         Sampling step of the certificate [s].
     max_iterations : int, keyword-only
@@ -619,7 +406,7 @@ def optimize(
         robot=robot,
         field=field,
         corridor=corridor,
-        model=drake_model(robot),
+        model=cached_drake_model(robot),
         dt_s=dt_s,
         certify_dt_s=certify_dt_s,
         max_duration_s=max_duration_s,
@@ -636,4 +423,4 @@ def optimize(
         return slow
     if raise_on_failure:
         raise CertificationError("no trajectory could be certified: " + "; ".join(run.notes))
-    return run.result(OptimizeStatus.FAILED, None, "")
+    return run.result(OptimizeStatus.FAILED, None, None)

@@ -2,7 +2,7 @@
 
 The decision variables are the control points of a clamped joint-space B-spline over the plant's
 three positions (theta1, theta2 and the quill d3, pinned to 0 by its position bounds) and the
-duration. Choices (from the prototype, see ``shared/notes/measured-facts.md``):
+duration. Choices (measured on a throw-away prototype of this pipeline before it was written):
 
 - **order 5** (quartic): position, velocity and acceleration are continuous, the jerk is
   continuous and piecewise linear, and the velocity, acceleration and jerk bounds act on the
@@ -15,7 +15,7 @@ duration. Choices (from the prototype, see ``shared/notes/measured-facts.md``):
 - torque bounds at 40 evenly spaced normalised times (they hold only there; the pipeline checks
   densely and rescales afterwards), by default with the vectorised analytic constraint of
   :mod:`optimization.effort` (same model as the plant, 60x cheaper than Drake's per-sample
-  ``AddEffortBoundsAtNormalizedTimes``, which remains available as ``effort="drake"``);
+  ``AddEffortBoundsAtNormalizedTimes``, which remains available as ``effort=Effort.DRAKE``);
 - the tool point in disk ``k`` at the normalised time at which the guess lies deepest in it,
   and in the overlap of disks ``k`` and ``k+1`` when the guess lies deepest there
   (:func:`corridor_samples`): every two consecutive samples share a convex disk, and the guess
@@ -44,12 +44,13 @@ from scipy.interpolate import BSpline
 
 from optimization.corridor import Corridor
 from optimization.effort import TorqueSamples
-from optimization.model import DrakeModel
 from optimization.motion import Motion, SplineMotion, clamped_uniform_knots
 from scara import Scara, fk, inverse_dynamics
+from scara.drake_model import DrakeModel
 
 __all__ = [
     "CorridorSamples",
+    "Effort",
     "RefineResult",
     "RefineStatus",
     "corridor_samples",
@@ -65,7 +66,14 @@ ORDER = 5
 _END_SNAP_TOL_RAD = 1e-5
 
 
-class RefineStatus(enum.Enum):
+class Effort(enum.StrEnum):
+    """How :func:`refine` bounds the joint torques at its sample times."""
+
+    ANALYTIC = "analytic"  # one vectorised constraint, this toolkit's rigid-body model
+    DRAKE = "drake"  # Drake's AddEffortBoundsAtNormalizedTimes (the plant's inverse dynamics)
+
+
+class RefineStatus(enum.StrEnum):
     """Outcome of :func:`refine`."""
 
     SOLVED = "solved"  # the solver reports success
@@ -288,7 +296,7 @@ def refine(
     subdivisions: int = 1,
     max_iterations: int = 60,
     num_effort_samples: int = 40,
-    effort: str = "analytic",
+    effort: Effort = Effort.ANALYTIC,
     energy_weight: float = 1e-3,
     solver_options: Mapping[str, int | float | str] | None = None,
 ) -> RefineResult:
@@ -312,7 +320,7 @@ def refine(
         SNOPT major-iteration cap.
     num_effort_samples : int, keyword-only
         Normalised times at which torque is bounded.
-    effort : {"analytic", "drake"}, keyword-only
+    effort : Effort, keyword-only
         How torque is bounded: one vectorised constraint over all samples with the analytic
         rigid-body model (:mod:`optimization.effort`, fast), or Drake's
         ``AddEffortBoundsAtNormalizedTimes`` on the plant (one AutoDiff constraint per sample,
@@ -387,12 +395,12 @@ def refine(
         kto.AddPathPositionConstraint(q3, q3, s)
         kto.AddPathVelocityConstraint(zero3, zero3, s)
         kto.AddPathAccelerationConstraint(zero3, zero3, s)
-    if effort == "drake":
+    if effort is Effort.DRAKE:
         tau = np.r_[np.asarray(robot.torque), big]
         kto.AddEffortBoundsAtNormalizedTimes(
             model.plant, _vec(s_effort), _vec(-tau), _vec(tau), model.context
         )
-    elif effort == "analytic":
+    elif effort is Effort.ANALYTIC:
         torque_samples = TorqueSamples.build(robot, n, order, s_effort)
         cps = kto.control_points()
         variables = np.concatenate([cps[0, :], cps[1, :], [kto.duration()]])
@@ -401,7 +409,9 @@ def refine(
             torque_samples.constraint_function(), _vec(-tau), _vec(tau), variables, "joint torque"
         )
     else:
-        raise ValueError(f"effort must be 'analytic' or 'drake', got {effort!r}")
+        raise ValueError(
+            f"effort must be an Effort ({', '.join(e.value for e in Effort)}), got {effort!r}"
+        )
 
     z = model.tool_height_m
     world = model.plant.world_frame()

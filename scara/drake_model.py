@@ -1,10 +1,14 @@
 """The SCARA as a Drake ``MultibodyPlant``, and inverse dynamics on top of it.
 
-Imports pydrake lazily (it takes about a second), so ``import scara`` stays light.
+:func:`load_plant` builds a diagram with the plant and its scene graph; :func:`cached_drake_model`
+returns the one shared :class:`DrakeModel` of a robot (plant, context, tool frame, inverse
+dynamics) that the optimisation stage reads. Imports pydrake lazily (it takes about a second), so
+``import scara`` stays light.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,7 +18,14 @@ from numpy.typing import ArrayLike, NDArray
 from scara.robot import Scara
 from scara.urdf import default_urdf_path, urdf_text
 
-__all__ = ["DrakeInverseDynamics", "ScaraPlant", "add_scara", "load_plant"]
+__all__ = [
+    "DrakeInverseDynamics",
+    "DrakeModel",
+    "ScaraPlant",
+    "add_scara",
+    "cached_drake_model",
+    "load_plant",
+]
 
 #: Name of the frame at the tool tip in the URDF.
 TOOL_FRAME = "tool"
@@ -120,3 +131,34 @@ class DrakeInverseDynamics:
             plant.SetVelocities(context, np.concatenate([qd2[k], zero]))
             tau[k] = plant.CalcInverseDynamics(context, np.concatenate([qdd2[k], zero]), forces)[:2]
         return tau[0] if single else tau
+
+
+@dataclass(frozen=True)
+class DrakeModel:
+    """The SCARA plant, a plant context, the tool frame and Drake inverse dynamics.
+
+    The plant is only read; the inverse-dynamics object owns one mutable context, so a shared
+    model must not be used from two threads at once.
+    """
+
+    robot: Scara
+    plant: Any  # MultibodyPlant_[float]
+    context: Any  # Context_[float] of the plant (default positions; read-only use)
+    tool_frame: Any  # Frame_[float]
+    inverse_dynamics: DrakeInverseDynamics
+    tool_height_m: float  # world z of the tool point with d3 = 0 [m]
+
+
+@functools.lru_cache(maxsize=8)
+def cached_drake_model(robot: Scara) -> DrakeModel:
+    """Return the shared :class:`DrakeModel` of ``robot`` (built on first use, then cached)."""
+    owner = load_plant(robot)
+    plant = owner.plant
+    return DrakeModel(
+        robot=robot,
+        plant=plant,
+        context=plant.CreateDefaultContext(),
+        tool_frame=plant.GetFrameByName(TOOL_FRAME),
+        inverse_dynamics=DrakeInverseDynamics(owner),
+        tool_height_m=float(owner.tool_position([0.0, 0.0])[2]),
+    )

@@ -1,7 +1,7 @@
 """The SCARA's parameters and limits as one value.
 
 Defaults are the paper's arm (Batista et al. 2023, D-H table 1) with the motion limits of the
-interface contract (``shared/spec/interface.md``). Everything is SI: metres, radians, seconds,
+documented defaults (``docs/formats.md``). Everything is SI: metres, radians, seconds,
 kilograms, newton-metres.
 """
 

@@ -6,6 +6,7 @@
 """
 
 from tpp.errors import NoPathError, ScenarioError, TppError
+from tpp.free import why_not_free
 from tpp.freespace import FreeSpace, free_space
 from tpp.generate import random_scenario, random_scenarios
 from tpp.metrics import path_metrics
@@ -15,11 +16,13 @@ from tpp.planner import (
     PlanResult,
     PlanStatus,
     PrmFailedError,
+    Waypoints,
     plan,
     plan_path,
 )
 from tpp.roadmap import roadmap_networkx, skeleton_roadmap, tpp_roadmap
-from tpp.scenario import Scenario, dump_scenario, load_scenario, parse_scenario
+from tpp.scenario import Scenario
+from tpp.scenario_file import dump_scenario, load_scenario, parse_scenario
 
 __all__ = [
     "DEFAULT_ALPHA",
@@ -32,6 +35,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "TppError",
+    "Waypoints",
     "dump_scenario",
     "free_space",
     "load_scenario",
@@ -44,4 +48,5 @@ __all__ = [
     "roadmap_networkx",
     "skeleton_roadmap",
     "tpp_roadmap",
+    "why_not_free",
 ]

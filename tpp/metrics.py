@@ -1,26 +1,40 @@
-"""The paper's table 2 metrics and table 5 energy for a planned path.
+"""The paper's table 2 metrics and table 5 energy, of a planned path and of a timed motion.
 
-The paper does not say how it timed its paths. Convention used here, ``SECONDS_PER_POINT``: the
-path points are joint set-points one second apart (joint angles by branch-consistent IK), and
-velocity, acceleration and jerk are their finite differences in time (``numpy.gradient``,
-second-order central in the interior). One second per point reproduces the paper's magnitudes
-(max jerk of a few to ~10 deg/s^3, acceleration std of a few deg/s^2). The energy uses the
-physically consistent torques (``scara.inverse_dynamics``); ``paper_energy_kwh`` repeats it with
-the paper's Eq. 6-7 (gravity terms included) for comparison with its table 5.
+:func:`motion_metrics` is the one core: it reduces joint samples to the result file's
+``metrics`` keys. :func:`path_metrics` applies it to a path's points under the timing convention
+below; the optimisation stage applies it to a certified trajectory's samples
+(``optimization.samples.trajectory_metrics``).
+
+Definitions (the paper leaves them open):
+
+- ``distance_m``: length of the tool polyline [m];
+- ``points``: number of samples (path points, or trajectory samples);
+- ``max_jerk_deg_s3``: ``max_t max_i |qddd_i(t)|`` over both joints [deg/s^3];
+- ``accel_std_deg_s2``: population standard deviation of both joints' acceleration samples
+  pooled, ``std(qdd.ravel())`` [deg/s^2];
+- ``energy_j``: ``scara.mechanical_energy_j`` (``sum_i integral |tau_i qd_i| dt``, trapezoidal on
+  the samples, torques from the physically consistent model) [J]; ``energy_kwh`` the same in kWh.
+
+The paper does not say how it timed its paths. Convention used here, ``SECONDS_PER_POINT``
+(:mod:`tpp.paper`): the path points are joint set-points one second apart (joint angles by
+branch-consistent IK), and velocity, acceleration and jerk are their finite differences in time
+(``numpy.gradient``, second-order central in the interior). One second per point reproduces the
+paper's magnitudes (max jerk of a few to ~10 deg/s^3, acceleration std of a few deg/s^2). The
+energy uses the physically consistent torques (``scara.inverse_dynamics``); ``paper_energy_kwh``
+repeats it with the paper's Eq. 6-7 (gravity terms included) for comparison with its table 5.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from scara import J_PER_KWH, Scara, ik_path, inverse_dynamics, mechanical_energy_j, paper_torques
+from tpp.paper import SECONDS_PER_POINT
 
-__all__ = ["SECONDS_PER_POINT", "joint_profile", "path_metrics"]
-
-SECONDS_PER_POINT = 1.0
+__all__ = ["SECONDS_PER_POINT", "joint_profile", "motion_metrics", "path_metrics"]
 
 
 def joint_profile(
@@ -53,16 +67,54 @@ def path_metrics(
     """
     t, q, qd, qdd, qddd = joint_profile(points, robot)
     tau = inverse_dynamics(robot, q, qd, qdd)
-    energy = mechanical_energy_j(t, tau, qd)
+    out = motion_metrics(t, points, qd, qdd, qddd, tau)
     paper_energy = mechanical_energy_j(t, paper_torques(q, qd, qdd), qd)
     return {
-        "distance_m": float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
-        "points": int(points.shape[0]),
-        "max_jerk_deg_s3": float(np.degrees(np.max(np.abs(qddd)))) if qddd.size else 0.0,
-        "accel_std_deg_s2": float(np.degrees(np.std(qdd))) if qdd.size else 0.0,
+        "distance_m": out["distance_m"],
+        "points": out["points"],
+        "max_jerk_deg_s3": out["max_jerk_deg_s3"],
+        "accel_std_deg_s2": out["accel_std_deg_s2"],
         "compute_time_s": float(compute_time_s),
-        "energy_j": energy,
-        "energy_kwh": energy / J_PER_KWH,
+        "energy_j": out["energy_j"],
+        "energy_kwh": out["energy_kwh"],
         "paper_energy_kwh": paper_energy / J_PER_KWH,
         "seconds_per_point": SECONDS_PER_POINT,
+    }
+
+
+def motion_metrics(
+    t: NDArray[np.float64],
+    tool: NDArray[np.float64],
+    qd: NDArray[np.float64],
+    qdd: NDArray[np.float64],
+    qddd: NDArray[np.float64],
+    tau: NDArray[np.float64],
+) -> dict[str, Any]:
+    """Reduce joint samples to the ``metrics`` keys (definitions in the module docstring).
+
+    Parameters
+    ----------
+    t : (N,) ndarray
+        Sample times [s].
+    tool : (N, 2) ndarray
+        Tool point at each sample [m].
+    qd, qdd, qddd : (N, J) ndarray
+        Joint velocity, acceleration and jerk [rad/s, rad/s^2, rad/s^3].
+    tau : (N, J) ndarray
+        Joint torques [N m].
+
+    Returns
+    -------
+    dict
+        ``distance_m``, ``points``, ``max_jerk_deg_s3``, ``accel_std_deg_s2``, ``energy_j``,
+        ``energy_kwh``.
+    """
+    energy = mechanical_energy_j(t, tau, qd)
+    return {
+        "distance_m": float(np.sum(np.linalg.norm(np.diff(tool, axis=0), axis=1))),
+        "points": int(np.shape(tool)[0]),
+        "max_jerk_deg_s3": float(np.degrees(np.max(np.abs(qddd)))) if qddd.size else 0.0,
+        "accel_std_deg_s2": float(np.degrees(np.std(qdd))) if qdd.size else 0.0,
+        "energy_j": energy,
+        "energy_kwh": energy / J_PER_KWH,
     }

@@ -35,6 +35,7 @@ __all__ = [
     "PlanResult",
     "PlanStatus",
     "PrmFailedError",
+    "Waypoints",
     "plan",
     "plan_path",
 ]
@@ -54,6 +55,14 @@ class Method(enum.StrEnum):
     TPP = "tpp"
     TPP_STAR = "tpp-star"
     PRM = "prm"
+
+
+class Waypoints(enum.StrEnum):
+    """What ``PlanResult.points`` holds (module docstring)."""
+
+    SHORTCUT = "shortcut"  # fewest free segments along the roadmap path, pulled taut
+    PAPER = "paper"  # the paper's points: roadmap nodes joined within a neighbour radius
+    RAW = "raw"  # the roadmap path itself
 
 
 class PlanStatus(enum.StrEnum):
@@ -90,7 +99,7 @@ class PlanResult:
     method: Method
     alpha: float | None
     seed: int | None
-    waypoints: str
+    waypoints: Waypoints
     points: NDArray[np.float64]
     length: float
     raw_points: NDArray[np.float64]
@@ -107,7 +116,7 @@ class PlanResult:
 
     def parameters(self) -> dict[str, Any]:
         """The ``parameters`` block of the result file."""
-        out: dict[str, Any] = {"waypoints": self.waypoints}
+        out: dict[str, Any] = {"waypoints": self.waypoints.value}
         if self.method is Method.TPP:
             out["alpha"] = self.alpha
         if self.method is Method.PRM:
@@ -290,7 +299,7 @@ def plan_path(
     *,
     alpha: float = DEFAULT_ALPHA,
     seed: int = 0,
-    waypoints: str = "shortcut",
+    waypoints: Waypoints | str = Waypoints.SHORTCUT,
     robot: Scara | None = None,
     space: FreeSpace | None = None,
     field: ObstacleField | None = None,
@@ -305,15 +314,17 @@ def plan_path(
         TPP relaxation (>= 0); ignored by the other methods.
     seed : int, keyword-only
         PRM's random seed; ignored by the other methods.
-    waypoints : {"shortcut", "paper", "raw"}, keyword-only
+    waypoints : Waypoints or its value, keyword-only
         What ``points`` holds (module docstring).
     robot : Scara, optional
     space : FreeSpace, optional
         A precomputed ``free_space(scenario, robot)`` (its time is then not counted).
     """
     method = Method(method)
-    if waypoints not in ("shortcut", "paper", "raw"):
-        raise ValueError(f"waypoints must be 'shortcut', 'paper' or 'raw', got {waypoints!r}")
+    if waypoints not in tuple(Waypoints):
+        choices = ", ".join(w.value for w in Waypoints)
+        raise ValueError(f"waypoints must be one of {choices}, got {waypoints!r}")
+    waypoints = Waypoints(waypoints)
     if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
         raise ValueError(f"alpha must be a finite number >= 0, got {alpha!r}")
     t0 = time.perf_counter()
@@ -362,9 +373,9 @@ def plan_path(
             message=msg,
             **common,
         )
-    if waypoints == "shortcut":
+    if waypoints is Waypoints.SHORTCUT:
         points = tighten(shortcut(raw, space.checker), space.checker)
-    elif waypoints == "paper":
+    elif waypoints is Waypoints.PAPER:
         points = paper_waypoints(raw, space.checker)
     else:
         points = raw
@@ -384,7 +395,7 @@ def plan(
     *,
     alpha: float = DEFAULT_ALPHA,
     seed: int = 0,
-    waypoints: str = "shortcut",
+    waypoints: Waypoints | str = Waypoints.SHORTCUT,
     robot: Scara | None = None,
 ) -> PlanResult:
     """Plan a path (no trajectory optimisation); raise :class:`NoPathError` if there is none.

@@ -1,4 +1,9 @@
-"""The sampled trajectory of the result file (its ``trajectory`` block)."""
+"""Samples of a timed motion: the result file's ``trajectory`` block and its metrics.
+
+:class:`SampledTrajectory` holds samples on a fixed time grid; the continuous motion they come
+from is an :class:`optimization.motion.Motion` (a B-spline or a timed path), and Drake's
+continuous trajectory types are not used for it.
+"""
 
 from __future__ import annotations
 
@@ -11,14 +16,15 @@ from numpy.typing import NDArray
 
 from optimization.motion import Motion, sample_times
 from scara import Scara, fk
+from tpp.metrics import motion_metrics
 
-__all__ = ["Trajectory", "sample_trajectory"]
+__all__ = ["SampledTrajectory", "sample_trajectory", "trajectory_metrics"]
 
 Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class Trajectory:
+class SampledTrajectory:
     """Samples of a timed motion at ``t = k dt`` while ``t < duration``, plus ``t = duration``.
 
     Attributes
@@ -68,7 +74,7 @@ class Trajectory:
 
 def sample_trajectory(
     motion: Motion, robot: Scara, *, dt_s: float, inverse_dynamics: Any
-) -> Trajectory:
+) -> SampledTrajectory:
     """Sample ``motion`` on the result file's time grid.
 
     Parameters
@@ -85,7 +91,7 @@ def sample_trajectory(
     t = sample_times(motion.duration_s, dt_s)
     q, qd, qdd, qddd = motion.evaluate(t)
     tau = np.asarray(inverse_dynamics(q, qd, qdd), dtype=float)
-    return Trajectory(
+    return SampledTrajectory(
         dt_s=float(dt_s),
         duration_s=float(motion.duration_s),
         t=t,
@@ -96,3 +102,22 @@ def sample_trajectory(
         tau=tau,
         ee=fk(robot, q),
     )
+
+
+def trajectory_metrics(
+    traj: SampledTrajectory, *, compute_time_s: float | None = None
+) -> dict[str, Any]:
+    """Return the ``metrics`` block of a timed trajectory (:func:`tpp.metrics.motion_metrics`).
+
+    Parameters
+    ----------
+    traj : SampledTrajectory
+        ``distance_m`` is the length of its sampled tool polyline ``ee``; ``points`` the number
+        of samples.
+    compute_time_s : float, keyword-only
+        Added as ``compute_time_s`` when given [s].
+    """
+    out = motion_metrics(traj.t, traj.ee, traj.qd, traj.qdd, traj.qddd, traj.tau)
+    if compute_time_s is not None:
+        out["compute_time_s"] = float(compute_time_s)
+    return out
