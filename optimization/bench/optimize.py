@@ -23,10 +23,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from optimization.errors import CertificationError
-from optimization.metrics import trajectory_metrics
-from optimization.pipeline import OptimizeStatus, optimize
+from optimization.outcome import OptimizeStatus
+from optimization.pipeline import optimize
+from optimization.samples import trajectory_metrics
 from scara import J_PER_KWH, Scara
-from tpp.bench import PAPER_TABLE4
+from tpp.paper import TABLE4
 from tpp.scenario import Scenario
 
 __all__ = ["Row", "main", "report", "run", "summarise"]
@@ -101,7 +102,7 @@ def run(
             Row(
                 name=str(scenario.name),
                 status=res.status.value,
-                route=res.route,
+                route=res.route.value if res.route is not None else "",
                 certified=res.certificate.ok,
                 wall_s=wall,
                 cpu_s=cpu,
@@ -129,13 +130,13 @@ def _same_path_optimum(motion: Any, robot: Scara) -> float:
     grid point to ~4e-4 and the "optimum" came out at 51.5 s for a 5.45 s trajectory (case
     table3-seed2023-005; 4.80 s at 1000 points, 4.76 s at 4000).
     """
-    from optimization.model import drake_model
     from optimization.timing import path_of_motion, time_optimal
+    from scara.drake_model import cached_drake_model
 
     res = time_optimal(
         path_of_motion(motion),
         robot,
-        inverse_dynamics_fn=drake_model(robot).inverse_dynamics,
+        inverse_dynamics_fn=cached_drake_model(robot).inverse_dynamics,
         num_grid=_SAME_PATH_GRID,
     )
     return res.duration_s if res.ok else math.nan
@@ -184,7 +185,7 @@ def report(rows: Sequence[Row]) -> str:
         for r in rows
     ]
     s = summarise(rows)
-    paper = PAPER_TABLE4["tpp"]
+    paper = TABLE4["tpp"]
     lines += [
         f"cases {int(s['cases'])}: certified {100 * s['certified_rate']:.0f} %, "
         f"optimised by KTO {100 * s['optimized_rate']:.0f} %; detours around a neck too thin "
@@ -197,8 +198,9 @@ def report(rows: Sequence[Row]) -> str:
         f"max jerk (mean over cases) {s['max_jerk_deg_s3_mean']:.1f} [deg/s^3], "
         f"accel std (mean) {s['accel_std_deg_s2_mean']:.1f} [deg/s^2]",
         f"energy (mean) {s['energy_j_mean']:.3f} [J] = {s['energy_kwh_mean']:.3g} [kWh]",
-        f"  the paper's TPP (table 4/5, its own untimed path points): max jerk {paper[2]} "
-        f"[deg/s^3], accel std {paper[3]} [deg/s^2], energy {paper[5]} [kWh] (Eq. 6-7 with "
+        f"  the paper's TPP (table 4/5, its own untimed path points): max jerk "
+        f"{paper.max_jerk_deg_s3.mean} [deg/s^3], accel std {paper.accel_std_deg_s2.mean} "
+        f"[deg/s^2], energy {paper.energy_kwh.mean} [kWh] (Eq. 6-7 with "
         "gravity terms; this toolkit's trajectories are timed at the spec's motion limits)",
     ]
     return "\n".join(lines)

@@ -1,6 +1,6 @@
 """Planner benchmark: the paper's table 4 on the generator's scenarios, against the exact optimum.
 
-``scara-tpp bench plan --count 100 --seed 2023`` (or ``python -m tpp.bench``) prints, per method:
+``scara-tpp bench plan --count 100 --seed 2023`` prints, per method:
 path length relative to the exact Euclidean shortest path (:mod:`tpp.visibility`), plan time
 (median and p95 of the per-scenario medians of ``repeats`` in-process runs after a warm-up), the
 paper-style metrics with the paper's timing convention (``waypoints="paper"``), and a scaling run
@@ -9,7 +9,6 @@ of TPP on the same scenes rasterised at 1 cm, 2 mm and 1 mm.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import time
 from collections.abc import Callable, Sequence
@@ -21,19 +20,12 @@ import numpy as np
 from scara import Scara
 from tpp.generate import random_scenarios
 from tpp.metrics import path_metrics
+from tpp.paper import TABLE4
 from tpp.planner import DEFAULT_ALPHA, Method, PlanStatus, plan_path
 from tpp.scenario import MapSpec, Scenario
 from tpp.visibility import shortest_path
 
 __all__ = ["main", "run"]
-
-#: The paper's table 4 (mean +- std over its 100 scenarios): distance [cm], points, max jerk
-#: [deg/s^3], accel std [deg/s^2], compute time [s]; and table 5 energy [kWh].
-PAPER_TABLE4 = {
-    "prm": (43.03, 13.80, 10.91, 3.35, 2.26, 0.028),
-    "tpp-star": (45.90, 14.52, 9.05, 2.87, 2.75, 0.030),
-    "tpp": (42.86, 13.42, 7.91, 2.69, 5.37, 0.029),
-}
 
 
 def _median_time(fn: Callable[[], Any], repeats: int) -> float:
@@ -145,9 +137,11 @@ def report(rows: dict[str, Any], scale: list[tuple[float, int, float, float]] | 
             f"{m:9} {_fmt(row['dist']):>16} {_fmt(row['pts']):>14} {_fmt(row['jerk']):>14} "
             f"{_fmt(row['acc']):>14} {_fmt(row['e'], 7):>24}"
         )
-        p = PAPER_TABLE4[m]
+        p = TABLE4[m]
         lines.append(
-            f"{'  paper':9} {p[0]:>16.2f} {p[1]:>14.2f} {p[2]:>14.2f} {p[3]:>14.2f} {p[5]:>24.3f}"
+            f"{'  paper':9} {p.distance_cm.mean:>16.2f} {p.points.mean:>14.2f} "
+            f"{p.max_jerk_deg_s3.mean:>14.2f} {p.accel_std_deg_s2.mean:>14.2f} "
+            f"{p.energy_kwh.mean:>24.3f}"
         )
     if scale:
         lines.append("")
@@ -169,12 +163,3 @@ def main(count: int = 100, seed: int = 2023, progress: bool = True, scale_count:
     scale = scaling(scenarios[:scale_count]) if scale_count else None
     print(report(rows, scale))
     return 0
-
-
-if __name__ == "__main__":
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--count", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=2023)
-    ap.add_argument("--scale-count", type=int, default=5)
-    ns = ap.parse_args()
-    raise SystemExit(main(ns.count, ns.seed, scale_count=ns.scale_count))
