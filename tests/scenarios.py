@@ -1,19 +1,26 @@
-"""Scenarios shared by the test packages."""
+"""Scenarios and independent geometry shared by the test packages."""
 
-from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+import shapely
+
+from optimization.report.synthetic import synthetic_scenario
+from tpp.scenario import Circle, Polygon, Rectangle, Scenario
 
 
 def spec_example() -> Scenario:
-    """The example scenario of ``shared/spec/interface.md`` (without its map image)."""
-    return Scenario(
-        map=MapSpec(size=(0.6, 0.6), resolution_m=0.01),
-        safety_margin_m=0.04,
-        start=(0.15, 0.15),
-        goal=(0.42, 0.33),
-        obstacles=(
-            Circle((0.30, 0.30), 0.04),
-            Rectangle((0.45, 0.15), (0.08, 0.05), 0.3),
-            Polygon(((0.10, 0.40), (0.18, 0.42), (0.14, 0.50))),
-        ),
-        name="example",
-    )
+    """The example scenario of ``docs/formats.md`` (without its map image)."""
+    return synthetic_scenario()
+
+
+def true_shapes(scenario: Scenario):
+    """The obstacles as shapely shapes, written independently of tpp.geometry."""
+    shapes = []
+    for o in scenario.obstacles:
+        if isinstance(o, Circle):
+            # Vertices on the circle: the polygon is inside the disk, so distances to it are
+            # >= the true ones by at most r (1 - cos(pi / 256)) < 4 um.
+            shapes.append(shapely.Point(o.center).buffer(o.radius_m, quad_segs=64))
+        elif isinstance(o, Rectangle):
+            shapes.append(shapely.Polygon(o.vertices()))
+        elif isinstance(o, Polygon):
+            shapes.append(shapely.Polygon(o.vertices_m))
+    return shapely.union_all(shapes)

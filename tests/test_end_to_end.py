@@ -9,11 +9,17 @@ import shapely
 from optimization.cli import main
 from scara import Scara, fk
 from scara.drake_model import DrakeInverseDynamics
-from tests.tpp.test_planner import true_shapes
+from tests.scenarios import true_shapes
 from tpp import dump_scenario, random_scenarios
 
 ROBOT = Scara()
-SCENARIOS = random_scenarios(12, 99)
+SCENARIO_COUNT = 12
+
+
+@pytest.fixture(scope="session")
+def scenarios():
+    """The generator's scenarios for seed 99, made once per session (not at import)."""
+    return random_scenarios(SCENARIO_COUNT, 99)
 
 
 @pytest.fixture(scope="module")
@@ -21,9 +27,10 @@ def drake_torque():
     return DrakeInverseDynamics()
 
 
-@pytest.mark.parametrize("index", range(len(SCENARIOS)))
-def test_written_trajectory_obeys_every_limit(index, tmp_path, drake_torque, capsys):
-    scenario = SCENARIOS[index]
+@pytest.mark.slow
+@pytest.mark.parametrize("index", range(SCENARIO_COUNT))
+def test_written_trajectory_obeys_every_limit(index, scenarios, tmp_path, drake_torque, capsys):
+    scenario = scenarios[index]
     path = tmp_path / "s.json"
     dump_scenario(scenario, path)
     out = tmp_path / "r.json"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 
@@ -137,3 +138,15 @@ def random_case(seed: int) -> tuple[Scenario, np.ndarray]:
             path = np.array([start, grid[k], goal])
             if _path_clear(scenario, field, path):
                 return scenario, path
+
+
+@functools.cache
+def named_case(name: str) -> tuple[Scenario, np.ndarray]:
+    """A (scenario, path) case by name, built on first use: ``example-roomy``, ``example-taut``
+    (the spec's example with :data:`EXAMPLE_PATHS`) or ``random-SEED`` (:func:`random_case`)."""
+    kind, _, arg = name.partition("-")
+    if kind == "example":
+        return example_scenario(), EXAMPLE_PATHS[arg]
+    if kind == "random":
+        return random_case(int(arg))
+    raise KeyError(f"unknown case {name!r}")

@@ -1,8 +1,10 @@
+import json
 import math
 
 import numpy as np
+import pytest
 
-from optimization.bench import report, run, summarise
+from optimization.bench.optimize import report, run, summarise
 from tests.optimization.cases import EXAMPLE_PATHS, example_scenario, gap_scenario
 
 
@@ -20,3 +22,28 @@ def test_bench_rows_and_summary():
     text = report(rows)
     assert "certified 100 %" in text and "[deg/s^3]" in text and "[kWh]" in text
     assert np.isfinite(rows[0].max_jerk_deg_s3) and rows[0].max_jerk_deg_s3 <= 500 * (1 + 1e-9)
+
+
+def test_golden_records_every_run_and_finds_a_changed_result(tmp_path, capsys):
+    from optimization.bench.golden import RUNS, compare, main
+    from optimization.cli import main as cli
+
+    assert main(cli, out=tmp_path / "a", count=2, seed=5) == 0
+    assert main(cli, out=tmp_path / "b", count=2, seed=5, against=tmp_path / "a") == 0
+    recorded = json.loads((tmp_path / "a" / "golden.json").read_text())
+    assert len(recorded) == 3 * len(RUNS)  # two generated scenarios and the default one
+    assert all(r["rc"] == 0 and "timing" not in r["doc"] for r in recorded.values())
+    key = next(iter(recorded))
+    recorded[key]["doc"]["path"]["length"] += 1e-12
+    (tmp_path / "a" / "golden.json").write_text(json.dumps(recorded))
+    assert compare(tmp_path / "b", tmp_path / "a") == [key]
+    capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_report_bench_prints_time_and_size(capsys):
+    from optimization.bench.report import main
+
+    assert main(runs=1, duration_s=1.0) == 0
+    out = capsys.readouterr().out
+    assert "median of 1" in out and "[MB]" in out

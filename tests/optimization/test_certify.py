@@ -5,10 +5,10 @@ import pytest
 
 from optimization.certify import RELATIVE_TOLERANCE, certify
 from optimization.corridor import Corridor
-from optimization.model import drake_model
 from optimization.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
 from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
 from scara import Scara, fk, inverse_dynamics
+from scara.drake_model import cached_drake_model
 from tpp.geometry import ObstacleField
 from tpp.scenario import MapSpec, Rectangle, Scenario
 
@@ -30,7 +30,7 @@ def scenario(obstacles=(), goal=GOAL):
 def line_motion():
     """The straight line start -> goal, smoothed toppra, rescaled to the binding limit."""
     path = LinePath(robot=ROBOT, a=START, b=GOAL, elbow=1)
-    opt = time_optimal(path, ROBOT, inverse_dynamics_fn=drake_model(ROBOT).inverse_dynamics)
+    opt = time_optimal(path, ROBOT, inverse_dynamics_fn=cached_drake_model(ROBOT).inverse_dynamics)
     motion, _ = rescale_to_limits(PathMotion(path, smoothed_law(opt)), ROBOT)
     return motion
 

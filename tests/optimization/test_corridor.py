@@ -10,7 +10,6 @@ from tests.optimization.cases import (
     channel_scenario,
     example_scenario,
     gap_scenario,
-    random_case,
 )
 from tpp import plan
 from tpp.geometry import ObstacleField
@@ -18,20 +17,12 @@ from tpp.geometry import ObstacleField
 ROBOT = Scara()
 
 
-def cases():
-    out = [(f"example-{k}", example_scenario(), p) for k, p in EXAMPLE_PATHS.items()]
-    for seed in (7, 11):
-        s, p = random_case(seed)
-        out.append((f"random-{seed}", s, p))
-    return out
+CASE_NAMES = ["example-roomy", "example-taut", "random-7", "random-11"]
 
 
-CASES = cases()
-IDS = [c[0] for c in CASES]
-
-
-@pytest.mark.parametrize(("name", "scenario", "path"), CASES, ids=IDS)
-def test_every_disk_is_free_inside_the_map_and_the_reach(name, scenario, path):
+@pytest.mark.parametrize("name", CASE_NAMES)
+def test_every_disk_is_free_inside_the_map_and_the_reach(case, name):
+    scenario, path = case(name)
     field = ObstacleField.from_scenario(scenario)
     cor = build_corridor(path, scenario, field=field, robot=ROBOT)
     assert cor.ok, cor.detail
@@ -49,8 +40,9 @@ def test_every_disk_is_free_inside_the_map_and_the_reach(name, scenario, path):
     assert rho.max() <= ROBOT.r_max_m + 1e-9
 
 
-@pytest.mark.parametrize(("name", "scenario", "path"), CASES, ids=IDS)
-def test_consecutive_disks_overlap_and_the_centre_polyline_is_inside(name, scenario, path):
+@pytest.mark.parametrize("name", CASE_NAMES)
+def test_consecutive_disks_overlap_and_the_centre_polyline_is_inside(case, name):
+    scenario, path = case(name)
     cor = build_corridor(path, scenario)
     gap = np.linalg.norm(np.diff(cor.centers, axis=0), axis=1)
     assert np.all(gap <= 1.4 * np.minimum(cor.radii[:-1], cor.radii[1:]) + 1e-12)

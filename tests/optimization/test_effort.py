@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from optimization.effort import TorqueSamples
-from optimization.model import drake_model
 from optimization.motion import SplineMotion
 from scara import Scara, inverse_dynamics
+from scara.drake_model import cached_drake_model
 
 ROBOT = Scara()
 N, ORDER = 14, 5
@@ -33,7 +33,7 @@ def test_torque_samples_equal_drakes_effort_constraint(seed):
     from pydrake.planning import KinematicTrajectoryOptimization
     from pydrake.trajectories import BsplineTrajectory
 
-    model = drake_model(ROBOT)
+    model = cached_drake_model(ROBOT)
     cp, duration = random_point(seed)
     kto = KinematicTrajectoryOptimization(3, N, ORDER, duration)
     big = np.full(3, 1e6)

@@ -6,21 +6,18 @@ import numpy as np
 import pytest
 
 import optimization.pipeline as pipeline
+from optimization import OptimizeStatus, optimize
 from optimization.certify import certify
 from optimization.errors import CertificationError
-from optimization.metrics import trajectory_metrics
-from optimization.model import drake_model
 from optimization.motion import sample_times
-from optimization.pipeline import OptimizeStatus, optimize
 from optimization.refine import RefineResult, RefineStatus
-from optimization.trajectory import sample_trajectory
+from optimization.samples import sample_trajectory, trajectory_metrics
 from scara import J_PER_KWH, Scara, mechanical_energy_j
+from scara.drake_model import cached_drake_model
 from tests.optimization.cases import (
     EXAMPLE_PATHS,
     channel_scenario,
-    example_scenario,
     gap_scenario,
-    random_case,
 )
 from tpp import plan
 from tpp.errors import TppError
@@ -32,26 +29,19 @@ TOL_REL = 1e-9  # on rate limits
 TOL_M = 1e-6  # on geometry and end points
 
 
-def _cases():
-    out = {f"example-{k}": (example_scenario(), p) for k, p in EXAMPLE_PATHS.items()}
-    for seed in (7, 2023):
-        out[f"random-{seed}"] = random_case(seed)
-    return out
-
-
-CASES = _cases()
+CASE_NAMES = ["example-roomy", "example-taut", "random-7", "random-2023"]
 
 
 @pytest.fixture(scope="module")
-def results():
-    return {name: optimize(s, p) for name, (s, p) in CASES.items()}
+def results(case):
+    return {name: optimize(*case(name)) for name in CASE_NAMES}
 
 
 def assert_valid(result, scenario, robot=ROBOT, *, corridor=True):
     """Every spec limit, checked independently on 1 ms samples with Drake torques."""
     assert result.ok and result.certificate is not None and result.certificate.ok
     traj = sample_trajectory(
-        result.motion, robot, dt_s=1e-3, inverse_dynamics=drake_model(robot).inverse_dynamics
+        result.motion, robot, dt_s=1e-3, inverse_dynamics=cached_drake_model(robot).inverse_dynamics
     )
     for x, lim in (
         (traj.qd, robot.velocity),
@@ -78,9 +68,9 @@ def assert_valid(result, scenario, robot=ROBOT, *, corridor=True):
     return traj
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_the_trajectory_obeys_every_limit_at_1ms(results, name):
-    scenario, _ = CASES[name]
+@pytest.mark.parametrize("name", CASE_NAMES)
+def test_the_trajectory_obeys_every_limit_at_1ms(case, results, name):
+    scenario, _ = case(name)
     res = results[name]
     assert res.status is OptimizeStatus.OPTIMIZED, res.detail
     assert res.route == "kto"
@@ -90,7 +80,7 @@ def test_the_trajectory_obeys_every_limit_at_1ms(results, name):
     assert 0.7 < res.duration_ratio < 1.6
 
 
-@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("name", CASE_NAMES)
 def test_the_trajectory_block_follows_the_spec(results, name):
     res = results[name]
     block = res.trajectory_json()
@@ -107,8 +97,8 @@ def test_the_trajectory_block_follows_the_spec(results, name):
     assert set(res.timing_json()) == {"optimize", "parameterize"}
 
 
-def test_same_inputs_give_bit_identical_output(results):
-    scenario, path = CASES["example-taut"]
+def test_same_inputs_give_bit_identical_output(case, results):
+    scenario, path = case("example-taut")
     again = optimize(scenario, path)
     first = results["example-taut"]
     for key in ("t", "q", "qd", "qdd", "qddd", "tau", "ee"):
@@ -118,8 +108,8 @@ def test_same_inputs_give_bit_identical_output(results):
     assert again.summary_json() == first.summary_json()
 
 
-def test_a_tighter_torque_limit_makes_the_motion_slower_not_infeasible(results):
-    scenario, path = CASES["example-roomy"]
+def test_a_tighter_torque_limit_makes_the_motion_slower_not_infeasible(case, results):
+    scenario, path = case("example-roomy")
     weak = dataclasses.replace(ROBOT, torque=(0.5, 0.2))
     res = optimize(scenario, path, robot=weak)
     assert_valid(res, scenario, weak)
@@ -174,8 +164,8 @@ def test_a_taut_path_through_a_narrow_channel_is_refined_not_stopped_at_every_ve
     assert 1.0 <= res.duration_ratio <= 1.6
 
 
-def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory():
-    scenario, path = CASES["example-roomy"]
+def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory(case):
+    scenario, path = case("example-roomy")
     feeble = dataclasses.replace(ROBOT, torque=(1e-12, 1e-12))
     with pytest.raises(CertificationError, match="toppra") as info:
         optimize(scenario, path, robot=feeble)
@@ -189,20 +179,20 @@ def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory():
     json.dumps(res.summary_json(), allow_nan=False)
 
 
-def test_a_very_low_torque_limit_is_refused_by_duration_not_timed_for_hours():
-    scenario, path = CASES["example-roomy"]
+def test_a_very_low_torque_limit_is_refused_by_duration_not_timed_for_hours(case):
+    scenario, path = case("example-roomy")
     feeble = dataclasses.replace(ROBOT, torque=(1e-3, 1e-3))
     res = optimize(scenario, path, robot=feeble, raise_on_failure=False)
     assert res.status is OptimizeStatus.FAILED
     assert "max_duration_s" in res.detail
 
 
-def test_an_optimiser_failure_falls_back_to_smoothed_toppra(monkeypatch):
+def test_an_optimiser_failure_falls_back_to_smoothed_toppra(case, monkeypatch):
     def failing_refine(corridor, guess, samples, model, *, num_control_points, **kw):
         return RefineResult(RefineStatus.FAILED, None, "SNOPT", "mocked", 0.0, num_control_points)
 
     monkeypatch.setattr(pipeline, "refine", failing_refine)
-    scenario, path = CASES["example-roomy"]
+    scenario, path = case("example-roomy")
     res = optimize(scenario, path)
     assert res.status is OptimizeStatus.FALLBACK_TOPPRA
     assert res.route == "corridor_toppra"
@@ -210,14 +200,14 @@ def test_an_optimiser_failure_falls_back_to_smoothed_toppra(monkeypatch):
     assert_valid(res, scenario)
 
 
-def test_one_major_iteration_still_gives_a_certified_trajectory():
-    scenario, path = CASES["example-taut"]
+def test_one_major_iteration_still_gives_a_certified_trajectory(case):
+    scenario, path = case("example-taut")
     res = optimize(scenario, path, max_iterations=1)
     assert res.ok
     assert_valid(res, scenario, corridor=res.route != "polyline_toppra")
 
 
-def test_when_nothing_certifies_it_raises(monkeypatch):
+def test_when_nothing_certifies_it_raises(case, monkeypatch):
     real = certify
 
     def always_failing(motion, scenario, **kw):
@@ -225,7 +215,7 @@ def test_when_nothing_certifies_it_raises(monkeypatch):
         return dataclasses.replace(cert, ok=False, failures=("mocked",), failed_checks=("map",))
 
     monkeypatch.setattr(pipeline, "certify", always_failing)
-    scenario, path = CASES["example-roomy"]
+    scenario, path = case("example-roomy")
     with pytest.raises(CertificationError, match="mocked"):
         optimize(scenario, path)
     res = optimize(scenario, path, raise_on_failure=False)
@@ -255,16 +245,16 @@ def test_metrics_of_the_trajectory(results):
     assert res.trajectory_json()["metrics"]["energy_j"] == m["energy_j"]
 
 
-def test_a_path_that_misses_the_start_is_rejected():
-    scenario, path = CASES["example-roomy"]
+def test_a_path_that_misses_the_start_is_rejected(case):
+    scenario, path = case("example-roomy")
     with pytest.raises(ValueError, match="start"):
         optimize(scenario, path + np.array([0.01, 0.0]))
     with pytest.raises(ValueError, match="shape"):
         optimize(scenario, path[:1])
 
 
-def test_the_input_path_is_not_modified(results):
-    scenario, path = CASES["example-taut"]
+def test_the_input_path_is_not_modified(case, results):
+    scenario, path = case("example-taut")
     assert np.array_equal(path, EXAMPLE_PATHS["taut"])  # the module-scoped runs left it alone
     copy = path.copy()
     optimize(scenario, copy, max_iterations=5)

@@ -4,7 +4,6 @@ import math
 import numpy as np
 import pytest
 
-from optimization.model import drake_model
 from optimization.motion import LinePath, PathMotion, SplinePath
 from optimization.timing import (
     LimitRatios,
@@ -15,6 +14,7 @@ from optimization.timing import (
     time_optimal,
 )
 from scara import Scara, inverse_dynamics
+from scara.drake_model import cached_drake_model
 
 ROBOT = Scara()
 
@@ -43,7 +43,7 @@ def bang_bang_duration(robot, dq):
 )
 def test_toppra_matches_the_bang_bang_time_of_a_joint_line(q0, q1):
     strong = dataclasses.replace(ROBOT, torque=(1e3, 1e3))
-    idyn = drake_model(strong).inverse_dynamics
+    idyn = cached_drake_model(strong).inverse_dynamics
     res = time_optimal(joint_line(q0, q1), strong, inverse_dynamics_fn=idyn)
     assert res.status is TimingStatus.OK
     expected = bang_bang_duration(strong, np.subtract(q1, q0))
@@ -54,7 +54,7 @@ def test_toppra_matches_the_bang_bang_time_of_a_joint_line(q0, q1):
 def test_toppra_with_torque_limits_is_never_faster_than_bang_bang():
     q0, q1 = (0.2, 1.5), (1.4, 0.6)
     res = time_optimal(
-        joint_line(q0, q1), ROBOT, inverse_dynamics_fn=drake_model(ROBOT).inverse_dynamics
+        joint_line(q0, q1), ROBOT, inverse_dynamics_fn=cached_drake_model(ROBOT).inverse_dynamics
     )
     assert res.ok
     assert res.duration_s >= bang_bang_duration(ROBOT, np.subtract(q1, q0)) * (1 - 1e-3)
@@ -63,7 +63,9 @@ def test_toppra_with_torque_limits_is_never_faster_than_bang_bang():
 def test_toppra_failure_is_a_status_not_an_exception():
     feeble = dataclasses.replace(ROBOT, torque=(1e-12, 1e-12))
     path = LinePath(robot=feeble, a=(0.15, 0.15), b=(0.42, 0.33), elbow=1)
-    res = time_optimal(path, feeble, inverse_dynamics_fn=drake_model(feeble).inverse_dynamics)
+    res = time_optimal(
+        path, feeble, inverse_dynamics_fn=cached_drake_model(feeble).inverse_dynamics
+    )
     assert res.status is TimingStatus.FAILED
     assert not res.ok
     assert "toppra" in res.message
@@ -74,7 +76,7 @@ def test_toppra_failure_is_a_status_not_an_exception():
 
 def test_rescale_brings_the_binding_limit_to_its_bound():
     path = LinePath(robot=ROBOT, a=(0.15, 0.15), b=(0.42, 0.33), elbow=1)
-    opt = time_optimal(path, ROBOT, inverse_dynamics_fn=drake_model(ROBOT).inverse_dynamics)
+    opt = time_optimal(path, ROBOT, inverse_dynamics_fn=cached_drake_model(ROBOT).inverse_dynamics)
     motion = PathMotion(path, smoothed_law(opt))
     for fill in (1.0 - 1e-4, 0.9):
         scaled, k = rescale_to_limits(motion, ROBOT, fill=fill)
@@ -100,7 +102,7 @@ def test_the_path_of_a_timed_motion_times_like_the_original_path():
     from optimization.timing import path_of_motion
 
     path = LinePath(robot=ROBOT, a=(0.15, 0.15), b=(0.42, 0.33), elbow=1)
-    idyn = drake_model(ROBOT).inverse_dynamics
+    idyn = cached_drake_model(ROBOT).inverse_dynamics
     opt = time_optimal(path, ROBOT, inverse_dynamics_fn=idyn)
     motion, _ = rescale_to_limits(PathMotion(path, smoothed_law(opt)), ROBOT)
     again = time_optimal(path_of_motion(motion), ROBOT, inverse_dynamics_fn=idyn)

@@ -10,7 +10,7 @@ import shapely
 from scipy import ndimage
 
 from scara import Scara, reachable
-from tests.scenarios import spec_example
+from tests.scenarios import spec_example, true_shapes
 from tpp import (
     Method,
     NoPathError,
@@ -19,32 +19,15 @@ from tpp import (
     free_space,
     plan,
     plan_path,
-    random_scenarios,
     roadmap_networkx,
     skeleton_roadmap,
     tpp_roadmap,
 )
-from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tpp.scenario import Circle, MapSpec, Rectangle, Scenario
 from tpp.visibility import shortest_path
 
 ROBOT = Scara()
-SCENARIOS = random_scenarios(200, 7)
 METHODS = [Method.TPP, Method.TPP_STAR, Method.PRM]
-
-
-def true_shapes(scenario: Scenario):
-    """The obstacles as shapely shapes, written independently of tpp.geometry."""
-    shapes = []
-    for o in scenario.obstacles:
-        if isinstance(o, Circle):
-            # Vertices on the circle: the polygon is inside the disk, so distances to it are
-            # >= the true ones by at most r (1 - cos(pi / 256)) < 4 um.
-            shapes.append(shapely.Point(o.center).buffer(o.radius_m, quad_segs=64))
-        elif isinstance(o, Rectangle):
-            shapes.append(shapely.Polygon(o.vertices()))
-        elif isinstance(o, Polygon):
-            shapes.append(shapely.Polygon(o.vertices_m))
-    return shapely.union_all(shapes)
 
 
 def solve(scenario: Scenario, method: Method, **options):
@@ -73,10 +56,11 @@ def check_path(scenario: Scenario, points: np.ndarray, tol_m: float = 1e-3) -> N
         assert np.all((samples >= lo - 1e-6) & (samples <= hi + 1e-6))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS, ids=lambda m: m.value)
-def test_paths_are_free_exact_at_the_ends_and_repeatable(method):
+def test_paths_are_free_exact_at_the_ends_and_repeatable(method, generated):
     failures = 0
-    for scenario in SCENARIOS:
+    for scenario in generated:
         first = solve(scenario, method)
         if first is None:
             failures += 1
@@ -87,21 +71,22 @@ def test_paths_are_free_exact_at_the_ends_and_repeatable(method):
         assert first.length == pytest.approx(
             float(np.sum(np.linalg.norm(np.diff(first.points, axis=0), axis=1))), rel=1e-12
         )
-    assert failures <= len(SCENARIOS) // 20  # PRM with 500 samples may miss a narrow passage
+    assert failures <= len(generated) // 20  # PRM with 500 samples may miss a narrow passage
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("waypoints", ["paper", "raw"])
-def test_other_waypoint_modes_are_free_too(waypoints):
-    for scenario in SCENARIOS[:40]:
+def test_other_waypoint_modes_are_free_too(waypoints, generated):
+    for scenario in generated[:40]:
         for method in METHODS:
             result = solve(scenario, method, waypoints=waypoints)
             if result is not None:
                 check_path(scenario, result.points)
 
 
-def test_paper_mode_spaces_points_like_the_paper():
+def test_paper_mode_spaces_points_like_the_paper(generated):
     counts, lengths = [], []
-    for scenario in SCENARIOS[:40]:
+    for scenario in generated[:40]:
         result = plan(scenario, Method.TPP, waypoints="paper")
         counts.append(result.points.shape[0])
         lengths.append(result.length)
@@ -111,8 +96,9 @@ def test_paper_mode_spaces_points_like_the_paper():
     assert 0.025 <= per_point <= 0.035
 
 
-def test_every_path_is_no_shorter_than_the_exact_optimum():
-    for scenario in SCENARIOS[:15]:
+@pytest.mark.slow
+def test_every_path_is_no_shorter_than_the_exact_optimum(generated):
+    for scenario in generated[:15]:
         optimum, _ = shortest_path(scenario, ROBOT)
         for method in METHODS:
             # The reference's circles are inscribed polygons: it can only be shorter.
@@ -121,9 +107,9 @@ def test_every_path_is_no_shorter_than_the_exact_optimum():
                 assert result.length >= optimum * (1 - 1e-6), scenario.name
 
 
-def test_prm_is_repeatable_for_a_seed_and_varies_with_it():
+def test_prm_is_repeatable_for_a_seed_and_varies_with_it(generated):
     differs = 0
-    for scenario in SCENARIOS[:20]:
+    for scenario in generated[:20]:
         a = plan_path(scenario, Method.PRM, seed=3)
         b = plan_path(scenario, Method.PRM, seed=3)
         c = plan_path(scenario, Method.PRM, seed=4)
@@ -134,9 +120,9 @@ def test_prm_is_repeatable_for_a_seed_and_varies_with_it():
     assert differs == 20
 
 
-def test_alpha_zero_is_exactly_tpp_star_and_roadmaps_grow_with_alpha():
+def test_alpha_zero_is_exactly_tpp_star_and_roadmaps_grow_with_alpha(generated):
     alphas = [0.0, 0.25, 0.5, 1.0, 2.0, 3.5, 4.0, 8.0, 20.0]
-    for scenario in SCENARIOS[:40]:
+    for scenario in generated[:40]:
         space = free_space(scenario, ROBOT)
         skeleton = skeleton_roadmap(space)
         np.testing.assert_array_equal(tpp_roadmap(space, 0.0), skeleton)
@@ -158,8 +144,8 @@ def _holes(mask: np.ndarray) -> tuple[np.ndarray, int]:
     return ndimage.label(padded)
 
 
-def test_every_roadmap_keeps_the_holes_of_the_free_space():
-    for scenario in SCENARIOS[:40]:
+def test_every_roadmap_keeps_the_holes_of_the_free_space(generated):
+    for scenario in generated[:40]:
         space = free_space(scenario, ROBOT)
         free_labels, n_free = _holes(space.free)
         for alpha in (0.0, 1.0, 4.0):
@@ -172,8 +158,9 @@ def test_every_roadmap_keeps_the_holes_of_the_free_space():
                 assert owner.setdefault(int(ids[0]), hole) == hole, (scenario.name, alpha)
 
 
-def test_graph_path_length_never_grows_with_alpha():
-    for scenario in SCENARIOS[:60]:
+@pytest.mark.slow
+def test_graph_path_length_never_grows_with_alpha(generated):
+    for scenario in generated[:60]:
         space = free_space(scenario, ROBOT)
         lengths = []
         for alpha in (0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0):
@@ -183,12 +170,12 @@ def test_graph_path_length_never_grows_with_alpha():
         assert np.all(np.diff(lengths) <= 1e-12), (scenario.name, lengths)
 
 
-def test_our_dijkstra_matches_networkx_on_the_roadmap():
+def test_our_dijkstra_matches_networkx_on_the_roadmap(generated):
     from scipy.sparse.csgraph import dijkstra
 
     from tpp.roadmap import grid_graph
 
-    for scenario in SCENARIOS[:5]:
+    for scenario in generated[:5]:
         space = free_space(scenario, ROBOT)
         roadmap = tpp_roadmap(space, 4.0)
         graph, cells = grid_graph(roadmap, space)
