@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from optimization.certify import Certificate, certify
-from optimization.corridor import Corridor, build_corridor
+from optimization.corridor import Corridor, CorridorStatus, build_corridor
 from optimization.errors import CertificationError
 from optimization.joint_paths import corridor_route, polyline_segments
 from optimization.motion import ChainMotion, Motion, PathMotion, TimeLaw
@@ -60,7 +60,7 @@ from tpp.geometry import ObstacleField
 from tpp.planner import Method, plan_path
 from tpp.scenario import Scenario
 
-__all__ = ["DETOUR_EXTRA_MARGIN_M", "optimize"]
+__all__ = ["DETOUR_EXTRA_MARGIN_M", "follow_polyline", "optimize"]
 
 Array = NDArray[np.float64]
 
@@ -424,3 +424,52 @@ def optimize(
     if raise_on_failure:
         raise CertificationError("no trajectory could be certified: " + "; ".join(run.notes))
     return run.result(OptimizeStatus.FAILED, None, None)
+
+
+def follow_polyline(
+    scenario: Scenario,
+    path_points: ArrayLike,
+    *,
+    robot: Scara | None = None,
+    field: ObstacleField | None = None,
+    dt_s: float = 0.01,
+    certify_dt_s: float = 1e-3,
+    max_duration_s: float = 60.0,
+) -> Optimized:
+    """Follow the polyline exactly, rest to rest at every vertex: what a user scripts by hand.
+
+    Each straight segment is timed by smoothed toppra and rescaled to its binding limit (jerk
+    bounded), then the whole motion is certified like every other. This is the pipeline's own
+    last fallback (route ``polyline_toppra``), offered as a baseline for benchmarks.
+
+    Raises
+    ------
+    ValueError
+        If ``path_points`` is malformed or does not join the scenario's start and goal.
+    CertificationError
+        If the motion cannot be certified (e.g. the polyline is not on one elbow branch).
+    """
+    clock = _Clock()
+    robot = robot if robot is not None else Scara()
+    field = field if field is not None else ObstacleField.from_scenario(scenario)
+    path = _checked_path(path_points, scenario)
+    run = _Run(
+        scenario=scenario,
+        robot=robot,
+        field=field,
+        corridor=Corridor(
+            np.zeros((0, 2)),
+            np.zeros(0),
+            status=CorridorStatus.TOO_THIN,
+            detail="not built: the polyline is followed exactly",
+        ),
+        model=cached_drake_model(robot),
+        dt_s=dt_s,
+        certify_dt_s=certify_dt_s,
+        max_duration_s=max_duration_s,
+        clock=clock,
+    )
+    done = _along_polyline(run, path)
+    if done is None:
+        raise CertificationError("the polyline could not be certified: " + "; ".join(run.notes))
+    return done

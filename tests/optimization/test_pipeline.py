@@ -259,3 +259,16 @@ def test_the_input_path_is_not_modified(case, results):
     copy = path.copy()
     optimize(scenario, copy, max_iterations=5)
     np.testing.assert_array_equal(copy, path)
+
+
+def test_follow_polyline_stops_at_every_vertex_and_is_slower_than_optimize(case, results):
+    scenario, path = case("example-roomy")
+    slow = pipeline.follow_polyline(scenario, path)
+    assert slow.route == "polyline_toppra" and slow.certificate.ok
+    traj = assert_valid(slow, scenario, corridor=False)
+    # At rest at each interior vertex: the tool speed vanishes where the tool passes it.
+    speed = np.linalg.norm(np.diff(traj.ee, axis=0), axis=1) / np.diff(traj.t)
+    for vertex in path[1:-1]:
+        k = int(np.argmin(np.linalg.norm(traj.ee - vertex, axis=1)))
+        assert np.linalg.norm(traj.ee[k] - vertex) < 1e-6 and speed[max(k - 1, 0)] < 1e-3
+    assert slow.duration_s > results["example-roomy"].duration_s
