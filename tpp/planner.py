@@ -12,6 +12,7 @@ from __future__ import annotations
 import enum
 import math
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,10 +23,13 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from scara import Scara
+from tpp.alternatives import ClassPath, class_paths
 from tpp.errors import NoPathError
 from tpp.freespace import FreeSpace, free_space
 from tpp.geometry import ObstacleField
-from tpp.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
+from tpp.graph import connected_in_free_space, roadmap_path
+from tpp.homotopy import Holes, Side, Signature, holes_of
+from tpp.roadmap import skeleton_roadmap, tpp_roadmap
 from tpp.scenario import Scenario
 from tpp.waypoints import paper_waypoints, path_length, shortcut, tighten
 
@@ -42,10 +46,6 @@ __all__ = [
 
 #: Default TPP relaxation (cells; see :mod:`tpp.roadmap`).
 DEFAULT_ALPHA = 4.0
-#: Radius within which start and goal are joined to roadmap cells [m].
-CONNECT_RADIUS_M = 0.10
-#: Spacing of the roadmap cells that start and goal link to [m] (tightening does the rest).
-LINK_LATTICE_M = 0.01
 #: PRM defaults: samples and neighbour radius [m] (the notes' baseline).
 PRM_SAMPLES = 500
 PRM_RADIUS_M = 0.10
@@ -93,6 +93,11 @@ class PlanResult:
         PRM samples (start and goal last) [m].
     prm_edges : (E, 2) ndarray of int or None
         PRM edges as node index pairs.
+    alternatives : tuple of ClassPath
+        With ``alternatives > 1`` or a class constraint: paths in pairwise distinct homotopy
+        classes, ``points`` first; otherwise empty.
+    holes : Holes or None
+        The holes the signatures refer to (set with ``alternatives``).
     """
 
     status: PlanStatus
@@ -109,6 +114,14 @@ class PlanResult:
     prm_nodes: NDArray[np.float64] | None = field(default=None, repr=False)
     prm_edges: NDArray[np.intp] | None = field(default=None, repr=False)
     message: str = ""
+    alternatives: tuple[ClassPath, ...] = field(default=(), repr=False)
+    holes: Holes | None = field(default=None, repr=False)
+    constraints: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def signature(self) -> Signature | None:
+        """The homotopy class of ``points`` (when alternatives were asked for)."""
+        return self.alternatives[0].signature if self.alternatives else None
 
     @property
     def ok(self) -> bool:
@@ -121,150 +134,8 @@ class PlanResult:
             out["alpha"] = self.alpha
         if self.method is Method.PRM:
             out.update(seed=self.seed, samples=PRM_SAMPLES, radius_m=PRM_RADIUS_M)
+        out.update(self.constraints)
         return out
-
-
-Link = tuple[NDArray[np.intp], NDArray[np.float64]]
-
-
-def _connections(
-    start: NDArray[np.float64],
-    goal: NDArray[np.float64],
-    xy: NDArray[np.float64],
-    space: FreeSpace,
-    lattice: NDArray[np.bool_],
-    anchor: NDArray[np.bool_],
-) -> tuple[Link, Link, bool]:
-    """Roadmap nodes that start and goal are joined to by free segments, with the lengths, and
-    whether the straight segment from start to goal is free.
-
-    All lattice nodes within ``CONNECT_RADIUS_M`` that an end sees; if none of them is an
-    ``anchor`` node, also the nearest visible anchor node however far. The anchor links do not
-    depend on what else the roadmap holds. The segments are checked in one batch.
-    """
-    ends = (start, goal)
-    dists = [np.linalg.norm(xy - p, axis=1) for p in ends]
-    near = [np.nonzero((d <= CONNECT_RADIUS_M) & lattice)[0] for d in dists]
-    a = np.vstack(
-        [np.repeat(start[None], near[0].size, 0), np.repeat(goal[None], near[1].size, 0), start]
-    )
-    b = np.vstack([xy[near[0]], xy[near[1]], goal])
-    ok = space.checker.segments_free(a, b)
-    seen = (near[0][ok[: near[0].size]], near[1][ok[near[0].size : -1]])
-    links = []
-    for p, d, visible in zip(ends, dists, seen, strict=True):
-        if not anchor[visible].any():
-            candidates = np.nonzero(anchor)[0]
-            order = candidates[np.argsort(d[candidates], kind="stable")]
-            for first in range(0, order.size, 256):
-                batch = order[first : first + 256]
-                hit = space.checker.segments_free(np.repeat(p[None], batch.size, 0), xy[batch])
-                if hit.any():
-                    visible = np.union1d(visible, batch[hit][:1])
-                    break
-        links.append((visible, d[visible]))
-    return links[0], links[1], bool(ok[-1])
-
-
-def _graph_path(
-    edges: Edges,
-    nodes_xy: NDArray[np.float64],
-    start: NDArray[np.float64],
-    goal: NDArray[np.float64],
-    links: tuple[tuple[NDArray[np.intp], NDArray[np.float64]], ...],
-    direct: bool,
-) -> NDArray[np.float64] | None:
-    """Dijkstra from start to goal on the edges plus the start/goal links; None if apart.
-
-    ``edges`` are undirected (each once); start and goal become nodes ``n`` and ``n + 1``.
-    """
-    n = nodes_xy.shape[0]
-    s_idx, g_idx = n, n + 1
-    src, dst, w = edges
-    rows: list[NDArray[np.intp]] = [src]
-    cols: list[NDArray[np.intp]] = [dst]
-    vals: list[NDArray[np.float64]] = [w]
-    for end, (idx, dist) in zip((s_idx, g_idx), links, strict=True):
-        rows.append(np.full(idx.size, end))
-        cols.append(idx)
-        vals.append(dist)
-    if direct:
-        rows.append(np.array([s_idx]))
-        cols.append(np.array([g_idx]))
-        vals.append(np.array([float(np.linalg.norm(goal - start))]))
-    r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-    if r.size <= _SMALL_GRAPH_EDGES:
-        graph, directed = _symmetric_csr(r, c, v, n + 2), True
-    else:  # scipy's linear-time build of one direction; Dijkstra then reads it both ways
-        graph, directed = sparse.csr_matrix((v, (r, c)), shape=(n + 2, n + 2)), False
-    # Dijkstra settles nodes in order of distance: a bound on the path length lets it stop early;
-    # if the goal lies beyond the bound, search again without it.
-    bound = 3.0 * float(np.linalg.norm(goal - start)) + 2.0 * CONNECT_RADIUS_M
-    dist, pred = dijkstra(
-        graph, directed=directed, indices=s_idx, return_predecessors=True, limit=bound
-    )
-    if not np.isfinite(dist[g_idx]):
-        dist, pred = dijkstra(graph, directed=directed, indices=s_idx, return_predecessors=True)
-    if not np.isfinite(dist[g_idx]):
-        return None
-    chain = [g_idx]
-    while chain[-1] != s_idx:
-        chain.append(int(pred[chain[-1]]))
-    chain.reverse()
-    inner = [nodes_xy[i] for i in chain[1:-1]]
-    return np.array([start, *inner, goal])
-
-
-#: Up to this many edges the graph is built in both directions by a sort (fast on small graphs).
-_SMALL_GRAPH_EDGES = 100_000
-
-
-def _symmetric_csr(
-    rows: NDArray[np.intp], cols: NDArray[np.intp], weights: NDArray[np.float64], n: int
-) -> sparse.csr_matrix:
-    """The ``n x n`` CSR matrix with both ``(rows, cols)`` and ``(cols, rows)`` set to the weights
-    (pairs are distinct; built directly, without scipy's sum of duplicates)."""
-    r = np.concatenate([rows, cols])
-    c = np.concatenate([cols, rows])
-    order = np.argsort(r, kind="stable")
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(r, minlength=n), out=indptr[1:])
-    return sparse.csr_matrix((np.concatenate([weights, weights])[order], c[order], indptr), (n, n))
-
-
-def _connected_in_free_space(
-    space: FreeSpace, start: NDArray[np.float64], goal: NDArray[np.float64]
-) -> bool:
-    """Whether start and goal are joined through the whole free grid (for PRM's status)."""
-    edges, cells = grid_edges(space.free, space)
-    xy = space.nodes(cells)
-    lattice = _stride_mask(cells, space.grid.resolution_m)
-    everything = np.ones(cells.shape[0], dtype=bool)
-    from_start, to_goal, direct = _connections(start, goal, xy, space, lattice, everything)
-    return _graph_path(edges, xy, start, goal, (from_start, to_goal), direct) is not None
-
-
-def _stride_mask(cells: NDArray[np.intp], resolution_m: float) -> NDArray[np.bool_]:
-    """A fixed sub-lattice of about 1 cm spacing: the roadmap cells start and goal may link to."""
-    stride = max(1, round(LINK_LATTICE_M / resolution_m))
-    return np.asarray((cells[:, 0] % stride == 0) & (cells[:, 1] % stride == 0))
-
-
-def _roadmap_path(
-    space: FreeSpace,
-    roadmap: NDArray[np.bool_],
-    anchor: NDArray[np.bool_],
-    start: NDArray[np.float64],
-    goal: NDArray[np.float64],
-) -> NDArray[np.float64] | None:
-    edges, cells = grid_edges(roadmap, space)
-    xy = space.nodes(cells)
-    lattice = _stride_mask(cells, space.grid.resolution_m)
-    # Links to the skeleton (``anchor``) do not depend on alpha, so a larger roadmap only ever
-    # adds edges and the graph distance cannot grow with alpha.
-    on_anchor = anchor[cells[:, 0], cells[:, 1]]
-    from_start, to_goal, direct = _connections(start, goal, xy, space, lattice, on_anchor)
-    return _graph_path(edges, xy, start, goal, (from_start, to_goal), direct)
 
 
 def _prm(
@@ -303,6 +174,9 @@ def plan_path(
     robot: Scara | None = None,
     space: FreeSpace | None = None,
     field: ObstacleField | None = None,
+    alternatives: int = 1,
+    required: Signature | str | None = None,
+    sides: Mapping[str, Side] | None = None,
 ) -> PlanResult:
     """Plan and return a :class:`PlanResult` whose ``status`` says whether it worked.
 
@@ -319,8 +193,23 @@ def plan_path(
     robot : Scara, optional
     space : FreeSpace, optional
         A precomputed ``free_space(scenario, robot)`` (its time is then not counted).
+    alternatives : int, keyword-only
+        Up to this many paths in pairwise distinct homotopy classes (:mod:`tpp.alternatives`):
+        the default path first, then the others shortest first, each pulled taut in its class.
+        1 (default) plans exactly as without it.
+    required : Signature or str, keyword-only
+        Only paths of this class (as printed, e.g. ``"#0:L,#1:R"``).
+    sides : mapping of str to {"left", "right"}, keyword-only
+        Only paths that pass each named obstacle (``id``, or ``#index``) on that side.
+
+    Raises
+    ------
+    ValueError
+        Bad ``method``, ``alpha``, ``waypoints``, ``alternatives``, ``required`` or ``sides``.
     """
     method = Method(method)
+    if isinstance(alternatives, bool) or not isinstance(alternatives, int) or alternatives < 1:
+        raise ValueError(f"alternatives must be an integer >= 1, got {alternatives!r}")
     if waypoints not in tuple(Waypoints):
         choices = ", ".join(w.value for w in Waypoints)
         raise ValueError(f"waypoints must be one of {choices}, got {waypoints!r}")
@@ -341,7 +230,7 @@ def plan_path(
         roadmap = (
             skeleton if method is Method.TPP_STAR else tpp_roadmap(space, alpha, skeleton=skeleton)
         )
-        raw = _roadmap_path(space, roadmap, skeleton, start, goal)
+        raw = roadmap_path(space, roadmap, skeleton, start, goal)
     common: dict[str, Any] = dict(
         method=method,
         alpha=alpha if method is Method.TPP else None,
@@ -353,7 +242,7 @@ def plan_path(
         prm_edges=prm_edges,
     )
     if raw is None:
-        if method is Method.PRM and _connected_in_free_space(space, start, goal):
+        if method is Method.PRM and connected_in_free_space(space, start, goal):
             status, msg = (
                 PlanStatus.PRM_FAILED,
                 (
@@ -373,20 +262,118 @@ def plan_path(
             message=msg,
             **common,
         )
-    if waypoints is Waypoints.SHORTCUT:
-        points = tighten(shortcut(raw, space.checker), space.checker)
-    elif waypoints is Waypoints.PAPER:
-        points = paper_waypoints(raw, space.checker)
-    else:
-        points = raw
+    points = _finish(raw, space, waypoints)
+    found: tuple[ClassPath, ...] = ()
+    if alternatives > 1 or required is not None or sides:
+        holes = holes_of(scenario, robot)
+        if isinstance(required, str):
+            required = holes.parse(required)
+        accept = holes.matcher(scenario, required=required, sides=sides)
+        found = _in_classes(
+            space,
+            holes,
+            raw,
+            points,
+            waypoints,
+            alternatives,
+            accept,
+            roadmap_of(space, roadmap, alpha),
+        )
+        common["holes"] = holes
+        common["constraints"] = _constraints(alternatives, required, sides)
+        if not found:
+            return PlanResult(
+                status=PlanStatus.NO_PATH,
+                points=np.zeros((0, 2)),
+                length=math.inf,
+                raw_points=np.zeros((0, 2)),
+                compute_time_s=time.perf_counter() - t0,
+                message="no collision-free path " + _describe(required, sides),
+                **common,
+            )
+        points, raw = found[0].points, found[0].raw_points
     return PlanResult(
         status=PlanStatus.OK,
         points=points,
         length=path_length(points),
         raw_points=raw,
         compute_time_s=time.perf_counter() - t0,
+        alternatives=found,
         **common,
     )
+
+
+def roadmap_of(
+    space: FreeSpace, roadmap: NDArray[np.bool_] | None, alpha: float
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """The grid roadmap and skeleton that alternatives are searched on: the method's own, or
+    (for PRM) TPP's with ``alpha``."""
+    skeleton = skeleton_roadmap(space)
+    if roadmap is None:
+        roadmap = tpp_roadmap(space, alpha, skeleton=skeleton)
+    return roadmap, skeleton
+
+
+def _finish(
+    raw: NDArray[np.float64], space: FreeSpace, waypoints: Waypoints
+) -> NDArray[np.float64]:
+    """The waypoints of a roadmap path (module docstring)."""
+    if waypoints is Waypoints.SHORTCUT:
+        return tighten(shortcut(raw, space.checker), space.checker)
+    if waypoints is Waypoints.PAPER:
+        return paper_waypoints(raw, space.checker)
+    return raw
+
+
+def _in_classes(
+    space: FreeSpace,
+    holes: Holes,
+    raw: NDArray[np.float64],
+    points: NDArray[np.float64],
+    waypoints: Waypoints,
+    count: int,
+    accept: Callable[[Signature], bool],
+    roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]],
+) -> tuple[ClassPath, ...]:
+    """The default path (if accepted), then paths of other accepted classes, shortest first."""
+    first = ClassPath(points, path_length(points), holes.signature(points), raw)
+    head = [first] if accept(first.signature) else []
+    others = class_paths(
+        space,
+        holes,
+        count=count - len(head) + 1,  # one spare: the search may meet the default's class
+        accept=lambda sig: sig != first.signature and accept(sig),
+        taut=waypoints is Waypoints.SHORTCUT,
+        roadmap=roadmap,
+    )
+    if waypoints is Waypoints.PAPER:
+        others = [
+            ClassPath(p, path_length(p), o.signature, o.raw_points)
+            for o in others
+            for p in [paper_waypoints(o.raw_points, space.checker)]
+        ]
+    return tuple([*head, *others][:count])
+
+
+def _describe(required: Signature | None, sides: Mapping[str, Side] | None) -> str:
+    """The class constraints in words, for messages."""
+    parts = [f"in class {required}"] if required is not None else []
+    parts += [f"passing {k} on the {v}" for k, v in sorted((sides or {}).items())]
+    return " and ".join(parts)
+
+
+def _constraints(
+    alternatives: int, required: Signature | None, sides: Mapping[str, Side] | None
+) -> dict[str, Any]:
+    """The ``parameters`` entries of the class options that were given."""
+    out: dict[str, Any] = {}
+    if alternatives > 1:
+        out["alternatives"] = alternatives
+    if required is not None:
+        out["class"] = str(required)
+    if sides:
+        out["pass"] = {k: sides[k] for k in sorted(sides)}
+    return out
 
 
 def plan(
@@ -397,17 +384,32 @@ def plan(
     seed: int = 0,
     waypoints: Waypoints | str = Waypoints.SHORTCUT,
     robot: Scara | None = None,
+    alternatives: int = 1,
+    required: Signature | str | None = None,
+    sides: Mapping[str, Side] | None = None,
 ) -> PlanResult:
     """Plan a path (no trajectory optimisation); raise :class:`NoPathError` if there is none.
+
+    The options are :func:`plan_path`'s.
 
     Raises
     ------
     NoPathError
         Start and goal are not connected (``PrmFailedError`` when only PRM failed).
     ValueError
-        Bad ``method``, ``alpha`` or ``waypoints``.
+        Bad ``method``, ``alpha``, ``waypoints`` or class options.
     """
-    result = plan_path(scenario, method, alpha=alpha, seed=seed, waypoints=waypoints, robot=robot)
+    result = plan_path(
+        scenario,
+        method,
+        alpha=alpha,
+        seed=seed,
+        waypoints=waypoints,
+        robot=robot,
+        alternatives=alternatives,
+        required=required,
+        sides=sides,
+    )
     if result.status is PlanStatus.PRM_FAILED:
         raise PrmFailedError(result.message)
     if result.status is PlanStatus.NO_PATH:
