@@ -91,19 +91,25 @@ def _ik_both(
     return q, in_reach & within
 
 
-def reachable(robot: Scara, points: ArrayLike) -> NDArray[np.bool_]:
+def reachable(robot: Scara, points: ArrayLike, *, elbow: int | None = None) -> NDArray[np.bool_]:
     """Return whether each point is the image of the joint box on either elbow branch.
 
     Parameters
     ----------
     points : (..., 2) array_like
         ``(x, y)`` [m].
+    elbow : {1, -1} or None, keyword-only
+        Only this branch (the sign of theta2); None: either.
 
     Returns
     -------
     (...) ndarray of bool
     """
     p = np.asarray(points, dtype=float)
+    if elbow is not None:
+        if elbow not in (1, -1):
+            raise ValueError(f"elbow must be 1 or -1, got {elbow!r}")
+        return _ik_both(robot, p, elbow)[1]
     return _ik_both(robot, p, +1)[1] | _ik_both(robot, p, -1)[1]
 
 

@@ -94,7 +94,7 @@ class FreeChecker:
             keep_out=keep_out,
             keep_out_clearance=clearance,
             keep_out_box=box,
-            obstacle_names=tuple(f"obstacles[{i}]" for i in order),
+            obstacle_names=tuple(_named(scenario, i) for i in order),
         )
 
     # The three tests that make up "free" ------------------------------------------------------
@@ -242,6 +242,12 @@ def why_not_free(
     """
     arm = robot if robot is not None else Scara()
     return FreeChecker.from_scenario(scenario, arm).why_not_free(point)
+
+
+def _named(scenario: Scenario, index: int) -> str:
+    """``obstacles[i]``, with the obstacle's ``id`` after it when it has one."""
+    ident = scenario.obstacles[index].id
+    return f"obstacles[{index}]" + (f" ({ident})" if ident is not None else "")
 
 
 # The workspace --------------------------------------------------------------------------------

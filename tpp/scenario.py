@@ -21,6 +21,7 @@ __all__ = [
     "Polygon",
     "Rectangle",
     "Scenario",
+    "obstacle_name",
 ]
 
 
@@ -30,9 +31,11 @@ class Circle:
 
     center: tuple[float, float]
     radius_m: float
+    id: str | None = None  # names the obstacle in messages, reports and options
 
     def to_json(self) -> dict[str, Any]:
-        return {"type": "circle", "center": list(self.center), "radius": self.radius_m}
+        out = {"type": "circle", "center": list(self.center), "radius": self.radius_m}
+        return _with_id(out, self.id)
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,7 @@ class Rectangle:
     center: tuple[float, float]
     size: tuple[float, float]
     angle_rad: float = 0.0
+    id: str | None = None
 
     def vertices(self) -> NDArray[np.float64]:
         """Corners, counter-clockwise, shape (4, 2) [m]."""
@@ -52,12 +56,13 @@ class Rectangle:
         return local @ rot.T + np.asarray(self.center)
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "type": "rectangle",
             "center": list(self.center),
             "size": list(self.size),
             "angle": self.angle_rad,
         }
+        return _with_id(out, self.id)
 
 
 @dataclass(frozen=True)
@@ -65,16 +70,30 @@ class Polygon:
     """A simple polygon given by its vertices ``((x, y), ...)`` [m] in order."""
 
     vertices_m: tuple[tuple[float, float], ...]
+    id: str | None = None
 
     def vertices(self) -> NDArray[np.float64]:
         """Vertices, shape (K, 2) [m]."""
         return np.asarray(self.vertices_m, dtype=float)
 
     def to_json(self) -> dict[str, Any]:
-        return {"type": "polygon", "vertices": [list(v) for v in self.vertices_m]}
+        out = {"type": "polygon", "vertices": [list(v) for v in self.vertices_m]}
+        return _with_id(out, self.id)
 
 
 Obstacle = Circle | Rectangle | Polygon
+
+
+def _with_id(out: dict[str, Any], ident: str | None) -> dict[str, Any]:
+    if ident is not None:
+        out["id"] = ident
+    return out
+
+
+def obstacle_name(scenario: Scenario, index: int) -> str:
+    """How messages and signatures name obstacle ``index``: its ``id``, else ``#index``."""
+    ident = scenario.obstacles[index].id
+    return ident if ident is not None else f"#{index}"
 
 
 @dataclass(frozen=True)
@@ -107,6 +126,8 @@ class Scenario:
 
     ``occupancy`` is the optional map image decoded to ``(rows, cols)`` bool, row 0 at the top
     (largest y), True where occupied; each True pixel is a square obstacle of the cell's size.
+    ``start_elbow`` and ``goal_elbow`` (+1 or -1, the sign of theta2 there) fix the elbow branch at
+    the ends; None leaves it free. A motion stays on one branch.
     """
 
     map: MapSpec
@@ -117,6 +138,13 @@ class Scenario:
     name: str | None = None
     map_image: str | None = None  # as written in the file, relative to it
     occupancy: NDArray[np.bool_] | None = field(default=None, compare=False, repr=False)
+    start_elbow: int | None = None
+    goal_elbow: int | None = None
+
+    @property
+    def elbow(self) -> int | None:
+        """The elbow branch the scenario fixes for the whole motion, or None when it is free."""
+        return self.start_elbow if self.start_elbow is not None else self.goal_elbow
 
     def to_json(self) -> dict[str, Any]:
         """The scenario as a version-1 JSON object (``map_image`` kept as a relative path)."""
@@ -130,4 +158,7 @@ class Scenario:
         out["obstacles"] = [o.to_json() for o in self.obstacles]
         if self.map_image is not None:
             out["map_image"] = self.map_image
+        for key in ("start_elbow", "goal_elbow"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
         return out

@@ -21,6 +21,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from scara.kinematics import reachable
 from scara.robot import Scara
 from tpp.errors import ScenarioError
 from tpp.files import write_atomic
@@ -177,6 +178,7 @@ def _circle(raw: Mapping[str, Any], path: str) -> Circle:
     return Circle(
         center=_point(raw["center"], _join(path, "center")),
         radius_m=_positive(raw["radius"], _join(path, "radius")),
+        id=_ident(raw, path),
     )
 
 
@@ -186,6 +188,7 @@ def _rectangle(raw: Mapping[str, Any], path: str) -> Rectangle:
         center=_point(raw["center"], _join(path, "center")),
         size=_pair(raw["size"], _join(path, "size"), _positive),
         angle_rad=angle,
+        id=_ident(raw, path),
     )
 
 
@@ -210,15 +213,35 @@ def _polygon(raw: Mapping[str, Any], path: str) -> Polygon:
     shape = shapely.Polygon(verts)
     if not shape.is_valid:
         raise _error(vpath, f"the polygon is not simple ({shapely.is_valid_reason(shape)})")
-    return Polygon(vertices_m=verts)
+    return Polygon(vertices_m=verts, id=_ident(raw, path))
+
+
+def _ident(raw: Mapping[str, Any], path: str) -> str | None:
+    """An obstacle's optional ``id``: a non-empty string without surrounding blanks."""
+    if "id" not in raw:
+        return None
+    ident = _string(raw["id"], _join(path, "id"))
+    if not ident.strip() or ident != ident.strip() or any(c in ident for c in ",:"):
+        raise _error(
+            _join(path, "id"),
+            f"expected a non-empty name without surrounding spaces, ',' or ':', got {_show(ident)}",
+        )
+    return ident
+
+
+def _elbow(obj: Any, path: str) -> int:
+    """An elbow branch: the JSON integer 1 or -1 (the sign of theta2)."""
+    if isinstance(obj, bool) or not isinstance(obj, int) or obj not in (1, -1):
+        raise _error(path, f"expected 1 or -1 (the sign of theta2), got {_show(obj)}")
+    return int(obj)
 
 
 _OBSTACLE_TYPES: dict[
     str, tuple[frozenset[str], frozenset[str], Callable[[Mapping[str, Any], str], Obstacle]]
 ] = {
-    "circle": (frozenset({"type", "center", "radius"}), frozenset(), _circle),
-    "rectangle": (frozenset({"type", "center", "size"}), frozenset({"angle"}), _rectangle),
-    "polygon": (frozenset({"type", "vertices"}), frozenset(), _polygon),
+    "circle": (frozenset({"type", "center", "radius"}), frozenset({"id"}), _circle),
+    "rectangle": (frozenset({"type", "center", "size"}), frozenset({"angle", "id"}), _rectangle),
+    "polygon": (frozenset({"type", "vertices"}), frozenset({"id"}), _polygon),
 }
 
 
@@ -309,7 +332,15 @@ def read_occupancy(
 
 # Public API ---------------------------------------------------------------------------------------
 _TOP_REQUIRED = frozenset({"version", "map", "safety_margin", "start", "goal"})
-_TOP_OPTIONAL = frozenset({"name", "obstacles", "map_image"})
+_TOP_OPTIONAL = frozenset({"name", "obstacles", "map_image", "start_elbow", "goal_elbow"})
+
+
+def _on_branch(robot: Scara, point: tuple[float, float], elbow: int) -> bool:
+    """Whether ``point`` is reachable on one elbow branch; a point within the hard-limit tolerance
+    outside the reach annulus counts as on it (as for "free")."""
+    r = math.hypot(*point)
+    scale = min(max(r, robot.r_min_m), robot.r_max_m) / r if r > 0.0 else 1.0
+    return bool(reachable(robot, (point[0] * scale, point[1] * scale), elbow=elbow))
 
 
 def parse_scenario(
@@ -345,6 +376,17 @@ def parse_scenario(
     goal = _point(raw["goal"], "goal")
     items = _list(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
     obstacles = tuple(_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(items))
+    seen: dict[str, int] = {}
+    for i, o in enumerate(obstacles):
+        if o.id is not None and seen.setdefault(o.id, i) != i:
+            raise _error(f"obstacles[{i}].id", f"{_show(o.id)} is already obstacles[{seen[o.id]}]")
+    elbows = {k: _elbow(raw[k], k) for k in ("start_elbow", "goal_elbow") if k in raw}
+    if len(set(elbows.values())) > 1:
+        raise _error(
+            "goal_elbow",
+            f"{elbows['goal_elbow']:+d} differs from start_elbow {elbows['start_elbow']:+d}; a "
+            "motion stays on one elbow branch",
+        )
     image: str | None = None
     occupancy: NDArray[np.bool_] | None = None
     if "map_image" in raw:
@@ -367,12 +409,22 @@ def parse_scenario(
         name=name,
         map_image=image,
         occupancy=occupancy,
+        start_elbow=elbows.get("start_elbow"),
+        goal_elbow=elbows.get("goal_elbow"),
     )
-    checker = FreeChecker.from_scenario(scenario, robot if robot is not None else Scara())
+    arm = robot if robot is not None else Scara()
+    checker = FreeChecker.from_scenario(scenario, arm)
     for label, point in (("start", start), ("goal", goal)):
         reason = checker.why_not_free(point)
         if reason is not None:
             raise _error(label, reason)
+        branch = elbows.get(f"{label}_elbow")
+        if branch is not None and not _on_branch(arm, point, branch):
+            raise _error(
+                f"{label}_elbow",
+                f"{_fmt_point(point)} is not reachable with theta2 of sign {branch:+d} (joint "
+                "limits)",
+            )
     if math.hypot(goal[0] - start[0], goal[1] - start[1]) <= SAME_POINT_TOL_M:
         raise _error("goal", f"{_fmt_point(goal)} is equal to start {_fmt_point(start)}")
     return scenario
