@@ -1,20 +1,23 @@
 """From a roadmap path to waypoints: collision-checked shortcutting, or the paper's spacing.
 
 Every segment these functions emit is checked against the true geometry with
-:class:`tpp.free.FreeChecker`.
+:class:`tpp.free.FreeChecker`. Given a :class:`ClassGuard` (:class:`tpp.homotopy.Holes`),
+:func:`shortcut` and :func:`tighten` also keep the path's homotopy class: a shortcut or a move is
+taken only when the old and the new piece enclose no hole.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from tpp.free import FreeChecker
 
-__all__ = ["paper_waypoints", "path_length", "shortcut", "tighten"]
+__all__ = ["ClassGuard", "paper_waypoints", "path_length", "shortcut", "tighten"]
 
 #: The paper's neighbour radius between consecutive path points [m] (~13 points for ~43 cm).
 PAPER_NEIGHBOUR_RADIUS_M = 0.035
@@ -25,18 +28,52 @@ def path_length(points: NDArray[np.float64]) -> float:
     return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
 
 
-def shortcut(raw: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
+class ClassGuard(Protocol):
+    """Keeps a path in its homotopy class while it is shortened (:class:`tpp.homotopy.Holes`)."""
+
+    def shortcut_mask(
+        self, raw: NDArray[np.float64], i: int, later: NDArray[np.intp]
+    ) -> NDArray[np.bool_]:
+        """Whether ``raw[i..j]`` may become the segment ``raw[i] -> raw[j]``, for ``j`` in later."""
+        ...
+
+    def loops_free(self, loops: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each closed polygon ``(M, L, 2)`` encloses no hole."""
+        ...
+
+
+def shortcut(
+    raw: NDArray[np.float64],
+    checker: FreeChecker,
+    *,
+    guard: ClassGuard | None = None,
+    window: int | None = None,
+) -> NDArray[np.float64]:
     """Return the greedy fewest-segment subsequence of ``raw`` whose segments are free.
 
     From each kept point the next one is the farthest later point of ``raw`` that it sees
-    (all candidates are tested in one batch). ``raw`` must be a free polyline itself.
+    (all candidates are tested in one batch), and with ``guard`` one whose shortcut keeps the
+    class. ``raw`` must be a free polyline itself. With ``window``, only the next ``window``
+    points are candidates unless the last of them is seen (then all are): the same result on a
+    path that hugs curved margins, at a cost linear in its length.
     """
     n = raw.shape[0]
     keep = [0]
     i = 0
     while i < n - 1:
         later = np.arange(i + 1, n)
+        if window is not None and later.size > window:
+            near = later[:window]
+            ok = checker.segments_free(np.repeat(raw[i : i + 1], window, axis=0), raw[near])
+            if guard is not None:
+                ok &= guard.shortcut_mask(raw, i, near)
+            if ok.any() and not ok[-1]:
+                i = int(near[ok].max())
+                keep.append(i)
+                continue
         ok = checker.segments_free(np.repeat(raw[i : i + 1], later.size, axis=0), raw[later])
+        if guard is not None:
+            ok &= guard.shortcut_mask(raw, i, later)
         visible = later[ok]
         if visible.size == 0:
             raise RuntimeError(f"roadmap segment {i}->{i + 1} is not free: raster bug")
@@ -56,7 +93,13 @@ def densify(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
 
 
 def tighten(
-    points: NDArray[np.float64], checker: FreeChecker, *, rounds: int = 2, passes: int = 1
+    points: NDArray[np.float64],
+    checker: FreeChecker,
+    *,
+    rounds: int = 2,
+    passes: int = 1,
+    guard: ClassGuard | None = None,
+    min_turn_rad: float = 0.0,
 ) -> NDArray[np.float64]:
     """Pull the polyline taut while its segments stay free; it never gets longer.
 
@@ -65,19 +108,27 @@ def tighten(
     of the way (``|a - v| + |v - b|`` is convex in ``v``), and *cutting* a corner ``a, v, b`` into
     ``a, a', b', b`` with ``a'``, ``b'`` on its two segments, as far from ``v`` as the new segment
     stays free (so the path can wrap around a curved margin). Vertices whose neighbours see each
-    other are dropped. ``rounds`` of cutting, each followed by ``passes`` of sliding.
+    other are dropped. ``rounds`` of cutting, each followed by ``passes`` of sliding. With
+    ``guard``, a move is taken only when it sweeps over no hole (the class is kept). Corners that
+    turn by less than ``min_turn_rad`` are not cut (it bounds how many vertices an arc gets).
     """
     p = points
     for _ in range(rounds):
         before = path_length(p)
-        p = _pull(_cut(p, checker), checker, passes)
+        p = _pull(_cut(p, checker, guard, min_turn_rad), checker, passes, guard)
         if path_length(p) > before - 1e-7:
             break
     return p
 
 
-def _cut(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float64]:
-    """Cut every corner whose cut is free (module docstring of :func:`tighten`)."""
+def _cut(
+    points: NDArray[np.float64],
+    checker: FreeChecker,
+    guard: ClassGuard | None = None,
+    min_turn_rad: float = 0.0,
+) -> NDArray[np.float64]:
+    """Cut every corner whose cut is free (module docstring of :func:`tighten`), except those
+    that turn by less than ``min_turn_rad``."""
     if points.shape[0] < 3:
         return points
     k = np.arange(1, points.shape[0] - 1)
@@ -91,6 +142,12 @@ def _cut(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float6
     pa = v[:, None, :] + dist[..., None] * ua[:, None, :]
     pb = v[:, None, :] + dist[..., None] * ub[:, None, :]
     ok = checker.segments_free(pa.reshape(-1, 2), pb.reshape(-1, 2)).reshape(k.size, -1)
+    if guard is not None:  # the cut-off triangle (pa, v, pb) must hold no hole
+        tri = np.stack([pa, np.broadcast_to(v[:, None, :], pa.shape), pb], axis=2)
+        ok &= guard.loops_free(tri.reshape(-1, 3, 2)).reshape(ok.shape)
+    if min_turn_rad > 0.0:  # a nearly straight corner gains ~turn^2 / 8 of its sides: skip it
+        turn = np.pi - np.arccos(np.clip(np.einsum("ij,ij->i", ua, ub), -1.0, 1.0))
+        ok &= (turn >= min_turn_rad)[:, None]
     first = np.argmax(ok, axis=1)
     out = [points[:1]]
     for i in range(k.size):
@@ -105,7 +162,12 @@ def _cut(points: NDArray[np.float64], checker: FreeChecker) -> NDArray[np.float6
 _FRACTIONS = 0.5 ** np.arange(10)
 
 
-def _pull(points: NDArray[np.float64], checker: FreeChecker, passes: int) -> NDArray[np.float64]:
+def _pull(
+    points: NDArray[np.float64],
+    checker: FreeChecker,
+    passes: int,
+    guard: ClassGuard | None = None,
+) -> NDArray[np.float64]:
     """Slide vertices toward their neighbours' chords; odd and even vertices alternate, so each
     batch of moves is checked against neighbours that stay put.
 
@@ -135,6 +197,17 @@ def _pull(points: NDArray[np.float64], checker: FreeChecker, passes: int) -> NDA
                 np.vstack([flat, np.repeat(b, nf, axis=0)]),
             )
             ok = (ok[: flat.shape[0]] & ok[flat.shape[0] :]).reshape(k.size, nf)
+            if guard is not None:  # the swept quadrilateral a, v, b, new must hold no hole
+                quad = np.stack(
+                    [
+                        np.repeat(a, nf, axis=0),
+                        np.repeat(v, nf, axis=0),
+                        np.repeat(b, nf, axis=0),
+                        flat,
+                    ],
+                    axis=1,
+                )
+                ok &= guard.loops_free(quad).reshape(k.size, nf)
             first = np.argmax(ok, axis=1)
             can = ok[np.arange(k.size), first]
             new = cand[np.arange(k.size), first]
