@@ -68,6 +68,7 @@ def corridor_route(
     *,
     knot_spacing_m: float = 0.16,
     refinements: int = 5,
+    elbow: int | None = None,
 ) -> CorridorRoute:
     """Fit a smooth joint path to the corridor's centre polyline.
 
@@ -81,6 +82,9 @@ def corridor_route(
         Initial (coarsest) arc length between knots [m]; halved up to ``refinements`` times
         (down to 5 mm by default) until the
         fitted tool path stays inside the corridor.
+    elbow : {1, -1} or None, keyword-only
+        The branch (sign of theta2); None: the one of :func:`scara.ik_path`'s choice (the
+        smaller joint travel).
     """
     pts = np.vstack([np.asarray(start, float), corridor.centers, np.asarray(goal, float)])
     steps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
@@ -94,7 +98,7 @@ def corridor_route(
     u = np.linspace(0.0, length, max(math.ceil(length / _SAMPLE_SPACING_M), 8) + 1)
     samples = np.stack([np.interp(u, varc, vertices[:, i]) for i in range(2)], axis=1)
     try:
-        q = ik_path(robot, samples)
+        q = ik_path(robot, samples, elbow=elbow)
     except UnreachableError as exc:
         return CorridorRoute(None, disk_arc, 1, -math.inf, f"route not reachable: {exc}")
     elbow = 1 if float(np.median(q[:, 1])) >= 0 else -1
@@ -135,7 +139,11 @@ def _passes_every_overlap(corridor: Corridor, tool: Array) -> bool:
 
 
 def polyline_segments(
-    path_points: ArrayLike, robot: Scara, *, collinear_tol_m: float = 1e-9
+    path_points: ArrayLike,
+    robot: Scara,
+    *,
+    collinear_tol_m: float = 1e-9,
+    elbow: int | None = None,
 ) -> tuple[LinePath, ...]:
     """Return the planner's polyline as straight tool segments on one elbow branch.
 
@@ -166,11 +174,11 @@ def polyline_segments(
         n = max(math.ceil(float(np.linalg.norm(b - a)) / 2e-3), 1)
         lam = np.arange(1, n + 1) / n
         dense.append(a + lam[:, None] * (b - a))
-    q = ik_path(robot, np.vstack(dense))
-    elbow = 1 if float(np.median(q[:, 1])) >= 0 else -1
+    q = ik_path(robot, np.vstack(dense), elbow=elbow)
+    branch = 1 if float(np.median(q[:, 1])) >= 0 else -1
     return tuple(
         LinePath(
-            robot=robot, a=(float(a[0]), float(a[1])), b=(float(b[0]), float(b[1])), elbow=elbow
+            robot=robot, a=(float(a[0]), float(a[1])), b=(float(b[0]), float(b[1])), elbow=branch
         )
         for a, b in itertools.pairwise(verts)
     )

@@ -35,32 +35,28 @@ The whole pipeline is deterministic: no decision depends on wall time.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-import time
-from collections.abc import Iterator
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optimization.certify import Certificate, certify
+from optimization.certify import Certificate
 from optimization.corridor import Corridor, CorridorStatus, build_corridor
 from optimization.errors import CertificationError
 from optimization.joint_paths import corridor_route, polyline_segments
 from optimization.motion import ChainMotion, Motion, PathMotion, TimeLaw
-from optimization.outcome import Detour, Optimized, OptimizeStatus, Route, SolverInfo, StageTimes
-from optimization.refine import RefineResult, default_num_control_points, refine
-from optimization.samples import sample_trajectory
+from optimization.outcome import Detour, Optimized, OptimizeStatus, Route
+from optimization.refine import default_num_control_points, refine
+from optimization.run_state import Clock, Run
 from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
 from scara import Scara, UnreachableError
-from scara.drake_model import DrakeModel, cached_drake_model
+from scara.drake_model import cached_drake_model
 from tpp.geometry import ObstacleField
 from tpp.planner import Method, plan_path
 from tpp.scenario import Scenario
 
-__all__ = ["DETOUR_EXTRA_MARGIN_M", "follow_polyline", "optimize"]
+__all__ = ["DETOUR_EXTRA_MARGIN_M", "follow_polyline", "optimize", "seed_duration"]
 
 Array = NDArray[np.float64]
 
@@ -68,118 +64,7 @@ Array = NDArray[np.float64]
 _END_TOL_M = 1e-6
 
 
-class _Clock:
-    """Accumulates wall time per stage."""
-
-    def __init__(self) -> None:
-        self.spent: dict[str, float] = {}
-        self.start = time.perf_counter()
-
-    @contextlib.contextmanager
-    def stage(self, name: str) -> Iterator[None]:
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.spent[name] = self.spent.get(name, 0.0) + time.perf_counter() - t0
-
-    def times(self) -> StageTimes:
-        return StageTimes(
-            corridor=self.spent.get("corridor", 0.0),
-            parameterize=self.spent.get("parameterize", 0.0),
-            optimize=self.spent.get("optimize", 0.0),
-            certify=self.spent.get("certify", 0.0),
-            total=time.perf_counter() - self.start,
-        )
-
-
-@dataclass
-class _Run:
-    """The working state of one :func:`optimize` call (not exposed)."""
-
-    scenario: Scenario
-    robot: Scara
-    field: ObstacleField
-    corridor: Corridor
-    model: DrakeModel
-    dt_s: float
-    certify_dt_s: float
-    max_duration_s: float
-    clock: _Clock
-    notes: list[str] = dataclasses.field(default_factory=list)
-    solver_runs: list[RefineResult] = dataclasses.field(default_factory=list)
-    reference_s: float = math.nan
-    last_certificate: Certificate | None = None
-
-    def certified(
-        self, motion: Motion, *, with_corridor: bool, label: str
-    ) -> tuple[Motion, Certificate] | None:
-        """Certify ``motion`` (rescaling once more when only a rate limit failed).
-
-        Returns the certified motion and its certificate, or None with a note saying why not.
-        """
-        for attempt in range(2):
-            if not motion.duration_s <= self.max_duration_s:
-                self.notes.append(f"{label}: duration {motion.duration_s:.4g} s > max_duration_s")
-                return None
-            with self.clock.stage("certify"):
-                cert = certify(
-                    motion,
-                    self.scenario,
-                    robot=self.robot,
-                    field=self.field,
-                    corridor=self.corridor if with_corridor else None,
-                    dt_s=self.certify_dt_s,
-                )
-            if cert.ok:
-                return motion, cert
-            rate_only = set(cert.failed_checks) <= {"velocity", "acceleration", "jerk", "torque"}
-            if attempt == 1 or not rate_only:
-                break
-            with self.clock.stage("parameterize"):
-                motion, _ = rescale_to_limits(motion, self.robot, fill=0.999, allow_speed_up=False)
-        self.last_certificate = cert
-        self.notes.append(f"{label} not certified: " + "; ".join(cert.failures))
-        return None
-
-    def solver_info(self) -> SolverInfo | None:
-        if not self.solver_runs:
-            return None
-        last = self.solver_runs[-1]
-        return SolverInfo(
-            name=last.solver,
-            status=last.solver_status,
-            solve_time_s=float(sum(r.solve_time_s for r in self.solver_runs)),
-            attempts=len(self.solver_runs),
-            num_control_points=last.num_control_points,
-            order=last.order,
-        )
-
-    def result(
-        self, status: OptimizeStatus, got: tuple[Motion, Certificate] | None, route: Route | None
-    ) -> Optimized:
-        traj = None
-        motion, cert = got if got is not None else (None, self.last_certificate)
-        if motion is not None:
-            traj = sample_trajectory(
-                motion, self.robot, dt_s=self.dt_s, inverse_dynamics=self.model.inverse_dynamics
-            )
-        return Optimized(
-            status=status,
-            trajectory=traj,
-            motion=motion,
-            certificate=cert,
-            corridor=self.corridor,
-            solver=self.solver_info(),
-            times=self.clock.times(),
-            reference_duration_s=self.reference_s,
-            route=route,
-            detail="; ".join(self.notes),
-            robot=self.robot,
-        )
-
-
-def _through_corridor(run: _Run, max_iterations: int) -> Optimized | None:
+def _through_corridor(run: Run, max_iterations: int) -> Optimized | None:
     """Routes 1 and 2: KTO in the corridor, else the smoothed toppra guess; None if both fail."""
     corridor, robot = run.corridor, run.robot
     idyn = run.model.inverse_dynamics
@@ -187,7 +72,9 @@ def _through_corridor(run: _Run, max_iterations: int) -> Optimized | None:
         run.notes.append(f"corridor too thin: {corridor.detail}")
         return None
     with run.clock.stage("corridor"):
-        route = corridor_route(corridor, run.scenario.start, run.scenario.goal, robot)
+        route = corridor_route(
+            corridor, run.scenario.start, run.scenario.goal, robot, elbow=run.elbow
+        )
     if route.path is None:
         run.notes.append(f"no smooth route through the corridor: {route.message}")
         return None
@@ -245,11 +132,11 @@ def _through_corridor(run: _Run, max_iterations: int) -> Optimized | None:
     return None
 
 
-def _along_polyline(run: _Run, path: Array) -> Optimized | None:
+def _along_polyline(run: Run, path: Array) -> Optimized | None:
     """Route 3: the polyline, rest to rest on every segment; None if it fails."""
     robot, idyn = run.robot, run.model.inverse_dynamics
     try:
-        segments = polyline_segments(path, robot)
+        segments = polyline_segments(path, robot, elbow=run.elbow)
     except UnreachableError as exc:
         run.notes.append(f"polyline not reachable on one elbow branch: {exc}")
         return None
@@ -285,7 +172,7 @@ def _along_polyline(run: _Run, path: Array) -> Optimized | None:
 DETOUR_EXTRA_MARGIN_M = 2e-3
 
 
-def _around_neck(run: _Run, max_iterations: int) -> Optimized | None:
+def _around_neck(run: Run, max_iterations: int) -> Optimized | None:
     """Route 4: the corridor route of a path re-planned with more room; None if it fails.
 
     A path through a neck thinner than a corridor disk leaves only the polyline, stopping at
@@ -296,7 +183,7 @@ def _around_neck(run: _Run, max_iterations: int) -> Optimized | None:
     wide = dataclasses.replace(
         scenario, safety_margin_m=scenario.safety_margin_m + DETOUR_EXTRA_MARGIN_M
     )
-    planned = plan_path(wide, Method.TPP, robot=run.robot)
+    planned = plan_path(wide, Method.TPP, robot=run.robot)  # may differ in class: it is reported
     if not planned.ok:
         run.notes.append(f"no detour with {DETOUR_EXTRA_MARGIN_M:g} m more margin")
         return None
@@ -357,6 +244,7 @@ def optimize(
     max_iterations: int = 60,
     max_duration_s: float = 60.0,
     raise_on_failure: bool = True,
+    elbow: int | None = None,
 ) -> Optimized:
     """Turn a planned path into a certified rest-to-rest trajectory.
 
@@ -380,6 +268,10 @@ def optimize(
     max_duration_s : float, keyword-only
         Longest acceptable trajectory [s]; a route whose time-optimal or final duration exceeds
         it fails (an absurdly low torque limit would otherwise give hours-long motions).
+    elbow : {1, -1} or None, keyword-only
+        The elbow branch of the whole motion (the sign of theta2); None: the scenario's
+        ``start_elbow`` / ``goal_elbow`` when it fixes one, else the branch with the smaller joint
+        travel along the path.
     raise_on_failure : bool, keyword-only
         Raise :class:`CertificationError` when nothing can be certified (default); otherwise
         return a result with status ``FAILED``.
@@ -395,13 +287,13 @@ def optimize(
     CertificationError
         If no trajectory passes certification (and ``raise_on_failure``).
     """
-    clock = _Clock()
+    clock = Clock()
     robot = robot if robot is not None else Scara()
     field = field if field is not None else ObstacleField.from_scenario(scenario)
     path = _checked_path(path_points, scenario)
     with clock.stage("corridor"):
         corridor = build_corridor(path, scenario, field=field, robot=robot)
-    run = _Run(
+    run = Run(
         scenario=scenario,
         robot=robot,
         field=field,
@@ -411,6 +303,7 @@ def optimize(
         certify_dt_s=certify_dt_s,
         max_duration_s=max_duration_s,
         clock=clock,
+        elbow=_branch(scenario, elbow),
     )
     done = _through_corridor(run, max_iterations)
     if done is not None:
@@ -426,6 +319,16 @@ def optimize(
     return run.result(OptimizeStatus.FAILED, None, None)
 
 
+def _branch(scenario: Scenario, elbow: int | None) -> int | None:
+    """The elbow branch a motion must keep: the caller's, else the scenario's (or None)."""
+    fixed = scenario.elbow
+    if elbow is not None and elbow not in (1, -1):
+        raise ValueError(f"elbow must be 1 or -1, got {elbow!r}")
+    if elbow is not None and fixed is not None and elbow != fixed:
+        raise ValueError(f"elbow {elbow:+d} contradicts the scenario's elbow {fixed:+d}")
+    return elbow if elbow is not None else fixed
+
+
 def follow_polyline(
     scenario: Scenario,
     path_points: ArrayLike,
@@ -435,6 +338,7 @@ def follow_polyline(
     dt_s: float = 0.01,
     certify_dt_s: float = 1e-3,
     max_duration_s: float = 60.0,
+    elbow: int | None = None,
 ) -> Optimized:
     """Follow the polyline exactly, rest to rest at every vertex: what a user scripts by hand.
 
@@ -449,11 +353,11 @@ def follow_polyline(
     CertificationError
         If the motion cannot be certified (e.g. the polyline is not on one elbow branch).
     """
-    clock = _Clock()
+    clock = Clock()
     robot = robot if robot is not None else Scara()
     field = field if field is not None else ObstacleField.from_scenario(scenario)
     path = _checked_path(path_points, scenario)
-    run = _Run(
+    run = Run(
         scenario=scenario,
         robot=robot,
         field=field,
@@ -468,8 +372,42 @@ def follow_polyline(
         certify_dt_s=certify_dt_s,
         max_duration_s=max_duration_s,
         clock=clock,
+        elbow=_branch(scenario, elbow),
     )
     done = _along_polyline(run, path)
     if done is None:
         raise CertificationError("the polyline could not be certified: " + "; ".join(run.notes))
     return done
+
+
+def seed_duration(
+    scenario: Scenario,
+    path_points: ArrayLike,
+    *,
+    robot: Scara | None = None,
+    field: ObstacleField | None = None,
+    elbow: int | None = None,
+) -> float:
+    """The duration of the motion :func:`optimize` would start from, cheaply (no solve, no
+    certificate): the corridor route timed by toppra, smoothed and rescaled to its binding limit
+    [s]. The pipeline certifies this motion as its fallback and returns it or a faster one, so it
+    estimates (from above, when it certifies) what :func:`optimize` gives. ``inf`` when there is
+    no corridor or no route on that elbow branch.
+    """
+    robot = robot if robot is not None else Scara()
+    field = field if field is not None else ObstacleField.from_scenario(scenario)
+    path = _checked_path(path_points, scenario)
+    corridor = build_corridor(path, scenario, field=field, robot=robot)
+    if not corridor.ok:
+        return math.inf
+    route = corridor_route(
+        corridor, scenario.start, scenario.goal, robot, elbow=_branch(scenario, elbow)
+    )
+    if route.path is None:
+        return math.inf
+    idyn = cached_drake_model(robot).inverse_dynamics
+    topt = time_optimal(route.path, robot, inverse_dynamics_fn=idyn)
+    if not topt.ok:
+        return math.inf
+    guess, _ = rescale_to_limits(PathMotion(route.path, smoothed_law(topt)), robot)
+    return float(guess.duration_s)
