@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from optimization.objective import Candidate
 from optimization.outcome import Optimized
 from scara import Scara
 from tpp.files import write_atomic
@@ -34,6 +35,7 @@ def result_document(
     optimized: Optimized | None = None,
     plan_s: float | None = None,
     total_s: float | None = None,
+    candidates: Sequence[Candidate] = (),
 ) -> dict[str, Any]:
     """Return the result document of one run (see ``docs/formats.md``, result file).
 
@@ -51,6 +53,10 @@ def result_document(
         by the caller. With them the document gets its ``timing`` block: ``plan``, the
         optimisation stage's ``optimize`` and ``parameterize`` (when ``optimized`` is given) and
         ``total``. Without them it has none.
+    candidates : sequence of Candidate, keyword-only
+        What ``--objective time`` weighed (:func:`optimization.objective.fastest_motion`); they
+        become the ``alternatives`` list. Without them, the planner's alternatives (when it was
+        asked for some) are listed with their signatures.
 
     Returns
     -------
@@ -69,11 +75,20 @@ def result_document(
         "parameters": planned.parameters(),
         "path": {"points": planned.points.tolist(), "length": planned.length},
     }
+    if planned.signature is not None:
+        doc["path"]["signature"] = str(planned.signature)
     if optimized is not None:
         doc["trajectory"] = optimized.trajectory_json()
         doc["limits"] = optimized.limits_json()
         doc["optimization"] = optimized.summary_json()
     doc["metrics"] = path_metrics(planned.points, robot, compute_time_s=planned.compute_time_s)
+    if candidates:
+        doc["alternatives"] = [c.to_json() for c in candidates]
+    elif planned.alternatives:
+        doc["alternatives"] = [
+            {"signature": str(a.signature), "length": a.length, "points": a.points.tolist()}
+            for a in planned.alternatives
+        ]
     if plan_s is not None and total_s is not None:
         stage = optimized.timing_json() if optimized is not None else {}
         doc["timing"] = {"plan": float(plan_s), **stage, "total": float(total_s)}

@@ -123,6 +123,9 @@ class ReportData:
         Solver status and details (``{"status": "ok", "iterations": 42}``).
     timing : mapping of str to float
         Stage times [s].
+    alternatives : sequence of mapping
+        The result file's ``alternatives`` entries (homotopy classes, elbows, durations), for a
+        table; their paths are among ``paths``.
     title : str or None
         Page title; default from the scenario name and the primary method.
     """
@@ -140,6 +143,7 @@ class ReportData:
     solver: Mapping[str, Any] = field(default_factory=dict)
     timing: Mapping[str, float] = field(default_factory=dict)
     title: str | None = None
+    alternatives: Sequence[Mapping[str, Any]] = ()
 
     def __post_init__(self) -> None:
         if not self.paths:
@@ -220,6 +224,12 @@ class ReportData:
             raise ReportError(f"result JSON is missing {exc}") from None
         paths: dict[str, Any] = {method: points}
         paths.update((k, v) for k, v in (other_paths or {}).items() if k != method)
+        alternatives = tuple(doc.get("alternatives", ()))
+        own = doc["path"].get("signature")
+        for alt in alternatives:  # each other class once, drawn in its own colour
+            name = f"class {alt['signature']}"
+            if alt["signature"] != own and name not in paths:
+                paths[name] = alt["points"]
         trajectory = None
         metrics = dict(doc.get("metrics", {}))
         if "trajectory" in doc:
@@ -248,4 +258,5 @@ class ReportData:
             solver=solver,
             timing=dict(doc.get("timing", {})),
             title=title,
+            alternatives=alternatives,
         )

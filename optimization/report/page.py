@@ -145,6 +145,20 @@ def _tables(data: ReportData) -> str:
             ("energy |tau qd| [J]", mechanical_energy_j(traj.t, traj.tau, traj.qd)),
         ]
         parts.append(_table("Trajectory", summary, ("quantity", "value")))
+    if data.alternatives:
+        rows = [
+            (
+                a["signature"],
+                a.get("elbow", "-"),
+                100.0 * float(a["length"]),
+                a.get("estimated_duration", "-"),
+                a.get("certified_duration", "-"),
+                "yes" if a.get("chosen", i == 0) else "",
+            )
+            for i, a in enumerate(data.alternatives)
+        ]
+        header = ("class", "elbow", "length [cm]", "estimate [s]", "certified [s]", "chosen")
+        parts.append(_table("Homotopy classes and elbow branches", rows, header))
     if data.certificate is not None:
         parts.append(_table("Certificate", list(data.certificate.items()), ("check", "value")))
     parts.append(_table("Run and solver", list(data.solver.items()), ("item", "value")))

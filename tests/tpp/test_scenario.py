@@ -434,3 +434,71 @@ def test_random_valid_scenarios_round_trip_through_dump_and_load(tmp_path, scena
     loaded = load_scenario(path)
     assert loaded == scenario, f"reproduce with: {scenario!r}"
     assert parse_scenario(scenario.to_json()) == scenario
+
+
+def _with(**changes):
+    obj = copy.deepcopy(BASE)
+    obj.update(changes)
+    return obj
+
+
+def test_obstacle_ids_and_elbows_are_read_written_and_named_in_messages(tmp_path):
+    obj = _with(start_elbow=-1, goal_elbow=-1)
+    obj["obstacles"][0]["id"] = "column"
+    scenario = parse_scenario(obj)
+    assert scenario.obstacles[0].id == "column" and scenario.obstacles[1].id is None
+    assert (scenario.start_elbow, scenario.goal_elbow, scenario.elbow) == (-1, -1, -1)
+    dump_scenario(scenario, tmp_path / "s.json")
+    assert load_scenario(tmp_path / "s.json") == scenario
+    assert json.loads((tmp_path / "s.json").read_text())["obstacles"][0]["id"] == "column"
+    blocked = _with(start=[0.30, 0.30])
+    blocked["obstacles"][0]["id"] = "column"
+    assert "inside obstacles[0] (column)" in error_of(parse_scenario, blocked)
+
+
+@pytest.mark.parametrize(
+    ("changes", "field", "text"),
+    [
+        ({"start_elbow": 0}, "start_elbow", "expected 1 or -1"),
+        ({"goal_elbow": True}, "goal_elbow", "expected 1 or -1"),
+        ({"goal_elbow": "1"}, "goal_elbow", "expected 1 or -1"),
+        ({"start_elbow": 1, "goal_elbow": -1}, "goal_elbow", "one elbow branch"),
+    ],
+)
+def test_bad_elbows(changes, field, text):
+    message = error_of(parse_scenario, _with(**changes))
+    assert message.startswith(f"{field}:") and text in message
+
+
+@pytest.mark.parametrize(
+    ("ident", "text"), [("", "non-empty"), (" a", "surrounding"), ("a:b", "':'"), (7, "string")]
+)
+def test_bad_obstacle_ids(ident, text):
+    obj = _with()
+    obj["obstacles"][1]["id"] = ident
+    message = error_of(parse_scenario, obj)
+    assert message.startswith("obstacles[1].id:") and text in message
+
+
+def test_a_repeated_obstacle_id_is_refused():
+    obj = _with()
+    obj["obstacles"][0]["id"] = obj["obstacles"][2]["id"] = "post"
+    assert error_of(parse_scenario, obj) == 'obstacles[2].id: "post" is already obstacles[0]'
+
+
+def test_an_end_out_of_reach_on_its_elbow_is_refused():
+    # On a map behind the base, theta1 = atan2(y, x) - beta leaves the joint-1 limit on one
+    # branch only.
+    obj = _with(
+        map={"size": [1.4, 1.4], "resolution": 0.01, "origin": [-0.7, -0.7]},
+        obstacles=[],
+        start=[-0.4924, 0.0868],  # radius 0.5 m, polar angle 170 deg
+        goal=[0.3, 0.3],
+    )
+    arm = Scara()
+    from scara.kinematics import reachable
+
+    branch = [e for e in (1, -1) if not reachable(arm, obj["start"], elbow=e)]
+    assert branch, "the test point must be reachable on one branch only"
+    message = error_of(parse_scenario, {**obj, "start_elbow": branch[0]})
+    assert message.startswith("start_elbow:") and "not reachable" in message
