@@ -2,8 +2,9 @@
 
 The shortest path is not the fastest motion: a SCARA's cost is time in joint space, and the
 elbow branch (the sign of theta2) changes the joint motion completely. :func:`fastest_motion`
-takes the planner's best paths in distinct classes (``plan(..., alternatives=k)``) and, for each,
-every elbow branch that reaches the whole path (and that the scenario allows), and
+takes the planner's best paths in distinct classes (``plan(..., alternatives=k)``; those longer
+than ``MAX_LENGTH_RATIO`` times the shortest are left out) and, for each, every elbow branch that
+reaches the whole path (and that the scenario allows), and
 
 1. estimates each candidate's duration cheaply with :func:`optimization.pipeline.seed_duration`
    (the corridor route timed by toppra, smoothed and rescaled: the motion the pipeline certifies
@@ -37,7 +38,11 @@ from tpp.waypoints import densify
 __all__ = ["Candidate", "Fastest", "Objective", "fastest_motion"]
 
 #: Candidates refined besides the default one.
-DEFAULT_REFINE = 3
+DEFAULT_REFINE = 2
+#: Classes whose path is longer than this many times the shortest are not weighed: at the same
+#: limits a path half as long again takes about half as long again, more than another class or
+#: elbow saved anywhere on the 100 generated scenarios (at most about a fifth).
+MAX_LENGTH_RATIO = 1.5
 #: Spacing of the samples on which an elbow branch must reach the path [m].
 _BRANCH_SAMPLE_M = 2e-3
 
@@ -156,7 +161,10 @@ def fastest_motion(
     default_run = optimize(scenario, paths[0].points, robot=robot, field=field, dt_s=dt_s)
     default_elbow = _elbow_of(default_run)
     pool: list[Candidate] = []
+    shortest = min(p.length for p in paths)
     for index, path in enumerate(paths):
+        if index > 0 and path.length > MAX_LENGTH_RATIO * shortest:
+            continue
         for elbow in _branches(robot, path.points, scenario.elbow):
             is_default = index == 0 and elbow == default_elbow
             estimate = seed_duration(scenario, path.points, robot=robot, field=field, elbow=elbow)

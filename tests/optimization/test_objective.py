@@ -8,7 +8,7 @@ import pytest
 
 from optimization import optimize
 from optimization.cli import main
-from optimization.objective import fastest_motion
+from optimization.objective import MAX_LENGTH_RATIO, fastest_motion
 from scara import Scara
 from tests.scenarios import spec_example
 from tpp import load_scenario, plan, random_scenarios
@@ -34,9 +34,12 @@ def test_the_fastest_motion_is_never_slower_than_the_length_objective(default_fa
     assert sum(c.chosen for c in fastest.candidates) == 1
     refined = [c for c in fastest.candidates if c.certified_s is not None]
     assert fastest.optimized.duration_s == min(c.certified_s for c in refined)
-    # Every class weighed on both branches (the default scenario's map is reached on both).
+    # Every class short enough weighed on both branches (the map is reached on both).
+    alts = plan(scenario, alternatives=5).alternatives
+    short = [a for a in alts if a.length <= MAX_LENGTH_RATIO * alts[0].length]
+    assert len(short) < len(alts)  # the example has long classes that are left out
     assert {(str(c.path.signature), c.elbow) for c in fastest.candidates} == {
-        (str(a.signature), e) for a in plan(scenario, alternatives=5).alternatives for e in (1, -1)
+        (str(a.signature), e) for a in short for e in (1, -1)
     }
 
 
