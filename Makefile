@@ -51,9 +51,10 @@ demo: $(STAMP)
 		--out out/demo_result.json --html out/demo_report.html
 	@echo "open $(CURDIR)/out/demo_report.html in a browser"
 
+# The full benchmark (docs/benchmarks.md): about 7 minutes on 2 cores; --resume continues it.
 bench: $(STAMP)
-	$(BIN)/scara-tpp bench plan --count 100 --seed 2023
-	$(BIN)/scara-tpp bench optimize --count 100 --seed 2023
+	$(BIN)/scara-tpp bench --count 100 --seed 2023 --out out/bench --workers 2
+	@echo "open $(CURDIR)/out/bench/index.html in a browser"
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

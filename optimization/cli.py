@@ -34,6 +34,9 @@ class _Parser(argparse.ArgumentParser):
 
 _PLAN_EXAMPLES = """examples:
   scara-tpp plan examples/scenarios/default.json --method tpp --out result.json
+  scara-tpp plan scen.json --alternatives 5 --no-optimize
+  scara-tpp plan scen.json --class '#0:L,#1:R' --out result.json
+  scara-tpp plan scen.json --pass column:left --objective time --out result.json
   scara-tpp plan scen.json --method prm --seed 7 --no-optimize --out path.json
   scara-tpp plan scen.json --method tpp --alpha 2 --html report.html
 """
@@ -41,10 +44,14 @@ _SCEN_EXAMPLES = """examples:
   scara-tpp scenarios --count 100 --seed 2023 --out scenarios/
 """
 _BENCH_EXAMPLES = """examples:
+  scara-tpp bench --count 100 --seed 2023 --out bench/ --workers 2
+  scara-tpp bench --count 100 --seed 2023 --out bench/ --resume
+  scara-tpp bench --count 1000 --out sweep/ --scheduler tcp://scheduler:8786
   scara-tpp bench plan --count 100 --seed 2023
   scara-tpp bench optimize --count 100 --seed 2023
   scara-tpp bench report --runs 7
   scara-tpp bench golden --count 100 --seed 2023 --out new/ --against old/
+  scara-tpp bench classes --count 100 --seed 2023
 """
 
 
@@ -95,6 +102,35 @@ def build_parser() -> argparse.ArgumentParser:
         default="shortcut",
         help="what path.points holds (default shortcut)",
     )
+    p.add_argument(
+        "--alternatives",
+        type=_finite(int, low=1),
+        default=None,
+        metavar="K",
+        help="up to K paths in distinct homotopy classes, listed in the result (default 1; "
+        "5 with --objective time)",
+    )
+    p.add_argument(
+        "--class",
+        dest="klass",
+        metavar="SIGNATURE",
+        help="only a path of this homotopy class, as --alternatives prints it (e.g. '#0:L,#1:R')",
+    )
+    p.add_argument(
+        "--pass",
+        dest="passes",
+        action="append",
+        default=[],
+        metavar="ID:SIDE",
+        help="pass the obstacle ID (its id, or #index) on the tool's left or right; repeatable",
+    )
+    p.add_argument(
+        "--objective",
+        choices=["length", "time"],
+        default="length",
+        help="length: the shortest path's certified trajectory (default); time: the fastest "
+        "certified trajectory over the best classes and both elbow branches",
+    )
     p.add_argument("--no-optimize", action="store_true", help="plan the path only")
     p.add_argument(
         "--dt",
@@ -123,23 +159,52 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser(
         "bench",
         help="reproduce the paper's tables 4 and 5, and more",
-        description="Benchmarks: planners against the exact optimum (plan), the whole pipeline "
-        "(optimize), the HTML report's size and writing time (report); golden records the "
-        "result files of many runs and compares them with an earlier recording. Figures are "
+        description="Benchmarks. Without a subcommand (or with all): the full experiment, "
+        "PRM, TPP*, TPP, the optimisation stage and the peers (OMPL, the ruckig lower bound, "
+        "the naive polyline; when installed: pip install 'scara-tpp[peers]'), written to --out "
+        "as results.csv, table4.md, table5.md, summary.json, figures and index.html "
+        "(docs/benchmarks.md). plan: planners against the exact optimum; optimize: the whole "
+        "pipeline; report: the HTML report's size and writing time; golden records the "
+        "result files of many runs and compares them with an earlier recording; classes: plan "
+        "time with alternatives and what --objective time gains. Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
     )
-    b.add_argument("which", choices=["plan", "optimize", "report", "golden"])
     b.add_argument(
-        "--count", type=_finite(int, low=1), default=100, help="scenarios (plan, optimize)"
+        "which",
+        nargs="?",
+        default="all",
+        choices=["all", "plan", "optimize", "report", "golden", "classes"],
+        help="which benchmark (default all: the full experiment)",
+    )
+    b.add_argument(
+        "--count", type=_finite(int, low=1), default=100, help="scenarios (all, plan, optimize)"
     )
     b.add_argument("--seed", type=_finite(int, low=0), default=2023, help="generator seed")
     b.add_argument("--runs", type=_finite(int, low=1), default=7, help="repeats (report)")
-    b.add_argument("--out", metavar="DIR", help="directory for the recorded results (golden)")
+    b.add_argument(
+        "--out", metavar="DIR", help="output directory (all: default bench-out; golden: required)"
+    )
     b.add_argument(
         "--against", metavar="DIR", help="compare with a directory recorded before (golden)"
     )
+    b.add_argument(
+        "--workers",
+        type=_finite(int, low=1),
+        metavar="N",
+        help="all: run the tasks in a pool of N processes (default 1: in this process)",
+    )
+    b.add_argument(
+        "--resume", action="store_true", help="all: skip the tasks already in DIR/results.csv"
+    )
+    b.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="all: run the tasks on this Dask scheduler's workers (pip install "
+        "'scara-tpp[cluster]')",
+    )
+    b.add_argument("--no-peers", action="store_true", help="all: leave out OMPL, ruckig, naive")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
@@ -160,10 +225,23 @@ def _check_writable(option: str, target: str | None) -> Path | None:
     return path
 
 
+def _sides(items: Sequence[str]) -> dict[str, str]:
+    """``--pass ID:SIDE`` options as ``{id: side}``."""
+    out: dict[str, str] = {}
+    for item in items:
+        ident, sep, side = item.rpartition(":")
+        side = side.strip().lower()
+        if not sep or not ident or side not in ("left", "right"):
+            raise UsageError(f"--pass: expected ID:left or ID:right, got {item!r}")
+        if out.setdefault(ident, side) != side:
+            raise UsageError(f"--pass: {ident} given on both sides")
+    return out
+
+
 def _plan(args: argparse.Namespace) -> int:
     from optimization.result import dumps_result, result_document
     from scara import Scara
-    from tpp import DEFAULT_ALPHA, load_scenario, plan
+    from tpp import DEFAULT_ALPHA, NoPathError, load_scenario, plan
     from tpp.files import write_atomic
 
     out = _check_writable("--out", args.out)
@@ -171,15 +249,40 @@ def _plan(args: argparse.Namespace) -> int:
     if args.alpha is not None and args.method != "tpp":
         raise UsageError(f"--alpha: only applies to --method tpp, not {args.method}")
     alpha = DEFAULT_ALPHA if args.alpha is None else args.alpha
+    timed = args.objective == "time"
+    if timed and args.no_optimize:
+        raise UsageError("--objective: time needs the trajectory; drop --no-optimize")
+    sides = _sides(args.passes)
+    alternatives = args.alternatives if args.alternatives is not None else (5 if timed else 1)
     t_start = time.perf_counter()
     scenario = load_scenario(args.scenario)
     robot = Scara()
-    result = plan(
-        scenario, args.method, alpha=alpha, seed=args.seed, waypoints=args.waypoints, robot=robot
-    )
+    try:
+        result = plan(
+            scenario,
+            args.method,
+            alpha=alpha,
+            seed=args.seed,
+            waypoints=args.waypoints,
+            robot=robot,
+            alternatives=alternatives,
+            required=args.klass,
+            sides=sides,
+        )
+    except NoPathError:
+        raise
+    except ValueError as exc:
+        given = [o for o, v in (("--class", args.klass), ("--pass", sides)) if v]
+        raise UsageError(f"{'/'.join(given) or '--alternatives'}: {exc}") from None
     t_plan = time.perf_counter() - t_start
     optimized = None
-    if not args.no_optimize:
+    candidates: tuple[Any, ...] = ()
+    if timed:
+        from optimization.objective import fastest_motion
+
+        fastest = fastest_motion(scenario, result, robot=robot, dt_s=args.dt)
+        optimized, result, candidates = fastest.optimized, fastest.planned, fastest.candidates
+    elif not args.no_optimize:
         from optimization.pipeline import optimize
 
         optimized = optimize(scenario, result.points, robot=robot, dt_s=args.dt)
@@ -189,7 +292,10 @@ def _plan(args: argparse.Namespace) -> int:
         optimized=optimized,
         plan_s=t_plan,
         total_s=time.perf_counter() - t_start,
+        candidates=candidates,
     )
+    if timed:
+        doc["parameters"]["objective"] = "time"
     text = dumps_result(doc)
     if html is not None:
         from optimization.report import write_report
@@ -202,9 +308,22 @@ def _plan(args: argparse.Namespace) -> int:
             f"{args.method}: {result.points.shape[0]} points, {result.length:.4f} m, "
             f"planned in {result.compute_time_s * 1e3:.1f} ms"
         )
+        if result.signature is not None:
+            line += f", class {result.signature}"
         if optimized is not None:
             line += f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}]"
         print(line)
+        for k, alt in enumerate(doc.get("alternatives", ())):
+            timing = ""
+            if "elbow" in alt:
+                est, cert = alt["estimated_duration"], alt["certified_duration"]
+                timing = f", elbow {alt['elbow']:+d}, estimate " + (
+                    f"{est:.3f} s" if est is not None else "-"
+                )
+                timing += f", certified {cert:.3f} s" if cert is not None else ""
+                timing += " (chosen)" if alt["chosen"] else ""
+            label = "candidate" if "elbow" in alt else "class"
+            print(f"  {label} {k}: {alt['signature']}, {alt['length']:.4f} m{timing}")
         for label, path in (("result", out), ("report", html)):
             if path is not None:
                 print(f"{label}: {path}")
@@ -277,6 +396,14 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     progress = not args.quiet
+    from optimization.bench.full import BenchError, from_arguments
+
+    try:  # the full experiment, and the check that its options are not given elsewhere
+        status = from_arguments(args, progress=progress)
+    except BenchError as exc:
+        raise UsageError(str(exc)) from None
+    if status is not None:
+        return status
     if args.which == "plan":
         from optimization.bench.plan import main as plan_bench
 
@@ -296,6 +423,10 @@ def _bench(args: argparse.Namespace) -> int:
         return golden_bench(
             main, out=Path(args.out), count=args.count, seed=args.seed, against=against
         )
+    if args.which == "classes":
+        from optimization.bench.classes import main as classes_bench
+
+        return classes_bench(count=args.count, seed=args.seed)
     from optimization.bench.report import main as report_bench
 
     return report_bench(runs=args.runs)

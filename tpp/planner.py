@@ -115,6 +115,7 @@ class PlanResult:
     prm_edges: NDArray[np.intp] | None = field(default=None, repr=False)
     message: str = ""
     alternatives: tuple[ClassPath, ...] = field(default=(), repr=False)
+    prm: tuple[int, float] | None = None  # PRM's samples and neighbour radius [m]
     holes: Holes | None = field(default=None, repr=False)
     constraints: dict[str, Any] = field(default_factory=dict, repr=False)
 
@@ -133,7 +134,8 @@ class PlanResult:
         if self.method is Method.TPP:
             out["alpha"] = self.alpha
         if self.method is Method.PRM:
-            out.update(seed=self.seed, samples=PRM_SAMPLES, radius_m=PRM_RADIUS_M)
+            samples, radius = self.prm if self.prm is not None else (PRM_SAMPLES, PRM_RADIUS_M)
+            out.update(seed=self.seed, samples=samples, radius_m=radius)
         out.update(self.constraints)
         return out
 
@@ -143,12 +145,14 @@ def _prm(
     start: NDArray[np.float64],
     goal: NDArray[np.float64],
     rng: np.random.Generator,
+    count: int = PRM_SAMPLES,
+    radius_m: float = PRM_RADIUS_M,
 ) -> tuple[NDArray[np.float64] | None, NDArray[np.float64], NDArray[np.intp]]:
     lo = np.asarray(space.grid.origin)
     hi = lo + np.asarray(space.grid.size)
-    samples = rng.uniform(lo, hi, size=(PRM_SAMPLES, 2))
+    samples = rng.uniform(lo, hi, size=(count, 2))
     nodes = np.vstack([samples[space.checker.points_free(samples)], start, goal])
-    pairs = cKDTree(nodes).query_pairs(PRM_RADIUS_M, output_type="ndarray")
+    pairs = cKDTree(nodes).query_pairs(radius_m, output_type="ndarray")
     pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
     ok = space.checker.segments_free(nodes[pairs[:, 0]], nodes[pairs[:, 1]])
     edges = pairs[ok]
@@ -177,6 +181,8 @@ def plan_path(
     alternatives: int = 1,
     required: Signature | str | None = None,
     sides: Mapping[str, Side] | None = None,
+    prm_samples: int = PRM_SAMPLES,
+    prm_radius_m: float = PRM_RADIUS_M,
 ) -> PlanResult:
     """Plan and return a :class:`PlanResult` whose ``status`` says whether it worked.
 
@@ -201,6 +207,8 @@ def plan_path(
         Only paths of this class (as printed, e.g. ``"#0:L,#1:R"``).
     sides : mapping of str to {"left", "right"}, keyword-only
         Only paths that pass each named obstacle (``id``, or ``#index``) on that side.
+    prm_samples, prm_radius_m : keyword-only
+        PRM's number of samples and neighbour radius [m]; ignored by the other methods.
 
     Raises
     ------
@@ -224,7 +232,12 @@ def plan_path(
     roadmap = None
     prm_nodes = prm_edges = None
     if method is Method.PRM:
-        raw, prm_nodes, prm_edges = _prm(space, start, goal, np.random.default_rng(seed))
+        if prm_samples < 2 or not (prm_radius_m > 0 and math.isfinite(prm_radius_m)):
+            raise ValueError(
+                f"prm_samples >= 2 and prm_radius_m > 0, got {prm_samples}, {prm_radius_m}"
+            )
+        rng = np.random.default_rng(seed)
+        raw, prm_nodes, prm_edges = _prm(space, start, goal, rng, prm_samples, prm_radius_m)
     else:
         skeleton = skeleton_roadmap(space)
         roadmap = (
@@ -235,6 +248,7 @@ def plan_path(
         method=method,
         alpha=alpha if method is Method.TPP else None,
         seed=seed if method is Method.PRM else None,
+        prm=(prm_samples, prm_radius_m) if method is Method.PRM else None,
         waypoints=waypoints,
         space=space,
         roadmap=roadmap,
@@ -246,8 +260,8 @@ def plan_path(
             status, msg = (
                 PlanStatus.PRM_FAILED,
                 (
-                    f"prm did not connect start and goal with {PRM_SAMPLES} samples "
-                    f"(radius {PRM_RADIUS_M} m, seed {seed}); a path exists"
+                    f"prm did not connect start and goal with {prm_samples} samples "
+                    f"(radius {prm_radius_m} m, seed {seed}); a path exists"
                 ),
             )
         else:

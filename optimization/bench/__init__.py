@@ -1,11 +1,27 @@
 """Benchmarks behind ``scara-tpp bench``: the one front end (see :mod:`optimization.cli`).
 
+The full experiment (``scara-tpp bench [all] --count 100 --seed 2023 --out DIR``,
+``docs/benchmarks.md``):
+
+- :mod:`~optimization.bench.config`: its settings and the tasks they expand to;
+- :mod:`~optimization.bench.ours`, :mod:`~optimization.bench.peers`: the measurements, ours
+  (planners, optimisation stage, sweeps) and the peers' (OMPL, the ruckig bound);
+- :mod:`~optimization.bench.execute`: the tasks run here, in a process pool or on Dask;
+- :mod:`~optimization.bench.results`: ``results.csv``;
+- :mod:`~optimization.bench.summary`, :mod:`~optimization.bench.tables`,
+  :mod:`~optimization.bench.figures`, :mod:`~optimization.bench.page`: ``summary.json``, the
+  tables, the PNG figures, ``index.html``;
+- :mod:`~optimization.bench.full`: the run and its front end.
+
+The single benchmarks:
+
 - :mod:`~optimization.bench.plan`: the planners against the exact Euclidean optimum, plan times,
   the paper's table 4 metrics, grid scaling (``scara-tpp bench plan``);
 - :mod:`~optimization.bench.optimize`: the whole pipeline, path to certified trajectory
   (``scara-tpp bench optimize``);
 - :mod:`~optimization.bench.report`: size and writing time of the HTML report
-  (``scara-tpp bench report``).
+  (``scara-tpp bench report``);
+- :mod:`~optimization.bench.golden`: result files recorded and compared (``bench golden``).
 
 Benchmarks time with ``time.perf_counter`` in one process and report medians; no decision of the
 pipeline depends on wall time, and no test asserts one.

@@ -10,13 +10,13 @@ of TPP on the same scenes rasterised at 1 cm, 2 mm and 1 mm.
 from __future__ import annotations
 
 import dataclasses
-import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from functools import partial
 from typing import Any
 
 import numpy as np
 
+from optimization.bench.ours import median_time
 from scara import Scara
 from tpp.generate import random_scenarios
 from tpp.metrics import path_metrics
@@ -26,15 +26,6 @@ from tpp.scenario import MapSpec, Scenario
 from tpp.visibility import shortest_path
 
 __all__ = ["main", "run"]
-
-
-def _median_time(fn: Callable[[], Any], repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def run(
@@ -67,7 +58,7 @@ def run(
             row["fail"].append(0.0)
             row["ratio"].append(res.length / optimum)
             row["time"].append(
-                _median_time(partial(plan_path, s, m, alpha=alpha, robot=robot), repeats)
+                median_time(partial(plan_path, s, m, alpha=alpha, robot=robot), repeats)
             )
             paper = plan_path(s, m, alpha=alpha, robot=robot, waypoints="paper")
             met = path_metrics(paper.points, robot, compute_time_s=paper.compute_time_s)
@@ -95,8 +86,8 @@ def scaling(
             fine = dataclasses.replace(s, map=MapSpec(size=s.map.size, resolution_m=res))
             cells = fine.map.shape[0] * fine.map.shape[1]
             plan_path(fine, Method.TPP, alpha=alpha, robot=robot)  # warm-up
-            tpp_t.append(_median_time(partial(plan_path, fine, Method.TPP, alpha=alpha), repeats))
-            star_t.append(_median_time(partial(plan_path, fine, Method.TPP_STAR), repeats))
+            tpp_t.append(median_time(partial(plan_path, fine, Method.TPP, alpha=alpha), repeats))
+            star_t.append(median_time(partial(plan_path, fine, Method.TPP_STAR), repeats))
         out.append((res, cells, float(np.median(tpp_t)), float(np.median(star_t))))
     return out
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import optimization.pipeline as pipeline
+import optimization.run_state as run_state
 from optimization import OptimizeStatus, optimize
 from optimization.certify import certify
 from optimization.errors import CertificationError
@@ -214,7 +215,7 @@ def test_when_nothing_certifies_it_raises(case, monkeypatch):
         cert = real(motion, scenario, **kw)
         return dataclasses.replace(cert, ok=False, failures=("mocked",), failed_checks=("map",))
 
-    monkeypatch.setattr(pipeline, "certify", always_failing)
+    monkeypatch.setattr(run_state, "certify", always_failing)
     scenario, path = case("example-roomy")
     with pytest.raises(CertificationError, match="mocked"):
         optimize(scenario, path)
