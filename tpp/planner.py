@@ -401,6 +401,8 @@ def plan(
     alternatives: int = 1,
     required: Signature | str | None = None,
     sides: Mapping[str, Side] | None = None,
+    prm_samples: int = PRM_SAMPLES,
+    prm_radius_m: float = PRM_RADIUS_M,
 ) -> PlanResult:
     """Plan a path (no trajectory optimisation); raise :class:`NoPathError` if there is none.
 
@@ -423,6 +425,8 @@ def plan(
         alternatives=alternatives,
         required=required,
         sides=sides,
+        prm_samples=prm_samples,
+        prm_radius_m=prm_radius_m,
     )
     if result.status is PlanStatus.PRM_FAILED:
         raise PrmFailedError(result.message)
