@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from tpp.freespace import FreeSpace
 from tpp.graph import RoadmapGraph, connections, stride_mask
@@ -219,6 +220,40 @@ def _points(
     return nodes[np.asarray(order, dtype=np.intp)]
 
 
+def _nearest_skeleton_cell(skeleton: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """For every cell the flat index of its nearest skeleton cell, ``(rows, cols)``."""
+    if not skeleton.any():
+        return np.full(skeleton.shape, -1, dtype=np.intp)
+    index = ndimage.distance_transform_edt(~skeleton, return_distances=False, return_indices=True)
+    return np.asarray(index[0] * skeleton.shape[1] + index[1], dtype=np.intp)
+
+
+def _outside_tube(
+    space: FreeSpace, nearest: NDArray[np.intp], skeleton_path: Array, holes: Holes
+) -> Callable[[Array, Array], NDArray[np.bool_]]:
+    """A blocker that keeps a search in the cells retracting onto ``skeleton_path``: the
+    skeleton is a retract of the free space, so those cells form a tube around the path, and a
+    path inside it is (almost always; the caller checks) in the skeleton path's class."""
+    grid = space.grid
+    on_path = np.zeros(nearest.size, dtype=bool)
+    cells = grid.world_to_cell(skeleton_path[1:-1])
+    on_path[grid.flat_index(cells)] = True
+    tube = on_path[nearest.ravel()].reshape(nearest.shape) if nearest.size else on_path
+    ends = np.stack([holes.start, holes.goal])
+
+    def inside(p: Array) -> NDArray[np.bool_]:
+        rc = grid.world_to_cell(p)
+        ok = tube[rc[:, 0], rc[:, 1]]
+        for end in ends:
+            ok |= np.all(p == end, axis=1)
+        return np.asarray(ok)
+
+    def blocked(a: Array, b: Array) -> NDArray[np.bool_]:
+        return ~(inside(a) & inside(b))
+
+    return blocked
+
+
 def _pull_taut(raw: Array, space: FreeSpace, holes: Holes) -> Array:
     """Pull a TPP roadmap path taut in its class: as the default path, with more rounds."""
     checker = space.checker
@@ -264,14 +299,21 @@ def class_paths(
     """
     out = []
     graph = None
+    nearest = None
     if roadmap is not None:
         graph = RoadmapGraph.build(space, roadmap[0], roadmap[1], holes.start, holes.goal)
+        nearest = _nearest_skeleton_cell(roadmap[1])
     for skeleton_path, sig in skeleton_classes(space, holes, count=count, accept=accept):
-        raw = graph.path(blocked=holes.blocker(sig)) if graph is not None else None
-        points = None
-        if raw is not None:
-            points = _pull_taut(raw, space, holes) if taut else raw
-            if holes.signature(points) != sig:
+        raw = points = None
+        if graph is not None and nearest is not None:
+            tries = (holes.blocker(sig), _outside_tube(space, nearest, skeleton_path, holes))
+            for blocked in tries:
+                raw = graph.path(blocked=blocked)
+                if raw is None or holes.signature(raw) != sig:
+                    continue
+                points = _pull_taut(raw, space, holes) if taut else raw
+                if holes.signature(points) == sig:
+                    break
                 points = None
         if points is None or raw is None:
             raw = skeleton_path
