@@ -8,9 +8,13 @@ contracted into edges between junctions (each edge carries its length and its ra
 (Bhattacharya et al. 2012's H-augmented graph) with the straight-line distance to the goal as its
 heuristic. Goal states come out in order of their graph length, one per class; a state whose path
 has turned a full circle around a hole is never expanded, which keeps loops out. Each class's
-skeleton path is then shortened by :func:`tpp.waypoints.shortcut` and
-:func:`tpp.waypoints.tighten` with the holes as guard, so it stays in its class while it is
-pulled taut, round after round (:func:`_taut`), as far as the default path is.
+skeleton path fixes the class's ray crossings; the class's path is then the shortest path on the
+TPP roadmap with those crossings (:class:`_Lifted`: Dijkstra on the roadmap lifted to layers of
+crossing counts), shortened by :func:`tpp.waypoints.shortcut` and :func:`tpp.waypoints.tighten`
+with the holes as guard, so it stays in its class while it is pulled taut (all classes in one
+batch), with one more round of tightening than the default path gets. A class whose roadmap
+path is missing starts from its skeleton path instead, pulled taut round after round
+(:func:`_taut`).
 """
 
 from __future__ import annotations
@@ -23,13 +27,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
+from scipy import sparse
+from scipy.sparse import csgraph, csr_matrix
 
 from tpp.freespace import FreeSpace
 from tpp.graph import RoadmapGraph, connections, stride_mask
 from tpp.homotopy import TWO_PI, Holes, Signature
 from tpp.roadmap import grid_edges, skeleton_roadmap
-from tpp.waypoints import path_length, shortcut, tighten
+from tpp.waypoints import path_length, shortcut, shortcut_many, tighten, tighten_many
 
 __all__ = ["ClassPath", "class_paths", "skeleton_classes"]
 
@@ -43,11 +48,14 @@ TAUT_GAIN = 1e-4
 #: turn, and is longer than the arc by about turn^2 / 24 of it (0.1 %).
 TAUT_MIN_TURN_RAD = 0.15
 #: Rounds of tightening for a TPP roadmap path of another class than the default's.
-ROADMAP_ROUNDS = 4
+ROADMAP_ROUNDS = 3
 #: Candidates per shortcut step while pulling taut (see :func:`tpp.waypoints.shortcut`).
 TAUT_WINDOW = 24
 #: A cap on the search's expanded states (never reached on 60 x 60 maps; bounds pathological ones).
 MAX_EXPANSIONS = 200_000
+#: A cap on the layers of the lifted roadmap (:class:`_Lifted`); a class needing more is
+#: pulled taut from its skeleton path instead.
+MAX_LAYERS = 64
 
 
 @dataclass(frozen=True)
@@ -151,11 +159,14 @@ def skeleton_classes(
     *,
     count: int,
     accept: Callable[[Signature], bool] | None = None,
+    skeleton: NDArray[np.bool_] | None = None,
 ) -> list[tuple[Array, Signature]]:
     """Up to ``count`` skeleton paths from start to goal in distinct accepted classes, shortest
-    first (module docstring); each is ``(points (M, 2), signature)``."""
+    first (module docstring); each is ``(points (M, 2), signature)``. ``skeleton``: the free
+    space's skeleton when the caller has it (:func:`tpp.roadmap.skeleton_roadmap`)."""
     start, goal = holes.start, holes.goal
-    nodes, edges, s, g = _graph(space, skeleton_roadmap(space), start, goal, holes)
+    mask = skeleton if skeleton is not None else skeleton_roadmap(space)
+    nodes, edges, s, g = _graph(space, mask, start, goal, holes)
     chains = _contract(nodes, edges, {s, g}, holes)
     out_edges: dict[int, list[tuple[int, int, int]]] = {}
     for c, ch in enumerate(chains):
@@ -220,48 +231,92 @@ def _points(
     return nodes[np.asarray(order, dtype=np.intp)]
 
 
-def _nearest_skeleton_cell(skeleton: NDArray[np.bool_]) -> NDArray[np.intp]:
-    """For every cell the flat index of its nearest skeleton cell, ``(rows, cols)``."""
-    if not skeleton.any():
-        return np.full(skeleton.shape, -1, dtype=np.intp)
-    index = ndimage.distance_transform_edt(~skeleton, return_distances=False, return_indices=True)
-    return np.asarray(index[0] * skeleton.shape[1] + index[1], dtype=np.intp)
+class _Lifted:
+    """A roadmap graph lifted to layers of net ray crossings, for the shortest roadmap path of a
+    given class (the H-augmented graph of :func:`skeleton_classes`, here on the whole roadmap and
+    searched by scipy).
+
+    A node of the lifted graph is a roadmap node with the crossing counts so far; an edge adds
+    its crossings. Edges that cross no ray (most) stay in their layer and are replicated as one
+    block per layer; the few that cross one join two layers. The edges and their crossings are
+    measured once per scenario; each class only builds its layers and searches them.
+    """
+
+    def __init__(self, graph: RoadmapGraph, holes: Holes) -> None:
+        n = graph.xy.shape[0]
+        self.size = n + 2  # start and goal are nodes n and n + 1
+        self.xy = np.vstack([graph.xy, graph.start, graph.goal])
+        src, dst, w = graph.edges
+        (si, sd), (gi, gd) = graph.links
+        a = np.concatenate([src, np.full(si.size, n), np.full(gi.size, n + 1)])
+        b = np.concatenate([dst, si, gi])
+        length = np.concatenate([w, sd, gd])
+        if graph.direct:
+            a, b = np.append(a, n), np.append(b, n + 1)
+            length = np.append(length, float(np.linalg.norm(graph.goal - graph.start)))
+        cross = holes.crossings(self.xy[a], self.xy[b]).astype(np.int64)  # (E, H), a -> b
+        u, v = np.concatenate([a, b]), np.concatenate([b, a])
+        d, wt = np.concatenate([cross, -cross]), np.concatenate([length, length])
+        level = ~np.any(d != 0, axis=1)
+        self.level = csr_matrix((wt[level], (u[level], v[level])), shape=(self.size, self.size))
+        self._blocks: dict[int, sparse.csr_matrix] = {}  # the level edges of K layers, by K
+        self.steps = (u[~level], v[~level], d[~level], wt[~level])
+        self.holes = holes
+
+    def path(self, skeleton_path: Array) -> Array | None:
+        """The shortest roadmap path with the ray crossings of ``skeleton_path`` (hence of its
+        class), or None when there is none or it needs more than ``MAX_LAYERS`` layers.
+
+        The counts of a layer are kept within the range that the skeleton path's running counts
+        (and 0) span, hole by hole, so the lifted graph holds a path of the class whenever the
+        roadmap holds one that crosses the rays as the skeleton path does; the search stops at
+        the skeleton path's length.
+        """
+        holes = self.holes
+        running = np.cumsum(holes.crossings(skeleton_path[:-1], skeleton_path[1:]), axis=0)
+        if running.size == 0:
+            running = np.zeros((1, len(holes)), dtype=np.int64)
+        target = running[-1]
+        lo = np.minimum(running.min(axis=0), 0).astype(np.int64)
+        hi = np.maximum(running.max(axis=0), 0).astype(np.int64)
+        span = hi - lo + 1
+        layers = int(np.prod(span))
+        if layers > MAX_LAYERS:
+            return None
+        radix = np.concatenate([[1], np.cumprod(span)[:-1]]).astype(np.int64)
+        counts = lo + (np.arange(layers)[:, None] // radix) % span  # (K, H)
+        u, v, d, wt = self.steps
+        new = counts[:, None, :] + d[None, :, :]  # (K, S, H)
+        k, j = np.nonzero(np.all((new >= lo) & (new <= hi), axis=2))
+        to = ((new[k, j] - lo) * radix).sum(axis=1)
+        m = self.size
+        total = m * layers
+        if layers not in self._blocks:
+            eye = sparse.identity(layers, format="csr")
+            self._blocks[layers] = sparse.kron(eye, self.level, format="csr")
+        lifted = self._blocks[layers] + csr_matrix(
+            (wt[j], (k * m + u[j], to * m + v[j])), shape=(total, total)
+        )
+        source = int(((-lo) * radix).sum()) * m + m - 2
+        sink = int(((target - lo) * radix).sum()) * m + m - 1
+        bound = path_length(skeleton_path) * (1.0 + 1e-9) + 1e-9
+        dist, pred = csgraph.dijkstra(lifted, indices=source, return_predecessors=True, limit=bound)
+        if not np.isfinite(dist[sink]):
+            return None
+        chain = [sink]
+        while chain[-1] != source:
+            chain.append(int(pred[chain[-1]]))
+        return self.xy[np.asarray(chain[::-1]) % m]
 
 
-def _outside_tube(
-    space: FreeSpace, nearest: NDArray[np.intp], skeleton_path: Array, holes: Holes
-) -> Callable[[Array, Array], NDArray[np.bool_]]:
-    """A blocker that keeps a search in the cells retracting onto ``skeleton_path``: the
-    skeleton is a retract of the free space, so those cells form a tube around the path, and a
-    path inside it is (almost always; the caller checks) in the skeleton path's class."""
-    grid = space.grid
-    on_path = np.zeros(nearest.size, dtype=bool)
-    cells = grid.world_to_cell(skeleton_path[1:-1])
-    on_path[grid.flat_index(cells)] = True
-    tube = on_path[nearest.ravel()].reshape(nearest.shape) if nearest.size else on_path
-    ends = np.stack([holes.start, holes.goal])
-
-    def inside(p: Array) -> NDArray[np.bool_]:
-        rc = grid.world_to_cell(p)
-        ok = tube[rc[:, 0], rc[:, 1]]
-        for end in ends:
-            ok |= np.all(p == end, axis=1)
-        return np.asarray(ok)
-
-    def blocked(a: Array, b: Array) -> NDArray[np.bool_]:
-        return ~(inside(a) & inside(b))
-
-    return blocked
-
-
-def _pull_taut(raw: Array, space: FreeSpace, holes: Holes) -> Array:
-    """Pull a TPP roadmap path taut in its class: as the default path, with more rounds."""
+def _pull_taut(raws: list[Array], space: FreeSpace, holes: Holes) -> list[Array]:
+    """Pull TPP roadmap paths taut, each in its class: as the default path, with one more
+    round of tightening (all paths in one batch)."""
     checker = space.checker
-    points = shortcut(raw, checker, guard=holes)
-    points = tighten(
+    points = shortcut_many(raws, checker, guard=holes, window=TAUT_WINDOW)
+    return tighten_many(
         points, checker, rounds=ROADMAP_ROUNDS, guard=holes, min_turn_rad=TAUT_MIN_TURN_RAD
     )
-    return shortcut(points, checker, guard=holes, window=TAUT_WINDOW)
 
 
 def _taut(raw: Array, space: FreeSpace, holes: Holes) -> Array:
@@ -280,6 +335,10 @@ def _taut(raw: Array, space: FreeSpace, holes: Holes) -> Array:
     return points
 
 
+def _or(a: Array | None, b: Array) -> Array:
+    return a if a is not None else b
+
+
 def class_paths(
     space: FreeSpace,
     holes: Holes,
@@ -287,35 +346,45 @@ def class_paths(
     count: int,
     accept: Callable[[Signature], bool] | None = None,
     taut: bool = True,
-    roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None,
+    graph: RoadmapGraph | None = None,
+    skeleton: NDArray[np.bool_] | None = None,
+    spare: int = 0,
 ) -> list[ClassPath]:
     """Up to ``count`` paths in distinct accepted classes, shortest first.
 
-    Each class is found on the skeleton (:func:`skeleton_classes`). With ``roadmap`` (a grid
-    roadmap and its skeleton, as TPP plans on), its path is the roadmap's shortest path with the
-    rays the class need not cross blocked (:meth:`~tpp.homotopy.Holes.blocker`), shortened as the
-    pulled taut in its class (:func:`_taut`); when that path is not of the class (or there is
-    none), the skeleton path pulled taut in its class. Without ``taut`` the path itself.
+    Each class is found on the skeleton (:func:`skeleton_classes`; ``skeleton`` is the free
+    space's skeleton when the caller has it). With ``graph`` (the roadmap TPP plans on, with
+    start and goal joined), its path is the graph's shortest path with the skeleton path's ray
+    crossings (:class:`_Lifted`), pulled taut in its class; when there is none, the skeleton
+    path pulled taut in its class (:func:`_taut`). Without ``taut`` the path itself. With
+    ``spare``, that many more classes are searched and the ones whose roadmap paths are the
+    longest are dropped before pulling taut.
     """
+    lifted = _Lifted(graph, holes) if graph is not None else None
+    found = skeleton_classes(space, holes, count=count + spare, accept=accept, skeleton=skeleton)
+    # Each class's roadmap path (or None); with a spare class, the longest is dropped before
+    # the costly pulling taut (a roadmap path's length ranks it well among the classes).
+    raws = [lifted.path(sp) if lifted is not None else None for sp, _ in found]
+    if len(found) > count:
+        keep = sorted(
+            range(len(found)),
+            key=lambda i: path_length(_or(raws[i], found[i][0])),
+        )[:count]
+        found = [found[i] for i in sorted(keep)]
+        raws = [raws[i] for i in sorted(keep)]
+    # Roadmap paths of their class are pulled taut together; the others (and any the pulling
+    # took out of its class, which the guard prevents) start from the skeleton path.
+    ready: dict[int, Array] = {}
+    for i, raw in enumerate(raws):
+        if raw is not None and holes.signature(raw) == found[i][1]:
+            ready[i] = raw
+    pulled = ready
+    if taut and ready:
+        pulled = dict(zip(ready, _pull_taut(list(ready.values()), space, holes), strict=True))
     out = []
-    graph = None
-    nearest = None
-    if roadmap is not None:
-        graph = RoadmapGraph.build(space, roadmap[0], roadmap[1], holes.start, holes.goal)
-        nearest = _nearest_skeleton_cell(roadmap[1])
-    for skeleton_path, sig in skeleton_classes(space, holes, count=count, accept=accept):
-        raw = points = None
-        if graph is not None and nearest is not None:
-            tries = (holes.blocker(sig), _outside_tube(space, nearest, skeleton_path, holes))
-            for blocked in tries:
-                raw = graph.path(blocked=blocked)
-                if raw is None or holes.signature(raw) != sig:
-                    continue
-                points = _pull_taut(raw, space, holes) if taut else raw
-                if holes.signature(points) == sig:
-                    break
-                points = None
-        if points is None or raw is None:
+    for i, (skeleton_path, sig) in enumerate(found):
+        raw, points = raws[i], pulled.get(i)
+        if points is None or raw is None or holes.signature(points) != sig:
             raw = skeleton_path
             points = _taut(raw, space, holes) if taut else raw
         if holes.signature(points) != sig:  # cannot happen with the guard; never trust it blindly

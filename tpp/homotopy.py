@@ -230,41 +230,6 @@ class Holes:
         winding = _principal(v[..., :-1, :], v[..., 1:, :]).sum(axis=-1) / TWO_PI
         return np.asarray(np.all(np.abs(winding) < _WINDING_TOL, axis=1))
 
-    def blocker(self, signature: Signature) -> Callable[[Array, Array], NDArray[np.bool_]]:
-        """Segments a path of ``signature`` need not cross, as a test of segments ``a -> b``.
-
-        In the frame where start -> goal is the +x axis, a path that passes hole ``h`` once,
-        with the hole on its left, crosses the line ``x = z_h`` below ``z_h`` and never the
-        ray above it (and the other way round for the right): the segments that cross the ray
-        on the other side are blocked. A shortest path that crosses a line ``x = z_h`` more than
-        once is not found this way, nor one that goes round a hole behind the start or beyond the
-        goal (the caller checks the class of what it gets).
-        """
-        u = self.goal - self.start
-        u = u / (float(np.hypot(*u)) or 1.0)
-        n = np.array([-u[1], u[0]])
-        zx = (self.points - self.start) @ u
-        zy = (self.points - self.start) @ n
-        left = np.array([a > 0 for a in signature.angles_rad], dtype=bool)
-        # A hole behind the start or beyond the goal: a path of the class that does not go
-        # round it crosses neither ray, and one that does crosses both: nothing to block.
-        span = float(np.hypot(*(self.goal - self.start)))
-        inside = [h for h in range(len(self)) if 0.0 < zx[h] < span]
-
-        def blocked(a: Array, b: Array) -> NDArray[np.bool_]:
-            ax, ay = (a - self.start) @ u, (a - self.start) @ n
-            bx, by = (b - self.start) @ u, (b - self.start) @ n
-            out = np.zeros(ax.shape[0], dtype=bool)
-            for h in inside:
-                across = (ax < zx[h]) != (bx < zx[h])
-                t = np.where(across, (zx[h] - ax) / np.where(across, bx - ax, 1.0), 0.0)
-                y = ay + t * (by - ay)
-                # Hole on the left: the path passes below it; the ray above is blocked.
-                out |= across & ((y > zy[h]) if left[h] else (y < zy[h]))
-            return out
-
-        return blocked
-
     # Constraints ----------------------------------------------------------------------------
     def parse(self, text: str) -> Signature:
         """Read a signature as printed (``name:L,name:R``); ValueError naming what is wrong."""

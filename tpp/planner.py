@@ -27,7 +27,7 @@ from tpp.alternatives import ClassPath, class_paths
 from tpp.errors import NoPathError
 from tpp.freespace import FreeSpace, free_space
 from tpp.geometry import ObstacleField
-from tpp.graph import connected_in_free_space, roadmap_path
+from tpp.graph import RoadmapGraph, connected_in_free_space
 from tpp.homotopy import Holes, Side, Signature, holes_of
 from tpp.roadmap import skeleton_roadmap, tpp_roadmap
 from tpp.scenario import Scenario
@@ -229,7 +229,7 @@ def plan_path(
     space = space or free_space(scenario, robot, field=field)
     start = np.asarray(scenario.start, dtype=float)
     goal = np.asarray(scenario.goal, dtype=float)
-    roadmap = None
+    roadmap = skeleton = graph = None
     prm_nodes = prm_edges = None
     if method is Method.PRM:
         if prm_samples < 2 or not (prm_radius_m > 0 and math.isfinite(prm_radius_m)):
@@ -243,7 +243,8 @@ def plan_path(
         roadmap = (
             skeleton if method is Method.TPP_STAR else tpp_roadmap(space, alpha, skeleton=skeleton)
         )
-        raw = roadmap_path(space, roadmap, skeleton, start, goal)
+        graph = RoadmapGraph.build(space, roadmap, skeleton, start, goal)
+        raw = graph.path()
     common: dict[str, Any] = dict(
         method=method,
         alpha=alpha if method is Method.TPP else None,
@@ -291,7 +292,8 @@ def plan_path(
             waypoints,
             alternatives,
             accept,
-            roadmap_of(space, roadmap, alpha),
+            graph or _tpp_graph(space, alpha, start, goal),
+            skeleton,
         )
         common["holes"] = holes
         common["constraints"] = _constraints(alternatives, required, sides)
@@ -317,15 +319,13 @@ def plan_path(
     )
 
 
-def roadmap_of(
-    space: FreeSpace, roadmap: NDArray[np.bool_] | None, alpha: float
-) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-    """The grid roadmap and skeleton that alternatives are searched on: the method's own, or
-    (for PRM) TPP's with ``alpha``."""
+def _tpp_graph(
+    space: FreeSpace, alpha: float, start: NDArray[np.float64], goal: NDArray[np.float64]
+) -> RoadmapGraph:
+    """TPP's roadmap graph with ``alpha``: what alternatives of a PRM plan are searched on."""
     skeleton = skeleton_roadmap(space)
-    if roadmap is None:
-        roadmap = tpp_roadmap(space, alpha, skeleton=skeleton)
-    return roadmap, skeleton
+    roadmap = tpp_roadmap(space, alpha, skeleton=skeleton)
+    return RoadmapGraph.build(space, roadmap, skeleton, start, goal)
 
 
 def _finish(
@@ -347,7 +347,8 @@ def _in_classes(
     waypoints: Waypoints,
     count: int,
     accept: Callable[[Signature], bool],
-    roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]],
+    graph: RoadmapGraph,
+    skeleton: NDArray[np.bool_] | None,
 ) -> tuple[ClassPath, ...]:
     """The default path (if accepted), then paths of other accepted classes, shortest first."""
     first = ClassPath(points, path_length(points), holes.signature(points), raw)
@@ -355,10 +356,12 @@ def _in_classes(
     others = class_paths(
         space,
         holes,
-        count=count - len(head) + 1,  # one spare: the search may meet the default's class
+        count=count - len(head),
         accept=lambda sig: sig != first.signature and accept(sig),
         taut=waypoints is Waypoints.SHORTCUT,
-        roadmap=roadmap,
+        graph=graph,
+        skeleton=skeleton,
+        spare=1,
     )
     if waypoints is Waypoints.PAPER:
         others = [

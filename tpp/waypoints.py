@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -17,7 +19,15 @@ from numpy.typing import NDArray
 
 from tpp.free import FreeChecker
 
-__all__ = ["ClassGuard", "paper_waypoints", "path_length", "shortcut", "tighten"]
+__all__ = [
+    "ClassGuard",
+    "paper_waypoints",
+    "path_length",
+    "shortcut",
+    "shortcut_many",
+    "tighten",
+    "tighten_many",
+]
 
 #: The paper's neighbour radius between consecutive path points [m] (~13 points for ~43 cm).
 PAPER_NEIGHBOUR_RADIUS_M = 0.035
@@ -57,29 +67,68 @@ def shortcut(
     points are candidates unless the last of them is seen (then all are): the same result on a
     path that hugs curved margins, at a cost linear in its length.
     """
-    n = raw.shape[0]
-    keep = [0]
-    i = 0
-    while i < n - 1:
-        later = np.arange(i + 1, n)
-        if window is not None and later.size > window:
-            near = later[:window]
-            ok = checker.segments_free(np.repeat(raw[i : i + 1], window, axis=0), raw[near])
-            if guard is not None:
-                ok &= guard.shortcut_mask(raw, i, near)
+    return shortcut_many([raw], checker, guard=guard, window=window)[0]
+
+
+def shortcut_many(
+    raws: Sequence[NDArray[np.float64]],
+    checker: FreeChecker,
+    *,
+    guard: ClassGuard | None = None,
+    window: int | None = None,
+) -> list[NDArray[np.float64]]:
+    """:func:`shortcut` of several polylines at once: the same result for each, with the
+    candidates of all of them tested in one batch per step."""
+    keeps = [[0] for _ in raws]
+    cur = [0] * len(raws)
+    active = [j for j, r in enumerate(raws) if r.shape[0] > 1]
+    while active:
+        later = {j: np.arange(cur[j] + 1, raws[j].shape[0]) for j in active}
+        near = {
+            j: later[j][:window] for j in active if window is not None and later[j].size > window
+        }
+        full = [j for j in active if j not in near]
+        for j, ok in zip(near, _visible(raws, checker, guard, cur, near), strict=True):
             if ok.any() and not ok[-1]:
-                i = int(near[ok].max())
-                keep.append(i)
-                continue
-        ok = checker.segments_free(np.repeat(raw[i : i + 1], later.size, axis=0), raw[later])
-        if guard is not None:
-            ok &= guard.shortcut_mask(raw, i, later)
-        visible = later[ok]
-        if visible.size == 0:
-            raise RuntimeError(f"roadmap segment {i}->{i + 1} is not free: raster bug")
-        i = int(visible.max())
-        keep.append(i)
-    return raw[keep]
+                cur[j] = int(near[j][ok].max())
+            else:
+                full.append(j)
+        full.sort()
+        for j, ok in zip(full, _visible(raws, checker, guard, cur, later, full), strict=True):
+            visible = later[j][ok]
+            if visible.size == 0:
+                raise RuntimeError(
+                    f"roadmap segment {cur[j]}->{cur[j] + 1} is not free: raster bug"
+                )
+            cur[j] = int(visible.max())
+        for j in active:
+            keeps[j].append(cur[j])
+        active = [j for j in active if cur[j] < raws[j].shape[0] - 1]
+    return [r[k] for r, k in zip(raws, keeps, strict=True)]
+
+
+def _visible(
+    raws: Sequence[NDArray[np.float64]],
+    checker: FreeChecker,
+    guard: ClassGuard | None,
+    cur: list[int],
+    candidates: dict[int, NDArray[np.intp]],
+    which: Sequence[int] | None = None,
+) -> list[NDArray[np.bool_]]:
+    """For each polyline ``j`` in ``which`` (default: all of ``candidates``), whether the
+    segment from its point ``cur[j]`` to each candidate is free (and keeps the class)."""
+    which = list(candidates) if which is None else which
+    if not which:
+        return []
+    a = np.vstack([np.repeat(raws[j][cur[j] : cur[j] + 1], candidates[j].size, 0) for j in which])
+    b = np.vstack([raws[j][candidates[j]] for j in which])
+    ok = np.split(checker.segments_free(a, b), np.cumsum([candidates[j].size for j in which])[:-1])
+    if guard is not None:
+        ok = [
+            o & guard.shortcut_mask(raws[j], cur[j], candidates[j])
+            for o, j in zip(ok, which, strict=True)
+        ]
+    return ok
 
 
 def densify(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
@@ -108,30 +157,78 @@ def tighten(
     of the way (``|a - v| + |v - b|`` is convex in ``v``), and *cutting* a corner ``a, v, b`` into
     ``a, a', b', b`` with ``a'``, ``b'`` on its two segments, as far from ``v`` as the new segment
     stays free (so the path can wrap around a curved margin). Vertices whose neighbours see each
-    other are dropped. ``rounds`` of cutting, each followed by ``passes`` of sliding. With
-    ``guard``, a move is taken only when it sweeps over no hole (the class is kept). Corners that
-    turn by less than ``min_turn_rad`` are not cut (it bounds how many vertices an arc gets).
+    other are dropped. ``rounds`` of cutting, each followed by ``passes`` of sliding, until a
+    round gains nothing. With ``guard``, a move is taken only when it sweeps over no hole (the
+    class is kept). Corners that turn by less than ``min_turn_rad`` are not cut (it bounds how
+    many vertices an arc gets).
     """
-    p = points
+    return tighten_many(
+        [points], checker, rounds=rounds, passes=passes, guard=guard, min_turn_rad=min_turn_rad
+    )[0]
+
+
+def tighten_many(
+    paths: Sequence[NDArray[np.float64]],
+    checker: FreeChecker,
+    *,
+    rounds: int = 2,
+    passes: int = 1,
+    guard: ClassGuard | None = None,
+    min_turn_rad: float = 0.0,
+) -> list[NDArray[np.float64]]:
+    """:func:`tighten` of several polylines at once: the same result for each, with the moves
+    of all of them checked in one batch."""
+    out = list(paths)
+    active = list(range(len(out)))
     for _ in range(rounds):
-        before = path_length(p)
-        p = _pull(_cut(p, checker, guard, min_turn_rad), checker, passes, guard)
-        if path_length(p) > before - 1e-7:
+        if not active:
             break
-    return p
+        before = [path_length(out[j]) for j in active]
+        batch = _Batch.of([out[j] for j in active])
+        batch = _pull(_cut(batch, checker, guard, min_turn_rad), checker, passes, guard)
+        still = []
+        for j, part, length in zip(active, batch.split(), before, strict=True):
+            out[j] = part
+            if path_length(part) <= length - 1e-7:
+                still.append(j)
+        active = still
+    return out
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """Polylines end to end, ``points (N, 2)``, with the number of points of each."""
+
+    points: NDArray[np.float64]
+    sizes: NDArray[np.intp]
+
+    @classmethod
+    def of(cls, paths: Sequence[NDArray[np.float64]]) -> _Batch:
+        return cls(np.vstack(paths), np.array([p.shape[0] for p in paths], dtype=np.intp))
+
+    def split(self) -> list[NDArray[np.float64]]:
+        return np.split(self.points, np.cumsum(self.sizes)[:-1])
+
+    def local(self) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp]]:
+        """Per point: its path, its index in the path, the index of its path's last point."""
+        path = np.repeat(np.arange(self.sizes.size), self.sizes)
+        starts = np.cumsum(self.sizes) - self.sizes
+        return path, np.arange(self.points.shape[0]) - starts[path], (self.sizes - 1)[path]
 
 
 def _cut(
-    points: NDArray[np.float64],
+    batch: _Batch,
     checker: FreeChecker,
     guard: ClassGuard | None = None,
     min_turn_rad: float = 0.0,
-) -> NDArray[np.float64]:
+) -> _Batch:
     """Cut every corner whose cut is free (module docstring of :func:`tighten`), except those
     that turn by less than ``min_turn_rad``."""
-    if points.shape[0] < 3:
-        return points
-    k = np.arange(1, points.shape[0] - 1)
+    points = batch.points
+    path, local, last = batch.local()
+    k = np.nonzero((local > 0) & (local < last))[0]
+    if k.size == 0:
+        return batch
     a, v, b = points[k - 1], points[k], points[k + 1]
     # Cut points along each side, measured from v; the same fraction of the shorter side.
     side = np.minimum(np.linalg.norm(a - v, axis=1), np.linalg.norm(b - v, axis=1))
@@ -149,40 +246,47 @@ def _cut(
         turn = np.pi - np.arccos(np.clip(np.einsum("ij,ij->i", ua, ub), -1.0, 1.0))
         ok &= (turn >= min_turn_rad)[:, None]
     first = np.argmax(ok, axis=1)
-    out = [points[:1]]
-    for i in range(k.size):
-        if ok[i, first[i]] and dist[i, first[i]] > 1e-7:
-            out.append(np.stack([pa[i, first[i]], pb[i, first[i]]]))
-        else:
-            out.append(v[i : i + 1])
-    out.append(points[-1:])
-    return np.vstack(out)
+    rows = np.arange(k.size)
+    cut = ok[rows, first] & (dist[rows, first] > 1e-7)
+    # A cut corner becomes its two cut points, in place.
+    counts = np.ones(points.shape[0], dtype=np.intp)
+    counts[k[cut]] = 2
+    out = np.repeat(points, counts, axis=0)
+    at = (np.cumsum(counts) - counts)[k[cut]]
+    out[at] = pa[rows[cut], first[cut]]
+    out[at + 1] = pb[rows[cut], first[cut]]
+    return _Batch(
+        out, np.bincount(path, weights=counts, minlength=batch.sizes.size).astype(np.intp)
+    )
 
 
 _FRACTIONS = 0.5 ** np.arange(10)
 
 
 def _pull(
-    points: NDArray[np.float64],
+    batch: _Batch,
     checker: FreeChecker,
     passes: int,
     guard: ClassGuard | None = None,
-) -> NDArray[np.float64]:
+) -> _Batch:
     """Slide vertices toward their neighbours' chords; odd and even vertices alternate, so each
     batch of moves is checked against neighbours that stay put.
 
     A vertex that slides all the way lies on its neighbours' chord, which is then free, and is
     dropped (the polyline's shape does not change), unless a neighbour moved or is dropped after
     it in the same pass: no two neighbours go in one pass, so every new segment was checked.
+    A polyline that a pass leaves as it was stays so in the next: passes go on while any moves.
     """
-    p = points.copy()
+    p = batch.points.copy()
+    sizes = batch.sizes.copy()
     nf = _FRACTIONS.size
     for _ in range(passes):
+        path, local, last = _Batch(p, sizes).local()
         moved = False
         on_chord: dict[int, NDArray[np.intp]] = {}
         touched = np.zeros(p.shape[0], dtype=bool)  # moved or dropped by the second batch
         for parity in (1, 2):
-            k = np.arange(parity, p.shape[0] - 1, 2)
+            k = np.nonzero((local >= parity) & (local < last) & ((local - parity) % 2 == 0))[0]
             if k.size == 0:
                 continue
             a, v, b = p[k - 1], p[k], p[k + 1]
@@ -223,11 +327,12 @@ def _pull(
         calm = first_batch[~touched[first_batch - 1] & ~touched[first_batch + 1]]
         drop = np.concatenate([calm, on_chord.get(2, np.zeros(0, dtype=np.intp))])
         if drop.size:
+            sizes = sizes - np.bincount(path[drop], minlength=sizes.size)
             p = np.delete(p, drop, axis=0)
             moved = True
         if not moved:
             break
-    return p
+    return _Batch(p, sizes)
 
 
 def paper_waypoints(
