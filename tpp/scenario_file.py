@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import json
 import math
-import numbers
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +23,20 @@ from numpy.typing import NDArray
 from scara.kinematics import reachable
 from scara.robot import Scara
 from tpp.errors import ScenarioError
+from tpp.fields import (
+    error,
+    fmt_point,
+    join,
+    json_object,
+    keys,
+    number,
+    pair,
+    point,
+    positive,
+    sequence,
+    show,
+    string,
+)
 from tpp.files import write_atomic
 from tpp.free import FreeChecker
 from tpp.scenario import Circle, MapSpec, Obstacle, Polygon, Rectangle, Scenario
@@ -41,178 +54,72 @@ CELLS_RTOL = 1e-9
 SAME_POINT_TOL_M = 1e-6
 
 
-# Error messages ----------------------------------------------------------------------------------
-def _show(value: Any, *, limit: int = 60) -> str:
-    """Render an input value for a message: JSON spelling, one line, at most ``limit`` chars."""
-    try:
-        text = json.dumps(value, ensure_ascii=False, allow_nan=True)
-    except (TypeError, ValueError):
-        text = repr(value)
-    text = " ".join(text.split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _fmt_point(p: Sequence[float]) -> str:
-    return f"({p[0]:.6g}, {p[1]:.6g})"
-
-
-def _error(path: str, text: str) -> ScenarioError:
-    """The error for field ``path`` (``""`` is the whole scenario), always one line."""
-    message = f"{path or 'scenario'}: {text}"
-    return ScenarioError(" ".join(message.splitlines()))
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
-# Typed field readers ------------------------------------------------------------------------------
-class _JsonObject(dict[str, Any]):
-    """A decoded JSON object that remembers keys the file gave more than once."""
-
-    duplicates: tuple[str, ...] = ()
-
-
-def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    obj = _JsonObject(pairs)
-    if len(obj) != len(pairs):
-        keys = [k for k, _ in pairs]
-        obj.duplicates = tuple(sorted({k for k in keys if keys.count(k) > 1}))
-    return obj
-
-
-def _keys(
-    obj: Any, path: str, required: frozenset[str], optional: frozenset[str] = frozenset()
-) -> Mapping[str, Any]:
-    """Return ``obj`` as a mapping after checking its keys: no unknown, duplicate or null ones."""
-    if not isinstance(obj, Mapping):
-        raise _error(path, f"expected an object, got {_show(obj)}")
-    duplicates: tuple[str, ...] = getattr(obj, "duplicates", ())
-    if duplicates:
-        raise _error(_join(path, duplicates[0]), "key given more than once")
-    allowed = required | optional
-    for key, value in obj.items():
-        if key not in allowed:
-            names = ", ".join(sorted(allowed))
-            raise _error(_join(path, str(key)), f"unknown key (allowed here: {names})")
-        if value is None:
-            raise _error(_join(path, key), "null is not a value (omit an optional key instead)")
-    for key in sorted(required):
-        if key not in obj:
-            raise _error(_join(path, key), "required key is missing")
-    return obj
-
-
-def _number(obj: Any, path: str) -> float:
-    """Return a finite JSON number as float (booleans are not numbers)."""
-    if isinstance(obj, bool | np.bool_) or not isinstance(obj, numbers.Real):
-        raise _error(path, f"expected a number, got {_show(obj)}")
-    try:
-        value = float(obj)
-    except OverflowError:
-        value = math.inf
-    if not math.isfinite(value):
-        raise _error(path, f"expected a finite number, got {_show(obj)}")
-    return value
-
-
-def _positive(obj: Any, path: str) -> float:
-    value = _number(obj, path)
-    if value <= 0:
-        raise _error(path, f"must be > 0, got {_show(obj)}")
-    return value
-
-
-def _string(obj: Any, path: str) -> str:
-    if not isinstance(obj, str):
-        raise _error(path, f"expected a string, got {_show(obj)}")
-    return obj
-
-
-def _list(obj: Any, path: str, *, length: int | None = None, what: str = "items") -> Sequence[Any]:
-    """Return a JSON array, optionally of exactly ``length`` items."""
-    if not isinstance(obj, list | tuple) or (length is not None and len(obj) != length):
-        count = "a list" if length is None else f"a list of {length} {what}"
-        raise _error(path, f"expected {count}, got {_show(obj)}")
-    return obj
-
-
-def _pair(obj: Any, path: str, item: Callable[[Any, str], float]) -> tuple[float, float]:
-    raw = _list(obj, path, length=2, what="numbers")
-    return (item(raw[0], f"{path}[0]"), item(raw[1], f"{path}[1]"))
-
-
-def _point(obj: Any, path: str) -> tuple[float, float]:
-    """Return an ``[x, y]`` point [m]."""
-    return _pair(obj, path, _number)
-
-
 def _version(obj: Any) -> None:
     if not isinstance(obj, Mapping):
-        raise _error("", f"expected a JSON object, got {_show(obj)}")
+        raise error("", f"expected a JSON object, got {show(obj)}")
     if "version" not in obj:
-        raise _error("version", "required key is missing (this format is version 1)")
+        raise error("version", "required key is missing (this format is version 1)")
     value = obj["version"]
     if not isinstance(value, int) or isinstance(value, bool) or value != 1:
-        raise _error("version", f"unsupported version {_show(value)}, expected 1")
+        raise error("version", f"unsupported version {show(value)}, expected 1")
 
 
 # Sections -----------------------------------------------------------------------------------------
 def _map_spec(obj: Any, path: str) -> MapSpec:
-    raw = _keys(obj, path, frozenset({"size", "resolution"}), frozenset({"origin"}))
-    size = _pair(raw["size"], _join(path, "size"), _positive)
-    resolution = _positive(raw["resolution"], _join(path, "resolution"))
-    origin = _point(raw["origin"], _join(path, "origin")) if "origin" in raw else (0.0, 0.0)
+    raw = keys(obj, path, frozenset({"size", "resolution"}), frozenset({"origin"}))
+    size = pair(raw["size"], join(path, "size"), positive)
+    resolution = positive(raw["resolution"], join(path, "resolution"))
+    origin = point(raw["origin"], join(path, "origin")) if "origin" in raw else (0.0, 0.0)
     for i, extent in enumerate(size):
         cells = extent / resolution
         if round(cells) < 1 or abs(cells - round(cells)) > CELLS_RTOL * max(cells, 1.0):
-            raise _error(
-                f"{_join(path, 'size')}[{i}]",
+            raise error(
+                f"{join(path, 'size')}[{i}]",
                 f"{extent:.12g} m is not a whole number of cells of "
-                f"{_join(path, 'resolution')} {resolution:.12g} m ({cells:.12g} cells)",
+                f"{join(path, 'resolution')} {resolution:.12g} m ({cells:.12g} cells)",
             )
     return MapSpec(size=size, resolution_m=resolution, origin=origin)
 
 
 def _circle(raw: Mapping[str, Any], path: str) -> Circle:
     return Circle(
-        center=_point(raw["center"], _join(path, "center")),
-        radius_m=_positive(raw["radius"], _join(path, "radius")),
+        center=point(raw["center"], join(path, "center")),
+        radius_m=positive(raw["radius"], join(path, "radius")),
         id=_ident(raw, path),
     )
 
 
 def _rectangle(raw: Mapping[str, Any], path: str) -> Rectangle:
-    angle = _number(raw["angle"], _join(path, "angle")) if "angle" in raw else 0.0
+    angle = number(raw["angle"], join(path, "angle")) if "angle" in raw else 0.0
     return Rectangle(
-        center=_point(raw["center"], _join(path, "center")),
-        size=_pair(raw["size"], _join(path, "size"), _positive),
+        center=point(raw["center"], join(path, "center")),
+        size=pair(raw["size"], join(path, "size"), positive),
         angle_rad=angle,
         id=_ident(raw, path),
     )
 
 
 def _polygon(raw: Mapping[str, Any], path: str) -> Polygon:
-    vpath = _join(path, "vertices")
-    items = _list(raw["vertices"], vpath)
+    vpath = join(path, "vertices")
+    items = sequence(raw["vertices"], vpath)
     if len(items) < 3:
-        raise _error(vpath, f"a polygon needs at least 3 vertices, got {len(items)}")
-    verts = tuple(_point(v, f"{vpath}[{i}]") for i, v in enumerate(items))
+        raise error(vpath, f"a polygon needs at least 3 vertices, got {len(items)}")
+    verts = tuple(point(v, f"{vpath}[{i}]") for i, v in enumerate(items))
     # (vertex, its predecessor), the closing edge last; a zero-length edge has no direction.
     n = len(verts)
     for i, j in [*((k, k - 1) for k in range(1, n)), (n - 1, 0)]:
         if verts[i] == verts[j]:
-            raise _error(
+            raise error(
                 f"{vpath}[{i}]",
-                f"{_fmt_point(verts[i])} repeats {vpath}[{j}]; give each vertex once, without "
+                f"{fmt_point(verts[i])} repeats {vpath}[{j}]; give each vertex once, without "
                 "closing the ring",
             )
     hull = shapely.MultiPoint(verts).convex_hull
     if hull.area <= 1e-9 * hull.length**2:
-        raise _error(vpath, "the polygon has zero area (its vertices are collinear)")
+        raise error(vpath, "the polygon has zero area (its vertices are collinear)")
     shape = shapely.Polygon(verts)
     if not shape.is_valid:
-        raise _error(vpath, f"the polygon is not simple ({shapely.is_valid_reason(shape)})")
+        raise error(vpath, f"the polygon is not simple ({shapely.is_valid_reason(shape)})")
     return Polygon(vertices_m=verts, id=_ident(raw, path))
 
 
@@ -220,11 +127,11 @@ def _ident(raw: Mapping[str, Any], path: str) -> str | None:
     """An obstacle's optional ``id``: a non-empty string without surrounding blanks."""
     if "id" not in raw:
         return None
-    ident = _string(raw["id"], _join(path, "id"))
+    ident = string(raw["id"], join(path, "id"))
     if not ident.strip() or ident != ident.strip() or any(c in ident for c in ",:"):
-        raise _error(
-            _join(path, "id"),
-            f"expected a non-empty name without surrounding spaces, ',' or ':', got {_show(ident)}",
+        raise error(
+            join(path, "id"),
+            f"expected a non-empty name without surrounding spaces, ',' or ':', got {show(ident)}",
         )
     return ident
 
@@ -232,7 +139,7 @@ def _ident(raw: Mapping[str, Any], path: str) -> str | None:
 def _elbow(obj: Any, path: str) -> int:
     """An elbow branch: the JSON integer 1 or -1 (the sign of theta2)."""
     if isinstance(obj, bool) or not isinstance(obj, int) or obj not in (1, -1):
-        raise _error(path, f"expected 1 or -1 (the sign of theta2), got {_show(obj)}")
+        raise error(path, f"expected 1 or -1 (the sign of theta2), got {show(obj)}")
     return int(obj)
 
 
@@ -247,17 +154,17 @@ _OBSTACLE_TYPES: dict[
 
 def _obstacle(obj: Any, path: str) -> Obstacle:
     if not isinstance(obj, Mapping):
-        raise _error(path, f"expected an obstacle object, got {_show(obj)}")
+        raise error(path, f"expected an obstacle object, got {show(obj)}")
     if "type" not in obj:
-        raise _error(_join(path, "type"), "required key is missing")
-    kind = _string(obj["type"], _join(path, "type"))
+        raise error(join(path, "type"), "required key is missing")
+    kind = string(obj["type"], join(path, "type"))
     if kind not in _OBSTACLE_TYPES:
-        raise _error(
-            _join(path, "type"),
-            f"unknown obstacle type {_show(kind)} (expected circle, polygon or rectangle)",
+        raise error(
+            join(path, "type"),
+            f"unknown obstacle type {show(kind)} (expected circle, polygon or rectangle)",
         )
     required, optional, build = _OBSTACLE_TYPES[kind]
-    return build(_keys(obj, path, required, optional), path)
+    return build(keys(obj, path, required, optional), path)
 
 
 # Map image ----------------------------------------------------------------------------------------
@@ -311,17 +218,17 @@ def read_occupancy(
             pixels = np.asarray(image)
             mode = image.mode
     except FileNotFoundError:
-        raise _error(field_path, f"image file not found: {file}") from None
+        raise error(field_path, f"image file not found: {file}") from None
     except (OSError, SyntaxError, ValueError, EOFError, Image.DecompressionBombError) as exc:
         if isinstance(exc, UnidentifiedImageError):
             reason = "not an image file Pillow can identify"
         else:
             reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
-        raise _error(field_path, f"cannot read image {file} ({reason})") from None
+        raise error(field_path, f"cannot read image {file} ({reason})") from None
     if image_format != "PNG":
-        raise _error(field_path, f"{file} is not a PNG image (format {image_format})")
+        raise error(field_path, f"{file} is not a PNG image (format {image_format})")
     if mode not in _IMAGE_MODES:
-        raise _error(field_path, f"{file}: unsupported PNG pixel mode {mode!r}")
+        raise error(field_path, f"{file}: unsupported PNG pixel mode {mode!r}")
     full_scale, channels = _IMAGE_MODES[mode]
     values = pixels.astype(np.int64)
     if values.ndim == 3:
@@ -368,21 +275,21 @@ def parse_scenario(
         On any breach of the format, with a one-line message naming the field and the value.
     """
     _version(obj)
-    raw = _keys(obj, "", _TOP_REQUIRED, _TOP_OPTIONAL)
-    name = _string(raw["name"], "name") if "name" in raw else None
+    raw = keys(obj, "", _TOP_REQUIRED, _TOP_OPTIONAL)
+    name = string(raw["name"], "name") if "name" in raw else None
     spec = _map_spec(raw["map"], "map")
-    margin = _positive(raw["safety_margin"], "safety_margin")
-    start = _point(raw["start"], "start")
-    goal = _point(raw["goal"], "goal")
-    items = _list(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
+    margin = positive(raw["safety_margin"], "safety_margin")
+    start = point(raw["start"], "start")
+    goal = point(raw["goal"], "goal")
+    items = sequence(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
     obstacles = tuple(_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(items))
     seen: dict[str, int] = {}
     for i, o in enumerate(obstacles):
         if o.id is not None and seen.setdefault(o.id, i) != i:
-            raise _error(f"obstacles[{i}].id", f"{_show(o.id)} is already obstacles[{seen[o.id]}]")
+            raise error(f"obstacles[{i}].id", f"{show(o.id)} is already obstacles[{seen[o.id]}]")
     elbows = {k: _elbow(raw[k], k) for k in ("start_elbow", "goal_elbow") if k in raw}
     if len(set(elbows.values())) > 1:
-        raise _error(
+        raise error(
             "goal_elbow",
             f"{elbows['goal_elbow']:+d} differs from start_elbow {elbows['start_elbow']:+d}; a "
             "motion stays on one elbow branch",
@@ -390,14 +297,14 @@ def parse_scenario(
     image: str | None = None
     occupancy: NDArray[np.bool_] | None = None
     if "map_image" in raw:
-        image = _string(raw["map_image"], "map_image")
+        image = string(raw["map_image"], "map_image")
         if not image.strip():
-            raise _error("map_image", f"expected a path to a PNG file, got {_show(image)}")
+            raise error("map_image", f"expected a path to a PNG file, got {show(image)}")
         occupancy = read_occupancy(Path(base_dir if base_dir is not None else ".") / image)
         if occupancy.shape != spec.shape:
-            raise _error(
+            raise error(
                 "map_image",
-                f"image {_show(image)} has shape (rows, cols) = {occupancy.shape}, but the map "
+                f"image {show(image)} has shape (rows, cols) = {occupancy.shape}, but the map "
                 f"is {spec.shape} cells (map.size / map.resolution)",
             )
     scenario = Scenario(
@@ -414,19 +321,19 @@ def parse_scenario(
     )
     arm = robot if robot is not None else Scara()
     checker = FreeChecker.from_scenario(scenario, arm)
-    for label, point in (("start", start), ("goal", goal)):
-        reason = checker.why_not_free(point)
+    for label, where in (("start", start), ("goal", goal)):
+        reason = checker.why_not_free(where)
         if reason is not None:
-            raise _error(label, reason)
+            raise error(label, reason)
         branch = elbows.get(f"{label}_elbow")
-        if branch is not None and not _on_branch(arm, point, branch):
-            raise _error(
+        if branch is not None and not _on_branch(arm, where, branch):
+            raise error(
                 f"{label}_elbow",
-                f"{_fmt_point(point)} is not reachable with theta2 of sign {branch:+d} (joint "
+                f"{fmt_point(where)} is not reachable with theta2 of sign {branch:+d} (joint "
                 "limits)",
             )
     if math.hypot(goal[0] - start[0], goal[1] - start[1]) <= SAME_POINT_TOL_M:
-        raise _error("goal", f"{_fmt_point(goal)} is equal to start {_fmt_point(start)}")
+        raise error("goal", f"{fmt_point(goal)} is equal to start {fmt_point(start)}")
     return scenario
 
 
@@ -462,7 +369,7 @@ def load_scenario(path: str | os.PathLike[str], *, robot: Scara | None = None) -
     if not text.strip():
         raise ScenarioError(f"{file}: empty file, expected a JSON object")
     try:
-        obj = json.loads(text, object_pairs_hook=_json_object)
+        obj = json.loads(text, object_pairs_hook=json_object)
     except json.JSONDecodeError as exc:
         raise ScenarioError(
             f"{file}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
