@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import sparse
 from scipy.sparse import csgraph, csr_matrix
 
 from tpp.freespace import FreeSpace
@@ -259,7 +258,6 @@ class _Lifted:
         d, wt = np.concatenate([cross, -cross]), np.concatenate([length, length])
         level = ~np.any(d != 0, axis=1)
         self.level = csr_matrix((wt[level], (u[level], v[level])), shape=(self.size, self.size))
-        self._blocks: dict[int, sparse.csr_matrix] = {}  # the level edges of K layers, by K
         self.steps = (u[~level], v[~level], d[~level], wt[~level])
         self.holes = holes
 
@@ -291,12 +289,21 @@ class _Lifted:
         to = ((new[k, j] - lo) * radix).sum(axis=1)
         m = self.size
         total = m * layers
-        if layers not in self._blocks:
-            eye = sparse.identity(layers, format="csr")
-            self._blocks[layers] = sparse.kron(eye, self.level, format="csr")
-        lifted = self._blocks[layers] + csr_matrix(
-            (wt[j], (k * m + u[j], to * m + v[j])), shape=(total, total)
+        level = self.level
+        shift = np.arange(layers)
+        blocks = csr_matrix(
+            (
+                np.tile(level.data, layers),
+                (level.indices[None, :] + m * shift[:, None]).ravel(),
+                np.append(
+                    (level.indptr[:-1][None, :] + level.nnz * shift[:, None]).ravel(),
+                    level.nnz * layers,
+                ),
+            ),
+            shape=(total, total),
         )
+        steps = csr_matrix((wt[j], (k * m + u[j], to * m + v[j])), shape=(total, total))
+        lifted = blocks + steps
         source = int(((-lo) * radix).sum()) * m + m - 2
         sink = int(((target - lo) * radix).sum()) * m + m - 1
         bound = path_length(skeleton_path) * (1.0 + 1e-9) + 1e-9
