@@ -12,20 +12,35 @@ work on them)::
 With the paper's numbers this gives 1.873 + 0.898 c2, 0.384(9) + 0.449 c2 and 0.384(9), and the
 velocity-product coefficients 2 m2 l1 l2 = 0.898 (``qd1 qd2``) and m2 l1 l2 = 0.449 (``qd2^2``,
 ``qd1^2``). :func:`paper_torques` keeps the paper's Eq. 6-7 as printed for comparison.
+
+Version 2 (:func:`inverse_dynamics_v2`) adds joint 3 and a payload at the tool tip. The quill
+(mass ``m3``, part of ``m2``) and the payload sit on the tip axis, so for joints 1-2 the payload
+only adds to ``m2``, and joint 3, which slides along the vertical, is decoupled from them (the
+tip's horizontal motion is orthogonal to its axis)::
+
+    [tau1, tau2] = the model above with m2 + payload
+    f3 = (m3 + payload) (d3_dd - g)      (f3 positive along +d3, i.e. downward; g = 9.81)
+
+so holding still takes ``f3 = -(m3 + payload) g``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from scara.robot import Scara
+from scara.robot import Scara, ScaraError
 
 __all__ = [
     "GRAVITY_M_S2",
     "J_PER_KWH",
+    "STANDARD_GRAVITY_M_S2",
     "coriolis_matrix",
     "inverse_dynamics",
+    "inverse_dynamics_v2",
     "mass_matrix",
     "mechanical_energy_j",
     "mechanical_power_w",
@@ -36,6 +51,8 @@ __all__ = [
 GRAVITY_M_S2 = 9.8
 #: Joules in one kilowatt-hour.
 J_PER_KWH = 3.6e6
+#: Gravity of the version-2 model's joint 3 (also Drake's default) [m/s^2].
+STANDARD_GRAVITY_M_S2 = 9.81
 
 
 def mass_matrix(robot: Scara, q: ArrayLike) -> NDArray[np.float64]:
@@ -73,6 +90,55 @@ def inverse_dynamics(
     m = mass_matrix(robot, q)
     c = coriolis_matrix(robot, q, qd)
     return np.einsum("...ij,...j->...i", m, qdd) + np.einsum("...ij,...j->...i", c, qd)
+
+
+def inverse_dynamics_v2(
+    robot: Scara,
+    q: ArrayLike,
+    qd: ArrayLike,
+    qdd: ArrayLike,
+    *,
+    payload_kg: float | None = None,
+) -> NDArray[np.float64]:
+    """Return the version-2 joint efforts ``[tau1, tau2, f3]`` of all three joints.
+
+    Parameters
+    ----------
+    robot : Scara
+        ``m2_kg``, ``m3_kg`` and (unless ``payload_kg`` is given) ``payload_kg`` are used.
+    q, qd, qdd : (..., 3) array_like
+        ``[theta1, theta2, d3]`` [rad, rad, m] and their first and second time derivatives.
+    payload_kg : float or None, keyword-only
+        Mass at the tool tip [kg], >= 0; None: ``robot.payload_kg``.
+
+    Returns
+    -------
+    (..., 3) ndarray
+        ``tau1, tau2`` [N m] from :func:`inverse_dynamics` with ``m2 + payload`` at the tip, and
+        joint 3's force ``f3 = (m3 + payload) (d3_dd - g)`` [N], positive along +d3 (down).
+
+    Raises
+    ------
+    ScaraError
+        If ``payload_kg`` is negative or not finite.
+    ValueError
+        If the last axis of ``q``, ``qd`` or ``qdd`` is not 3.
+    """
+    carried = robot.payload_kg if payload_kg is None else float(payload_kg)
+    if not (math.isfinite(carried) and carried >= 0):
+        raise ScaraError(f"payload_kg must be a non-negative finite number, got {payload_kg!r}")
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    qdd = np.asarray(qdd, dtype=float)
+    if q.shape[-1:] != (3,) or qd.shape[-1:] != (3,) or qdd.shape[-1:] != (3,):
+        raise ValueError(
+            f"q, qd, qdd must have shape (..., 3), got {q.shape}, {qd.shape}, {qdd.shape}"
+        )
+    loaded = dataclasses.replace(robot, m2_kg=robot.m2_kg + carried)
+    tau = inverse_dynamics(loaded, q[..., :2], qd[..., :2], qdd[..., :2])
+    f3 = (robot.m3_kg + carried) * (qdd[..., 2] - STANDARD_GRAVITY_M_S2)
+    f3 = np.broadcast_to(f3, tau.shape[:-1])
+    return np.concatenate([tau, f3[..., None]], axis=-1)
 
 
 def paper_torques(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> NDArray[np.float64]:
