@@ -243,6 +243,7 @@ def _plan(args: argparse.Namespace) -> int:
     from scara import Scara
     from tpp import DEFAULT_ALPHA, NoPathError, load_scenario, plan
     from tpp.files import write_atomic
+    from tpp.scenario3d import Scenario3D
 
     out = _check_writable("--out", args.out)
     html = _check_writable("--html", args.html)
@@ -256,6 +257,13 @@ def _plan(args: argparse.Namespace) -> int:
     alternatives = args.alternatives if args.alternatives is not None else (5 if timed else 1)
     t_start = time.perf_counter()
     scenario = load_scenario(args.scenario)
+    if isinstance(scenario, Scenario3D):
+        from optimization.cli3d import OptionError, plan_arm_command
+
+        try:
+            return plan_arm_command(args, scenario, out, html, t_start)
+        except OptionError as exc:
+            raise UsageError(str(exc)) from None
     robot = Scara()
     try:
         result = plan(

@@ -446,7 +446,8 @@ class ChainMotion:
         tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
         starts = self.starts_s
         which = np.clip(np.searchsorted(starts, tt, side="right") - 1, 0, len(self.parts) - 1)
-        out = [np.empty((tt.size, 2)) for _ in range(4)]
+        dof = self.parts[0].evaluate(np.zeros(1))[0].shape[-1]
+        out = [np.empty((tt.size, dof)) for _ in range(4)]
         for i, part in enumerate(self.parts):
             mask = which == i
             if mask.any():

@@ -129,6 +129,7 @@ def time_optimal(
     *,
     inverse_dynamics_fn: InverseDynamics,
     num_grid: int = 300,
+    limits: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
 ) -> TimeOptimal:
     """Return toppra's time-optimal rest-to-rest profile of ``path``.
 
@@ -142,6 +143,9 @@ def time_optimal(
         ``(q, qd, qdd) -> tau`` on ``(N, 2)`` arrays, e.g. ``DrakeInverseDynamics``.
     num_grid : int, keyword-only
         Number of uniformly spaced grid points.
+    limits : (velocity, acceleration, effort), keyword-only
+        Per-joint symmetric bounds, one entry per joint of ``path``; default the robot's (two
+        joints). The three-joint arm passes joint 3's too.
 
     Returns
     -------
@@ -162,9 +166,9 @@ def time_optimal(
     def failed(message: str) -> TimeOptimal:
         return TimeOptimal(TimingStatus.FAILED, math.nan, grid, nan, nan, message)
 
-    vlim = np.array(robot.velocity)
-    alim = np.array(robot.acceleration)
-    tlim = np.array(robot.torque)
+    if limits is None:
+        limits = (robot.velocity, robot.acceleration, robot.torque)
+    vlim, alim, tlim = (np.asarray(x, dtype=float) for x in limits)
     constraints = [
         toppra.constraint.JointVelocityConstraint(np.stack([-vlim, vlim], axis=1)),
         toppra.constraint.JointAccelerationConstraint(

@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import shapely
@@ -32,7 +33,14 @@ from tpp.geometry import ObstacleField
 from tpp.grid import Grid
 from tpp.scenario import Circle, Scenario
 
-__all__ = ["HARD_TOL_M", "SECTOR_SAMPLE_M", "FreeChecker", "annulus_decides", "why_not_free"]
+__all__ = [
+    "HARD_TOL_M",
+    "SECTOR_SAMPLE_M",
+    "FreeChecker",
+    "PathChecker",
+    "annulus_decides",
+    "why_not_free",
+]
 
 #: Tolerance of the hard limits (map rectangle, reachable workspace) [m] (``docs/formats.md``).
 HARD_TOL_M = 1e-6
@@ -40,6 +48,24 @@ HARD_TOL_M = 1e-6
 SECTOR_SAMPLE_M = 1e-3
 #: How messages name the map image as an obstacle.
 _IMAGE_NAME = "a dark pixel of map_image"
+
+
+class PathChecker(Protocol):
+    """Exact point and segment tests that the planning machinery runs on: the tool point's
+    (:class:`FreeChecker`) or the whole arm's in configuration space
+    (:class:`tpp.arm.ArmChecker`)."""
+
+    def points_free(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each point ``(..., 2)`` is free."""
+        ...
+
+    def segments_free(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each straight segment ``[a_k, b_k]`` (``(N, 2)`` each) is free."""
+        ...
+
+    def polyline_free(self, points: ArrayLike) -> bool:
+        """Whether a polyline ``(N, 2)`` is free along its whole length."""
+        ...
 
 
 @dataclass(frozen=True)

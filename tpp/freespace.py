@@ -31,12 +31,12 @@ from scipy import ndimage
 
 from scara import Scara
 from tpp.bridges import bridge_cells, spare_at
-from tpp.free import FreeChecker
+from tpp.free import FreeChecker, PathChecker
 from tpp.geometry import ObstacleField
 from tpp.grid import Grid
 from tpp.scenario import Scenario
 
-__all__ = ["FreeChecker", "FreeSpace", "free_space"]  # FreeChecker: the type of FreeSpace.checker
+__all__ = ["FreeChecker", "FreeSpace", "free_space"]
 
 
 @dataclass(frozen=True)
@@ -52,8 +52,9 @@ class FreeSpace:
         (the Euclidean distance transform of ``free``; 0 on non-free cells). This is the raster
         distance that shapes the roadmap; exact distances come from ``checker``.
     grid : Grid
-    checker : FreeChecker
-        Exact point and segment tests.
+    checker : PathChecker
+        Exact point and segment tests: the tool point's :class:`~tpp.free.FreeChecker`, or in
+        configuration space the arm's :class:`~tpp.arm.ArmChecker`.
     spare_m : (rows, cols) ndarray of float
         Room to spare at each free cell's node [m] (module docstring); capped, 0 elsewhere.
     node_xy : (rows, cols, 2) ndarray of float
@@ -69,7 +70,7 @@ class FreeSpace:
 
     free: NDArray[np.bool_]
     grid: Grid
-    checker: FreeChecker
+    checker: PathChecker
     spare_m: NDArray[np.float64]
     sector_tight: NDArray[np.bool_]
     node_xy: NDArray[np.float64]

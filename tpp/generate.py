@@ -17,14 +17,15 @@ from tpp.free import FreeChecker
 from tpp.paper import TABLE3_MAP, TABLE3_MARGIN_M, TABLE3_OBSTACLES, TABLE3_START
 from tpp.scenario import Circle, Obstacle, Polygon, Rectangle, Scenario
 
-__all__ = ["random_scenario", "random_scenarios"]
+__all__ = ["random_obstacle", "random_scenario", "random_scenarios"]
 
 #: Goals closer than this to the start are redrawn (the paper's paths are ~43 cm) [m].
 MIN_GOAL_DISTANCE_M = 0.20
 _KINDS = ("circle", "rectangle", "triangle", "polygon")
 
 
-def _obstacle(kind: str, center: tuple[float, float], rng: np.random.Generator) -> Obstacle:
+def random_obstacle(kind: str, center: tuple[float, float], rng: np.random.Generator) -> Obstacle:
+    """One obstacle of the given kind at ``center``, drawn as in table 3 (module docstring)."""
     if kind == "circle":
         return Circle(center=center, radius_m=round(float(rng.uniform(0.02, 0.045)), 4))
     if kind == "rectangle":
@@ -68,7 +69,7 @@ def random_scenario(
                 round(float(rng.uniform(0.05, w - 0.05)), 4),
                 round(float(rng.uniform(0.05, h - 0.05)), 4),
             )
-            obstacles.append(_obstacle(kind, center, rng))
+            obstacles.append(random_obstacle(kind, center, rng))
         base = Scenario(
             map=TABLE3_MAP,
             safety_margin_m=TABLE3_MARGIN_M,

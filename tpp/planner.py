@@ -140,7 +140,7 @@ class PlanResult:
         return out
 
 
-def _prm(
+def prm_path(
     space: FreeSpace,
     start: NDArray[np.float64],
     goal: NDArray[np.float64],
@@ -148,6 +148,9 @@ def _prm(
     count: int = PRM_SAMPLES,
     radius_m: float = PRM_RADIUS_M,
 ) -> tuple[NDArray[np.float64] | None, NDArray[np.float64], NDArray[np.intp]]:
+    """PRM on ``space``: ``count`` uniform samples over the grid's extent, the free ones joined
+    within ``radius_m`` by free segments, then Dijkstra. Returns the path (None if start and goal
+    are apart), the nodes (start and goal last) and the edges."""
     lo = np.asarray(space.grid.origin)
     hi = lo + np.asarray(space.grid.size)
     samples = rng.uniform(lo, hi, size=(count, 2))
@@ -237,7 +240,7 @@ def plan_path(
                 f"prm_samples >= 2 and prm_radius_m > 0, got {prm_samples}, {prm_radius_m}"
             )
         rng = np.random.default_rng(seed)
-        raw, prm_nodes, prm_edges = _prm(space, start, goal, rng, prm_samples, prm_radius_m)
+        raw, prm_nodes, prm_edges = prm_path(space, start, goal, rng, prm_samples, prm_radius_m)
     else:
         skeleton = skeleton_roadmap(space)
         roadmap = (

@@ -32,10 +32,11 @@ class Circle:
     center: tuple[float, float]
     radius_m: float
     id: str | None = None  # names the obstacle in messages, reports and options
+    height_m: float | None = None  # version 2: the solid is the prism [0, height] over the shape
 
     def to_json(self) -> dict[str, Any]:
         out = {"type": "circle", "center": list(self.center), "radius": self.radius_m}
-        return _with_id(out, self.id)
+        return _with_id(out, self.id, self.height_m)
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,7 @@ class Rectangle:
     size: tuple[float, float]
     angle_rad: float = 0.0
     id: str | None = None
+    height_m: float | None = None
 
     def vertices(self) -> NDArray[np.float64]:
         """Corners, counter-clockwise, shape (4, 2) [m]."""
@@ -62,7 +64,7 @@ class Rectangle:
             "size": list(self.size),
             "angle": self.angle_rad,
         }
-        return _with_id(out, self.id)
+        return _with_id(out, self.id, self.height_m)
 
 
 @dataclass(frozen=True)
@@ -71,6 +73,7 @@ class Polygon:
 
     vertices_m: tuple[tuple[float, float], ...]
     id: str | None = None
+    height_m: float | None = None
 
     def vertices(self) -> NDArray[np.float64]:
         """Vertices, shape (K, 2) [m]."""
@@ -78,15 +81,17 @@ class Polygon:
 
     def to_json(self) -> dict[str, Any]:
         out = {"type": "polygon", "vertices": [list(v) for v in self.vertices_m]}
-        return _with_id(out, self.id)
+        return _with_id(out, self.id, self.height_m)
 
 
 Obstacle = Circle | Rectangle | Polygon
 
 
-def _with_id(out: dict[str, Any], ident: str | None) -> dict[str, Any]:
+def _with_id(out: dict[str, Any], ident: str | None, height: float | None) -> dict[str, Any]:
     if ident is not None:
         out["id"] = ident
+    if height is not None:
+        out["height"] = height
     return out
 
 

@@ -1,7 +1,7 @@
 """From a roadmap path to waypoints: collision-checked shortcutting, or the paper's spacing.
 
 Every segment these functions emit is checked against the true geometry with
-:class:`tpp.free.FreeChecker`. Given a :class:`ClassGuard` (:class:`tpp.homotopy.Holes`),
+:class:`tpp.free.PathChecker`. Given a :class:`ClassGuard` (:class:`tpp.homotopy.Holes`),
 :func:`shortcut` and :func:`tighten` also keep the path's homotopy class: a shortcut or a move is
 taken only when the old and the new piece enclose no hole.
 """
@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from tpp.free import FreeChecker
+from tpp.free import PathChecker
 
 __all__ = [
     "ClassGuard",
@@ -54,7 +54,7 @@ class ClassGuard(Protocol):
 
 def shortcut(
     raw: NDArray[np.float64],
-    checker: FreeChecker,
+    checker: PathChecker,
     *,
     guard: ClassGuard | None = None,
     window: int | None = None,
@@ -72,7 +72,7 @@ def shortcut(
 
 def shortcut_many(
     raws: Sequence[NDArray[np.float64]],
-    checker: FreeChecker,
+    checker: PathChecker,
     *,
     guard: ClassGuard | None = None,
     window: int | None = None,
@@ -109,7 +109,7 @@ def shortcut_many(
 
 def _visible(
     raws: Sequence[NDArray[np.float64]],
-    checker: FreeChecker,
+    checker: PathChecker,
     guard: ClassGuard | None,
     cur: list[int],
     candidates: dict[int, NDArray[np.intp]],
@@ -143,7 +143,7 @@ def densify(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
 
 def tighten(
     points: NDArray[np.float64],
-    checker: FreeChecker,
+    checker: PathChecker,
     *,
     rounds: int = 2,
     passes: int = 1,
@@ -169,7 +169,7 @@ def tighten(
 
 def tighten_many(
     paths: Sequence[NDArray[np.float64]],
-    checker: FreeChecker,
+    checker: PathChecker,
     *,
     rounds: int = 2,
     passes: int = 1,
@@ -218,7 +218,7 @@ class _Batch:
 
 def _cut(
     batch: _Batch,
-    checker: FreeChecker,
+    checker: PathChecker,
     guard: ClassGuard | None = None,
     min_turn_rad: float = 0.0,
 ) -> _Batch:
@@ -265,7 +265,7 @@ _FRACTIONS = 0.5 ** np.arange(10)
 
 def _pull(
     batch: _Batch,
-    checker: FreeChecker,
+    checker: PathChecker,
     passes: int,
     guard: ClassGuard | None = None,
 ) -> _Batch:
@@ -337,7 +337,7 @@ def _pull(
 
 def paper_waypoints(
     raw: NDArray[np.float64],
-    checker: FreeChecker,
+    checker: PathChecker,
     *,
     radius_m: float = PAPER_NEIGHBOUR_RADIUS_M,
 ) -> NDArray[np.float64]:

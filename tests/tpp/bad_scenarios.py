@@ -88,7 +88,8 @@ BAD_CASES: list[tuple[str, str, str]] = [
     ("duplicate_key", scenario_text()[:-2] + ',\n  "safety_margin": 0.05\n}', "safety_margin:"),
     # Version.
     ("missing_version", scenario_text({("version",): _DELETE}), "version:"),
-    ("version_2", scenario_text({("version",): 2}), "version:"),
+    ("version_3", scenario_text({("version",): 3}), "version:"),
+    ("version_2_with_plane_points", scenario_text({("version",): 2}), "start:"),
     ("version_string", scenario_text({("version",): "1"}), "version:"),
     ("version_true", scenario_text({("version",): True}), "version:"),
     ("version_null", scenario_text({("version",): None}), "version:"),

@@ -1,0 +1,155 @@
+"""From a planned motion of the whole arm to a certified three-joint trajectory.
+
+``optimize_arm(scenario, plan)`` tries, in order, and returns the first that its certificate
+(:func:`optimization.arm.certify.certify_arm`) accepts:
+
+1. **KTO in the box corridor** (:mod:`optimization.arm.refine`): Drake's
+   ``KinematicTrajectoryOptimization`` over ``(theta1, theta2, d3)`` with every control point
+   inside a chain of joint-space boxes proven free (:mod:`optimization.arm.boxes`), so the
+   B-spline's convex-hull property keeps the whole arm free at every instant; seeded with the
+   polyline motion below, its duration minimised;
+2. **the polyline**: the planner's joint-space waypoints followed exactly, from rest to rest on
+   each straight segment, each timed by smoothed toppra and rescaled to its binding limit
+   (:func:`optimization.arm.timing.time_line`): slow but free by construction (every segment
+   was proven free by the planner).
+
+A motion that fails its certificate is never returned; when both fail,
+:class:`~optimization.errors.CertificationError` is raised.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from optimization.arm.certify import ArmCertificate, certify_arm
+from optimization.arm.timing import ArmLimits, polyline_motion, rescale_arm
+from optimization.errors import CertificationError
+from optimization.motion import Motion
+from scara import Scara
+from tpp.arm import prisms_of
+from tpp.plan3d import Plan3D
+from tpp.scenario3d import Scenario3D
+
+__all__ = ["ArmOptimized", "ArmRoute", "ArmStatus", "optimize_arm"]
+
+Array = NDArray[np.float64]
+
+
+class ArmStatus(enum.StrEnum):
+    OPTIMIZED = "optimized"  # the KTO route
+    FALLBACK_TOPPRA = "fallback_toppra"  # the polyline route
+
+
+class ArmRoute(enum.StrEnum):
+    KTO = "kto"
+    POLYLINE_TOPPRA = "polyline_toppra"
+
+
+@dataclass(frozen=True)
+class ArmOptimized:
+    """A certified trajectory of the whole arm and how it was made."""
+
+    status: ArmStatus
+    route: ArmRoute
+    motion: Motion
+    limits: ArmLimits
+    certificate: ArmCertificate
+    timing_s: dict[str, float] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
+    solver: dict[str, object] = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        return self.motion.duration_s
+
+
+def optimize_arm(
+    scenario: Scenario3D,
+    plan: Plan3D,
+    *,
+    robot: Scara | None = None,
+    certify_dt_s: float = 1e-3,
+    max_iterations: int = 60,
+    refine: bool = True,
+) -> ArmOptimized:
+    """Turn ``plan`` into a certified rest-to-rest trajectory (module docstring).
+
+    Raises
+    ------
+    CertificationError
+        When no route gives a motion that passes its certificate.
+    """
+    robot = robot or Scara()
+    limits = ArmLimits.of(robot, scenario.payload_kg)
+    prisms = prisms_of(scenario)
+    lo = np.asarray(scenario.map.origin, dtype=float)
+    hi = lo + np.asarray(scenario.map.size, dtype=float)
+    start, goal = plan.q[0], plan.q[-1]
+    timing: dict[str, float] = {}
+    notes: list[str] = []
+
+    def check(motion: Motion) -> ArmCertificate:
+        t0 = time.perf_counter()
+        cert = certify_arm(
+            motion,
+            robot,
+            limits,
+            prisms,
+            scenario.safety_margin_m,
+            lo,
+            hi,
+            start,
+            goal,
+            dt_s=certify_dt_s,
+        )
+        timing["certify"] = timing.get("certify", 0.0) + time.perf_counter() - t0
+        return cert
+
+    t0 = time.perf_counter()
+    slow = polyline_motion(robot, limits, plan.q)
+    timing["parameterize"] = time.perf_counter() - t0
+    slow_cert = check(slow)
+    if refine:
+        from optimization.arm.refine import refine_in_boxes
+
+        t0 = time.perf_counter()
+        refined = refine_in_boxes(
+            scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
+        )
+        timing["optimize"] = time.perf_counter() - t0
+        if refined.motion is not None:
+            # KTO bounds the rates everywhere but the torques only at samples: rescale to the
+            # binding limit (either way), then certify.
+            fast = rescale_arm(refined.motion, robot, limits)[0]
+            cert = check(fast)
+            if cert.ok and (not slow_cert.ok or fast.duration_s < slow.duration_s):
+                return ArmOptimized(
+                    ArmStatus.OPTIMIZED,
+                    ArmRoute.KTO,
+                    fast,
+                    limits,
+                    cert,
+                    timing,
+                    tuple(notes),
+                    refined.solver,
+                )
+            notes.append("kto: " + ("; ".join(cert.reasons) or "slower than the polyline"))
+        else:
+            notes.append("kto: " + refined.message)
+    if slow_cert.ok:
+        return ArmOptimized(
+            ArmStatus.FALLBACK_TOPPRA,
+            ArmRoute.POLYLINE_TOPPRA,
+            slow,
+            limits,
+            slow_cert,
+            timing,
+            tuple(notes),
+        )
+    notes.append("polyline: " + "; ".join(slow_cert.reasons))
+    raise CertificationError("no trajectory could be certified: " + "; ".join(notes))

@@ -1,0 +1,231 @@
+"""Drake's KinematicTrajectoryOptimization over the three joints, inside the box corridor.
+
+The decision variables are the control points of a clamped uniform B-spline of order 5 over
+``(theta1, theta2, d3)`` and the duration. Constraints:
+
+- **every control point in a box** of the chain (:mod:`optimization.arm.boxes`): each knot span
+  is given a box (the box that holds the seed during that span, in order), and a control point
+  must lie in the boxes of all the spans it shapes (their intersection, a box). A span lies in
+  the convex hull of its control points, hence in its box: the whole arm is free at every
+  instant, not only at samples;
+- velocity, acceleration and jerk bounds per joint (on the derivative splines' control points,
+  so they hold everywhere); joint 3's force ``(m3 + payload)(d3_dd - g)`` is linear in its
+  acceleration, so its bound narrows joint 3's acceleration bounds (exact, everywhere);
+- torques of joints 1-2 at 40 normalised times (the analytic model with the payload,
+  :class:`optimization.effort.TorqueSamples`; between samples the certificate bounds them);
+- rest to rest at the planned start and goal; joint limits.
+
+Cost: the duration plus a small path-energy term. Seed: the corridor's guide polyline (free,
+each segment in one box) timed rest to rest per segment, fitted to the basis by least squares,
+its duration stretched to the boundary of the rate bounds. SNOPT with a
+major-iteration cap (deterministic).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import BSpline
+
+from optimization.arm.boxes import Box, box_chain
+from optimization.arm.timing import ArmLimits, polyline_motion
+from optimization.effort import TorqueSamples
+from optimization.motion import Motion, SplineMotion, clamped_uniform_knots
+from scara import Scara
+from scara.dynamics import STANDARD_GRAVITY_M_S2
+from tpp.arm import ArmChecker
+from tpp.plan3d import Plan3D
+from tpp.scenario3d import Scenario3D
+
+__all__ = ["ArmRefined", "refine_in_boxes"]
+
+Array = NDArray[np.float64]
+ORDER = 5
+_FIXED = 3  # control points pinned at each end (rest: zero velocity and acceleration)
+
+
+@dataclass(frozen=True)
+class ArmRefined:
+    motion: Motion | None
+    message: str
+    solver: dict[str, Any]
+    boxes: int
+
+
+def _vec(x: Any) -> Any:
+    """A float array for pydrake calls (their stubs type arrays loosely)."""
+    return np.asarray(x, dtype=float)
+
+
+def _fit(guess: Motion, n: int) -> tuple[Array, float]:
+    """Least-squares control points of the guess in the clamped uniform basis, ends pinned."""
+    duration = guess.duration_s
+    knots = clamped_uniform_knots(n, ORDER, 0.0, 1.0)
+    s = np.linspace(0.0, 1.0, 10 * n + 1)
+    q = guess.evaluate(s * duration)[0]
+    basis = BSpline.design_matrix(s, knots, ORDER - 1).toarray()
+    cp = np.empty((n, q.shape[1]))
+    cp[:_FIXED], cp[-_FIXED:] = q[0], q[-1]
+    rhs = q - basis[:, :_FIXED].sum(axis=1)[:, None] * q[0]
+    rhs -= basis[:, -_FIXED:].sum(axis=1)[:, None] * q[-1]
+    cp[_FIXED:-_FIXED] = np.linalg.lstsq(basis[:, _FIXED:-_FIXED], rhs, rcond=None)[0]
+    return cp, duration
+
+
+def _span_boxes(guess: Motion, boxes: list[Box], spans: int) -> list[int] | None:
+    """The box of each knot span, in order (never going back): the first of the boxes that hold
+    most of the guess over the span (the guess may straddle two where it passes from one to the
+    next); the spans that the pinned end points shape get the first and the last box (they hold
+    start and goal). None when a span leaves them all. Whatever the choice, a control point
+    then has to lie in the boxes of all its spans (:func:`_point_boxes`)."""
+    out: list[int] = []
+    current = 0
+    t = guess.duration_s
+    for j in range(spans):
+        if j < _FIXED:
+            out.append(0)
+            continue
+        if j >= spans - _FIXED:
+            out.append(len(boxes) - 1)
+            continue
+        q = guess.evaluate(np.linspace(j / spans, (j + 1) / spans, 9) * t)[0]
+        ahead = range(current, len(boxes))
+        held = [int(boxes[b].contains(q, tol=1e-9).sum()) for b in ahead]
+        if max(held) == 0:
+            return None
+        current = ahead[int(np.argmax(held))]  # the first of the boxes that hold the most
+        out.append(current)
+    return out
+
+
+def _point_boxes(boxes: list[Box], span_box: list[int], n: int) -> list[Box] | None:
+    """Per control point, the intersection of the boxes of the spans it shapes."""
+    out = []
+    for i in range(n):
+        spans = range(max(0, i - ORDER + 1), min(i, n - ORDER) + 1)
+        box = boxes[span_box[spans[0]]]
+        for j in spans:
+            box = box.intersect(boxes[span_box[j]])
+        if box.empty:
+            return None
+        out.append(box)
+    return out
+
+
+def refine_in_boxes(
+    scenario: Scenario3D,
+    plan: Plan3D,
+    *,
+    robot: Scara,
+    limits: ArmLimits,
+    max_iterations: int = 60,
+    num_effort_samples: int = 40,
+    energy_weight: float = 1e-3,
+) -> ArmRefined:
+    """Optimise a rest-to-rest trajectory inside the box corridor (module docstring)."""
+    from pydrake.math import BsplineBasis, KnotVectorType
+    from pydrake.planning import KinematicTrajectoryOptimization
+    from pydrake.solvers import SnoptSolver, SolverOptions
+    from pydrake.trajectories import BsplineTrajectory
+
+    checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+    corridor = box_chain(checker, plan.q)
+    if corridor is None:
+        return ArmRefined(None, "no box corridor around the path", {}, 0)
+    boxes = corridor.boxes
+    guess = polyline_motion(robot, limits, corridor.guide)
+    chosen = None
+    for n in (max(12, 4 * len(boxes) + 8), 8 * len(boxes) + 8, 16 * len(boxes) + 8):
+        span_box = _span_boxes(guess, boxes, n - ORDER + 1)
+        if span_box is None:
+            continue
+        point_box = _point_boxes(boxes, span_box, n)
+        if point_box is not None:
+            chosen = (n, point_box)
+            break
+    if chosen is None:
+        return ArmRefined(None, "the seed does not fit the box corridor", {}, len(boxes))
+    n, point_box = chosen
+    solver = SnoptSolver()
+    if not solver.available() or not solver.enabled():
+        return ArmRefined(None, "SNOPT is not available in this Drake build", {}, len(boxes))
+    start_time = time.perf_counter()
+    cp, duration = _fit(guess, n)
+    # Stretch the seed to the boundary of the control-point rate bounds.
+    spline = BSpline(clamped_uniform_knots(n, ORDER, 0.0, duration), cp, ORDER - 1)
+    factor = max(
+        float(np.max(np.abs(spline.derivative(m).c) / lim)) ** (1.0 / m)
+        for m, lim in ((1, limits.velocity), (2, limits.acceleration), (3, limits.jerk))
+    )
+    duration *= max(factor, 1e-3)
+    basis = BsplineBasis(ORDER, n, KnotVectorType.kClampedUniform, 0.0, duration)
+    initial = BsplineTrajectory(basis, [_vec(cp[i].reshape(3, 1)) for i in range(n)])
+    kto = KinematicTrajectoryOptimization(3, n, ORDER, duration)
+    prog = kto.get_mutable_prog()
+    kto.SetInitialGuess(initial)
+    lo = np.array([*robot.q_lower(), 0.0])
+    hi = np.array([*robot.q_upper(), robot.d3_max_m])
+    kto.AddPositionBounds(_vec(lo), _vec(hi))
+    kto.AddVelocityBounds(_vec(-limits.velocity), _vec(limits.velocity))
+    mass = robot.m3_kg + limits.payload_kg
+    g = STANDARD_GRAVITY_M_S2
+    a_lo, a_hi = -limits.acceleration.copy(), limits.acceleration.copy()
+    a_lo[2] = max(a_lo[2], g - limits.effort[2] / mass)
+    a_hi[2] = min(a_hi[2], g + limits.effort[2] / mass)
+    kto.AddAccelerationBounds(_vec(a_lo), _vec(a_hi))
+    kto.AddJerkBounds(_vec(-limits.jerk), _vec(limits.jerk))
+    kto.AddDurationConstraint(0.05 * duration, 4.0 * duration)
+    kto.AddDurationCost(1.0)
+    if energy_weight > 0:
+        kto.AddPathEnergyCost(energy_weight)
+    cps = kto.control_points()
+    zero = np.zeros(3)
+    for s, q_end in ((0.0, cp[0]), (1.0, cp[-1])):
+        kto.AddPathPositionConstraint(_vec(q_end), _vec(q_end), s)
+        kto.AddPathVelocityConstraint(_vec(zero), _vec(zero), s)
+        kto.AddPathAccelerationConstraint(_vec(zero), _vec(zero), s)
+    for i, box in enumerate(point_box):
+        prog.AddBoundingBoxConstraint(_vec(box.lo), _vec(box.hi), cps[:, i])
+    s_effort = np.linspace(0.0, 1.0, num_effort_samples)
+    loaded = dataclasses.replace(robot, m2_kg=robot.m2_kg + limits.payload_kg)
+    torque = TorqueSamples.build(loaded, n, ORDER, s_effort)
+    variables = np.concatenate([cps[0, :], cps[1, :], [kto.duration()]])
+    tau = np.repeat(limits.effort[:2], s_effort.size)
+    prog.AddConstraint(
+        torque.constraint_function(), _vec(-tau), _vec(tau), variables, "joint torque"
+    )
+    options = SolverOptions()
+    sid = solver.solver_id()
+    options.SetOption(sid, "Major iterations limit", int(max_iterations))
+    options.SetOption(sid, "Iterations limit", 20000)
+    options.SetOption(sid, "Major optimality tolerance", 1e-6)
+    options.SetOption(sid, "Major feasibility tolerance", 1e-7)
+    result = solver.Solve(prog, None, options)
+    info = getattr(result.get_solver_details(), "info", None)
+    details = {
+        "name": "SNOPT",
+        "status": f"{result.get_solution_result().name} (SNOPT info {info})",
+        "control_points": n,
+        "order": ORDER,
+        "boxes": len(boxes),
+        "solve_time_s": time.perf_counter() - start_time,
+    }
+    traj = kto.ReconstructTrajectory(result)
+    out = np.hstack(traj.control_points()).T
+    knots = np.asarray(traj.basis().knots(), dtype=float)
+    if out.shape != (n, 3) or not np.all(np.isfinite(out)) or not np.all(np.isfinite(knots)):
+        return ArmRefined(
+            None, "the solver returned non-finite control points", details, len(boxes)
+        )
+    out[:_FIXED], out[-_FIXED:] = cp[0], cp[-1]  # exact rest at the exact start and goal
+    length = float(knots[-1] - knots[0])
+    if not (math.isfinite(length) and length > 0):
+        return ArmRefined(None, f"non-positive duration {length!r}", details, len(boxes))
+    motion = SplineMotion(spline=BSpline(knots - knots[0], out, ORDER - 1))
+    return ArmRefined(motion, "", details, len(boxes))

@@ -1,0 +1,151 @@
+"""The whole arm in configuration space: the free predicate, its segment proofs, the planner."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from scara import Scara, ik_path
+from scara.bodies import MOVING_BODIES, body_distances
+from tests.arm_scenes import column_under_link2, low_block, tall_under_link1
+from tpp import plan
+from tpp.arm import ArmChecker, prisms_of
+from tpp.generate3d import random_scenarios3d
+from tpp.plan3d import Status3D, arm_space, estimated_time_s, layers_of, plan_arm_path
+
+ROBOT = Scara()
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    return random_scenarios3d(12, 11)
+
+
+def _free_dense(scenario, q, step=2e-4):
+    """Independently of the checker: the bodies' exact distances (no planning buffer) at points
+    ``step`` apart along the joint polyline ``q`` (N, 3); returns the smallest clearance per
+    body and whether the tool tip stayed over the map."""
+    pieces = []
+    for a, b in itertools.pairwise(q):
+        k = max(2, math.ceil(np.abs(b - a).max() / step) + 1)
+        pieces.append(a + np.outer(np.linspace(0.0, 1.0, k), b - a))
+    dense = np.vstack(pieces)
+    dist = body_distances(ROBOT, dense, list(prisms_of(scenario)))
+    clear = {n: float(dist[n].min(initial=np.inf)) - scenario.safety_margin_m for n in dist}
+    return clear
+
+
+def test_rooms_are_the_exact_clearances_near_the_margin(scenes):
+    rng = np.random.default_rng(0)
+    for s in scenes[:4]:
+        checker = ArmChecker.from_scenario(s, ROBOT, 0.1)
+        q = rng.uniform(ROBOT.q_lower(), ROBOT.q_upper(), size=(2000, 2))
+        rooms = checker.rooms(q)
+        full = np.column_stack([q, np.full(q.shape[0], 0.1)])
+        exact = body_distances(ROBOT, full, list(checker.prisms))
+        for k, name in enumerate(MOVING_BODIES):
+            mask = checker.relevant[name]
+            truth = exact[name][:, mask].min(axis=1, initial=np.inf) - s.safety_margin_m - 1e-5
+            near = truth < 0.04
+            np.testing.assert_allclose(rooms[near, k], truth[near], atol=1e-12)
+            assert np.all(rooms[:, k] <= truth + 1e-12)  # a lower bound everywhere
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_a_segment_proven_free_is_free_at_every_point(seed):
+    """Segments the checker proves free, checked densely with the exact distances."""
+    s = random_scenarios3d(1, seed)[0]
+    rng = np.random.default_rng(seed)
+    d3 = float(rng.uniform(0.0, 0.2))
+    checker = ArmChecker.from_scenario(s, ROBOT, d3)
+    a = rng.uniform(ROBOT.q_lower(), ROBOT.q_upper(), size=(60, 2))
+    b = a + rng.normal(0.0, 0.3, size=a.shape)
+    ok = checker.segments_free(a, b)
+    for qa, qb in zip(a[ok], b[ok], strict=True):
+        q = np.array([[*qa, d3], [*qb, d3]])
+        clear = _free_dense(s, q)
+        assert min(clear.values()) >= -1e-9
+        assert np.all(q[:, :2] >= ROBOT.q_lower()) and np.all(q[:, :2] <= ROBOT.q_upper())
+
+
+def test_a_segment_through_an_obstacle_is_refused():
+    s = column_under_link2()
+    checker = ArmChecker.from_scenario(s, ROBOT, 0.12)
+    qs = ik_path(ROBOT, np.array([s.start[:2]]), elbow=1)[0]
+    qg = ik_path(ROBOT, np.array([s.goal[:2]]), elbow=1)[0]
+    assert checker.points_free(np.array([qs]))[0]
+    assert not checker.segments_free(qs[None], qg[None])[0]  # link 2 sweeps over the column
+
+
+def test_the_grid_is_conservative(scenes):
+    s = scenes[0]
+    space = arm_space(s, ROBOT, 0.1)
+    centers = space.grid.centers()[space.free]
+    checker = ArmChecker.from_scenario(s, ROBOT, 0.1)
+    assert np.all(checker.rooms(centers) >= 0.0)
+
+
+def test_layers_are_the_ends_height_the_tops_that_can_be_cleared_and_the_top():
+    s = low_block(0.08)
+    assert layers_of(s, ROBOT) == pytest.approx([0.05, 0.08 + 0.02 + 1e-4, 0.22])
+
+
+def test_a_low_block_is_passed_over_and_a_tall_one_gone_around():
+    low = plan_arm_path(low_block(0.04))
+    tall = plan_arm_path(low_block(0.19))
+    assert low.tip_z_m == pytest.approx(0.0601)  # over: the tip clears the top by the margin
+    assert tall.tip_z_m == pytest.approx(0.05)  # around, at the ends' height
+    for result in (low, tall):
+        clear = _free_dense(low_block(0.04 if result is low else 0.19), result.q)
+        assert min(clear.values()) >= 0.0
+
+
+def test_the_tool_point_answer_hits_link_2_and_the_arm_answer_does_not():
+    s = column_under_link2()
+    tool_only = plan(s.plan_view())  # version 1: the tool point among the plan-view shapes
+    for elbow in (1, -1):
+        q = ik_path(ROBOT, tool_only.points, elbow=elbow)
+        q3 = np.column_stack([q, np.full(q.shape[0], 0.12)])
+        assert _free_dense(s, q3)["link2"] < 0.0
+    arm = plan_arm_path(s)
+    assert arm.status is Status3D.OK
+    clear = _free_dense(s, arm.q)
+    assert clear["link2"] >= 0.0 and min(clear.values()) >= 0.0
+
+
+def test_a_post_under_link_1_forces_the_other_elbow():
+    s = tall_under_link1()
+    arm = plan_arm_path(s)
+    assert arm.elbows == (1, 1)
+    assert min(_free_dense(s, arm.q).values()) >= 0.0
+    # The other branch's sweep meets the post.
+    q = ik_path(ROBOT, np.array([s.start[:2], s.goal[:2]]), elbow=-1)
+    q3 = np.column_stack([q, np.full(2, 0.12)])
+    assert _free_dense(s, q3)["link1"] < 0.0
+    free = plan_arm_path(tall_under_link1(with_post=False))
+    assert free.status is Status3D.OK
+
+
+def test_plans_are_free_deterministic_and_join_the_ends(scenes):
+    for s in scenes:
+        a, b = plan_arm_path(s), plan_arm_path(s)
+        assert a.status is b.status
+        if a.status is not Status3D.OK:
+            continue
+        np.testing.assert_array_equal(a.q, b.q)
+        np.testing.assert_allclose(a.points[0], s.start, atol=1e-9)
+        np.testing.assert_allclose(a.points[-1], s.goal, atol=1e-9)
+        assert min(_free_dense(s, a.q).values()) >= 0.0
+        assert a.length >= math.dist(s.start, s.goal) - 1e-9
+
+
+def test_the_estimate_grows_with_every_joint_move():
+    q = np.array([[0.0, 1.0, 0.1], [0.5, 1.0, 0.1]])
+    longer = np.array([[0.0, 1.0, 0.1], [1.0, 1.0, 0.1]])
+    lifted = np.array([[0.0, 1.0, 0.1], [0.0, 1.0, 0.0], [0.5, 1.0, 0.0]])
+    assert estimated_time_s(ROBOT, q) < estimated_time_s(ROBOT, longer)
+    assert estimated_time_s(ROBOT, q) < estimated_time_s(ROBOT, lifted)

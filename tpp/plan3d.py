@@ -1,0 +1,436 @@
+"""Planning for the whole arm (version 2): TPP on configuration-space maps, one per quill height.
+
+**Configuration space.** The planner works on a grid over ``(theta1, theta2)`` that fills the
+joint box (cells of ``resolution_rad``, default 2 degrees). A cell is free when the arm at its
+centre is free (:mod:`tpp.arm`: every body, the joint limits, the tool tip over the map), and
+its room to spare is how far in joint space the arm can move from it and stay free (the
+bodies' speed bounds, :meth:`tpp.arm.ArmChecker.room_rad`). That grid is a
+:class:`~tpp.freespace.FreeSpace` like the plane's, so TPP, TPP\\* and PRM run on it unchanged:
+the same skeleton, the same ``alpha`` relaxation (in units of 0.01 rad here), the same graph
+with start and goal joined by free segments, the same shortcutting and tightening, and every
+edge and segment proven free by :class:`~tpp.arm.ArmChecker`. Bridge cells (necks narrower
+than a cell) are not made in configuration space: a finer ``resolution_rad`` resolves them.
+Path lengths are joint-space lengths [rad]; the start and goal configurations are the inverse
+kinematics of the tool-tip points on each elbow branch the scenario allows, and a path may change
+branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
+map holds that branch only.
+
+**The Z axis: layered maps.** Raising the quill only ever frees the arm (:mod:`tpp.arm`), so the
+motion is planned as: rise at the start to a traverse height, move in the plane of the joints at
+that height, descend at the goal. Traverse heights (layers) are the higher end's height (no
+extra lift: between the two ends' heights the vertical travel is the same whatever the height,
+and the highest is the freest), the height that clears each obstacle's top by the safety margin
+when that lies between it and the quill's top, and the top itself (tip at 0.22 m). On each layer
+the quill sits at that height for the whole traverse, so low obstacles vanish from the higher
+layers' maps. Each layer and elbow pair gives a path, and the planner keeps the one of smallest
+**estimated motion time** (trying them in order of a lower bound on it, the estimate of the
+straight joint-space move, and skipping those whose bound cannot win): every straight segment
+of the path (the two vertical moves and the traverse's segments) from rest to rest, the slowest
+joint deciding, with its velocity and acceleration limits, ``a / j`` for the jerk-limited ramps
+and the time the smoothing of each segment's law adds; that is how the polyline route of the
+trajectory stage moves. The estimate ignores
+torque; the trajectory stage times the chosen path exactly and may blend the vertical and the
+horizontal motions inside the free region.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from scara import Scara, UnreachableError, ik
+from scara.kinematics import fk
+from tpp.arm import ArmChecker, d3_of_tip_z, grid_angles, tip_z_of_d3
+from tpp.errors import NoPathError
+from tpp.freespace import FreeSpace
+from tpp.graph import RoadmapGraph, connections, stride_mask
+from tpp.grid import Grid
+from tpp.planner import Method, prm_path
+from tpp.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
+from tpp.scenario3d import Scenario3D
+from tpp.waypoints import path_length, shortcut, tighten
+
+__all__ = [
+    "DEFAULT_RESOLUTION_RAD",
+    "Candidate3D",
+    "Plan3D",
+    "arm_space",
+    "estimated_time_s",
+    "layers_of",
+    "plan_arm",
+    "plan_arm_path",
+]
+
+#: Default cell of the configuration-space grid [rad] (2 degrees).
+DEFAULT_RESOLUTION_RAD = math.radians(2.0)
+#: Default TPP relaxation on configuration-space maps (units of 0.01 rad).
+DEFAULT_ALPHA_3D = 4.0
+#: PRM defaults in configuration space: samples and neighbour radius [rad].
+PRM_SAMPLES_3D = 1500
+PRM_RADIUS_RAD = 0.35
+#: Candidates per shortcut step (:func:`tpp.waypoints.shortcut`): a joint-space segment costs
+#: far more to prove than a segment in the plane.
+SHORTCUT_WINDOW = 16
+#: Heights closer than this are one layer [m].
+_SAME_LAYER_M = 1e-6
+#: A traverse height clears an obstacle's top by the margin plus this [m].
+_CLEAR_EXTRA_M = 1e-4
+
+
+class Status3D(enum.StrEnum):
+    OK = "ok"
+    NO_PATH = "no_path"
+
+
+@dataclass(frozen=True)
+class Candidate3D:
+    """One layer and elbow pair the planner considered."""
+
+    tip_z_m: float  # the traverse height of the tool tip [m]
+    elbows: tuple[int, int]  # the sign of theta2 at start and goal
+    joint_length_rad: float  # the traverse's joint-space length (inf: no path; nan: not tried)
+    estimated_time_s: float  # (inf: no path; nan: not tried, its bound could not win)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "tip_z": self.tip_z_m,
+            "elbows": list(self.elbows),
+            "tried": not math.isnan(self.estimated_time_s),
+            "joint_length": self.joint_length_rad if math.isfinite(self.joint_length_rad) else None,
+            "estimated_time": (
+                self.estimated_time_s if math.isfinite(self.estimated_time_s) else None
+            ),
+        }
+
+
+@dataclass(frozen=True)
+class Plan3D:
+    """A planned motion of the whole arm.
+
+    Attributes
+    ----------
+    q : (N, 3) ndarray
+        Joint-space waypoints ``[theta1, theta2, d3]``: the start, the start raised to the
+        traverse height, the traverse, the goal at the traverse height, the goal (repeated
+        configurations dropped). The joint-space polyline is free.
+    points : (N, 3) ndarray
+        The tool tip at those waypoints ``[x, y, z]`` [m].
+    length : float
+        The tool tip's 3-D polyline length through ``points`` [m].
+    tip_z_m : float
+        The traverse height of the tool tip [m].
+    candidates : tuple of Candidate3D
+        Every layer and elbow pair considered, in order of height.
+    space : FreeSpace or None
+        The chosen layer's configuration-space map.
+    """
+
+    status: Status3D
+    method: Method
+    alpha: float | None
+    q: NDArray[np.float64]
+    points: NDArray[np.float64]
+    length: float
+    tip_z_m: float
+    compute_time_s: float
+    candidates: tuple[Candidate3D, ...] = ()
+    space: FreeSpace | None = field(default=None, repr=False)
+    message: str = ""
+
+    @property
+    def elbows(self) -> tuple[int, int]:
+        """The sign of theta2 at start and goal."""
+        return (int(np.sign(self.q[0, 1]) or 1), int(np.sign(self.q[-1, 1]) or 1))
+
+
+def arm_space(
+    scenario: Scenario3D,
+    robot: Scara,
+    d3_m: float,
+    *,
+    resolution_rad: float = DEFAULT_RESOLUTION_RAD,
+    checker: ArmChecker | None = None,
+    links: dict[str, NDArray[np.float64]] | None = None,
+) -> FreeSpace:
+    """The configuration-space map of one layer (module docstring). ``links``: the links'
+    rooms at the grid's cells from another layer (they do not depend on d3); filled in when
+    empty."""
+    checker = (checker or ArmChecker.from_scenario(scenario, robot, d3_m)).at(d3_m)
+    shape, origin, res = grid_angles(robot, resolution_rad)
+    grid = Grid(shape=shape, resolution_m=res, origin=origin)
+    centers = grid.centers()
+    rooms = checker.rooms(centers.reshape(-1, 2), known=links)
+    if links is not None and not links:
+        links.update(link1=rooms[:, 0], link2=rooms[:, 1])
+    free = np.all(rooms >= 0.0, axis=1).reshape(shape)
+    cap = math.sqrt(2.0) * res
+    spare = np.where(free, np.minimum(checker.room_rad(rooms).reshape(shape), cap), 0.0)
+    none = np.zeros(shape, dtype=bool)
+    return FreeSpace(
+        free=free,
+        grid=grid,
+        checker=checker,
+        spare_m=np.asarray(spare, dtype=float),
+        sector_tight=none,
+        node_xy=centers,
+        bridges=none,
+        moved=none,
+    )
+
+
+def layers_of(scenario: Scenario3D, robot: Scara) -> list[float]:
+    """The traverse heights of the tool tip to try, lowest first (module docstring) [m]."""
+    top = float(tip_z_of_d3(robot, 0.0))
+    low = max(scenario.start[2], scenario.goal[2])
+    margin = scenario.safety_margin_m
+    heights = [low, top]
+    for o in scenario.obstacles:
+        z = (o.height_m or 0.0) + margin + _CLEAR_EXTRA_M
+        if low < z < top:
+            heights.append(z)
+    if scenario.occupancy is not None and scenario.map_image_height_m is not None:
+        z = scenario.map_image_height_m + margin + _CLEAR_EXTRA_M
+        if low < z < top:
+            heights.append(z)
+    out: list[float] = []
+    for z in sorted(heights):
+        if not out or z - out[-1] > _SAME_LAYER_M:
+            out.append(z)
+    return out
+
+
+#: The smoothing of a segment's time law adds three times this, or a quarter of the segment's
+#: time if less, to each segment (:func:`optimization.arm.timing.time_line`) [s].
+SMOOTHING_S = 0.1
+
+
+def _rest_to_rest_s(distance: float, v_max: float, a_max: float, j_max: float) -> float:
+    """Rest-to-rest time over ``distance`` with speed, acceleration and jerk bounds, estimated
+    as the trapezoid's time plus ``a / j`` for the jerk-limited ramps [s]."""
+    if distance <= 0.0:
+        return 0.0
+    if distance >= v_max * v_max / a_max:
+        trapezoid = distance / v_max + v_max / a_max
+    else:
+        trapezoid = 2.0 * math.sqrt(distance / a_max)
+    return trapezoid + a_max / j_max
+
+
+def estimated_time_s(robot: Scara, q: NDArray[np.float64]) -> float:
+    """The planner's estimate of the motion time along joint waypoints ``(N, 3)`` (module
+    docstring) [s]: each straight segment from rest to rest, the slowest joint deciding."""
+    v = np.array([*robot.velocity, robot.d3_velocity])
+    a = np.array([*robot.acceleration, robot.d3_acceleration])
+    j = np.array([*robot.jerk, robot.d3_jerk])
+    total = 0.0
+    for step in np.abs(np.diff(q, axis=0)):
+        seg = max(
+            _rest_to_rest_s(float(d), float(vk), float(ak), float(jk))
+            for d, vk, ak, jk in zip(step, v, a, j, strict=True)
+        )
+        total += seg + 3.0 * min(SMOOTHING_S, 0.25 * seg)
+    return total
+
+
+def _end_configurations(
+    robot: Scara, checker: ArmChecker, point: tuple[float, float, float], elbow: int | None
+) -> list[NDArray[np.float64]]:
+    """The free configurations ``(theta1, theta2)`` that put the tool tip at ``point``."""
+    out = []
+    at = checker.at(float(d3_of_tip_z(robot, point[2])))
+    for branch in (1, -1) if elbow is None else (elbow,):
+        try:
+            q = ik(robot, point[:2], elbow=branch)
+        except UnreachableError:
+            continue
+        if at.points_free(q[None])[0]:
+            out.append(q)
+    return out
+
+
+def plan_arm_path(
+    scenario: Scenario3D,
+    method: Method | str = Method.TPP,
+    *,
+    alpha: float = DEFAULT_ALPHA_3D,
+    seed: int = 0,
+    robot: Scara | None = None,
+    resolution_rad: float = DEFAULT_RESOLUTION_RAD,
+    prm_samples: int = PRM_SAMPLES_3D,
+    prm_radius_rad: float = PRM_RADIUS_RAD,
+    layers: Sequence[float] | None = None,
+) -> Plan3D:
+    """Plan the whole arm's motion; the result's ``status`` says whether it worked.
+
+    ``layers`` replaces the traverse heights of the tool tip to choose from (default
+    :func:`layers_of`), e.g. one height to force going over or around [m].
+    """
+    method = Method(method)
+    if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
+        raise ValueError(f"alpha must be a finite number >= 0, got {alpha!r}")
+    if not (resolution_rad > 0 and math.isfinite(resolution_rad)):
+        raise ValueError(f"resolution_rad must be > 0, got {resolution_rad!r}")
+    t0 = time.perf_counter()
+    robot = robot or Scara()
+    base = ArmChecker.from_scenario(scenario, robot, 0.0)
+    starts = _end_configurations(robot, base, scenario.start, scenario.start_elbow)
+    goals = _end_configurations(robot, base, scenario.goal, scenario.goal_elbow)
+    d3_s, d3_g = (float(d3_of_tip_z(robot, p[2])) for p in (scenario.start, scenario.goal))
+    candidates: list[Candidate3D] = []
+    best: tuple[float, NDArray[np.float64], float, FreeSpace] | None = None
+    links: dict[str, NDArray[np.float64]] = {}
+    maps: dict[float, _Layer] = {}
+    # Each layer and elbow pair, in order of a lower bound on its estimate (the vertical moves
+    # plus the straight joint-space move); one whose bound cannot beat the best found is not
+    # planned at all.
+    todo = []
+    heights = layers_of(scenario, robot) if layers is None else [float(z) for z in layers]
+    for z in heights:
+        d3 = float(d3_of_tip_z(robot, z))
+        for qs in starts:
+            for qg in goals:
+                straight = _waypoints(np.vstack([qs, qg]), d3_s, d3, d3_g)
+                todo.append((estimated_time_s(robot, straight), z, d3, qs, qg))
+    todo.sort(key=lambda item: (item[0], item[1]))
+    for bound, z, d3, qs, qg in todo:
+        elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
+        if best is not None and bound >= best[0]:
+            candidates.append(Candidate3D(z, elbows, math.nan, math.nan))
+            continue
+        if z not in maps:
+            space = arm_space(
+                scenario, robot, d3, resolution_rad=resolution_rad, checker=base, links=links
+            )
+            maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad)
+        traverse = maps[z]
+        path = traverse.path(qs, qg)
+        if path is None:
+            candidates.append(Candidate3D(z, elbows, math.inf, math.inf))
+            continue
+        q = _waypoints(path, d3_s, d3, d3_g)
+        est = estimated_time_s(robot, q)
+        candidates.append(Candidate3D(z, elbows, path_length(path), est))
+        if best is None or est < best[0] - 1e-12:
+            best = (est, q, z, traverse.space)
+    candidates.sort(key=lambda c: (c.tip_z_m, -c.elbows[0], -c.elbows[1]))
+    elapsed = time.perf_counter() - t0
+    if best is None:
+        why = (
+            "no free configuration at start or goal"
+            if not (starts and goals)
+            else ("start and goal are not connected in the arm's free space")
+        )
+        return Plan3D(
+            status=Status3D.NO_PATH,
+            method=method,
+            alpha=alpha if method is Method.TPP else None,
+            q=np.zeros((0, 3)),
+            points=np.zeros((0, 3)),
+            length=math.inf,
+            tip_z_m=math.nan,
+            compute_time_s=elapsed,
+            candidates=tuple(candidates),
+            message=why,
+        )
+    _, q, z, space = best
+    points = tip_points(robot, q)
+    return Plan3D(
+        status=Status3D.OK,
+        method=method,
+        alpha=alpha if method is Method.TPP else None,
+        q=q,
+        points=points,
+        length=float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
+        tip_z_m=z,
+        compute_time_s=elapsed,
+        candidates=tuple(candidates),
+        space=space,
+    )
+
+
+def plan_arm(scenario: Scenario3D, method: Method | str = Method.TPP, **kwargs: Any) -> Plan3D:
+    """As :func:`plan_arm_path`, raising :class:`~tpp.errors.NoPathError` when there is no path."""
+    result = plan_arm_path(scenario, method, **kwargs)
+    if result.status is not Status3D.OK:
+        raise NoPathError(result.message)
+    return result
+
+
+def tip_points(robot: Scara, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The tool tip ``[x, y, z]`` at joint configurations ``(N, 3)`` [m]."""
+    return np.column_stack([fk(robot, q[:, :2]), tip_z_of_d3(robot, q[:, 2])])
+
+
+def _waypoints(
+    path: NDArray[np.float64], d3_start: float, d3_layer: float, d3_goal: float
+) -> NDArray[np.float64]:
+    """Rise, traverse, descend, as joint waypoints ``(N, 3)``; repeated ones dropped."""
+    rows = [np.append(path[0], d3_start)]
+    rows += [np.append(p, d3_layer) for p in path]
+    rows.append(np.append(path[-1], d3_goal))
+    q = np.vstack(rows)
+    keep = np.ones(q.shape[0], dtype=bool)
+    keep[1:] = np.any(np.abs(np.diff(q, axis=0)) > 1e-12, axis=1)
+    return q[keep]
+
+
+class _Layer:
+    """One layer's roadmap, built on first use, searched for each pair of end configurations."""
+
+    def __init__(
+        self,
+        space: FreeSpace,
+        method: Method,
+        alpha: float,
+        seed: int,
+        prm_samples: int,
+        prm_radius_rad: float,
+    ) -> None:
+        self.space = space
+        self.method = method
+        self.alpha = alpha
+        self.seed = seed
+        self.prm = (prm_samples, prm_radius_rad)
+        self._roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None
+        self._edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
+
+    def _graph(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> RoadmapGraph:
+        """The layer's roadmap graph with ``qs`` and ``qg`` joined to it (edges built once)."""
+        edges, xy, lattice, on_anchor = self._edges
+        links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
+        return RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
+
+    def path(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        space = self.space
+        checker = space.checker
+        if not (checker.points_free(qs[None])[0] and checker.points_free(qg[None])[0]):
+            return None
+        if self.method is Method.PRM:
+            rng = np.random.default_rng(self.seed)
+            raw, _, _ = prm_path(space, qs, qg, rng, *self.prm)
+        else:
+            if self._roadmap is None:
+                skeleton = skeleton_roadmap(space)
+                roadmap = (
+                    skeleton
+                    if self.method is Method.TPP_STAR
+                    else tpp_roadmap(space, self.alpha, skeleton=skeleton)
+                )
+                self._roadmap = (roadmap, skeleton)
+                edges, cells = grid_edges(roadmap, space)
+                xy = space.nodes(cells)
+                lattice = stride_mask(cells, space.grid.resolution_m)
+                # Any roadmap node may take the ends' links (in the plane only the skeleton's,
+                # so that the links do not depend on alpha): the nearest visible one is close.
+                self._edges = (edges, xy, lattice, np.ones(cells.shape[0], dtype=bool))
+            raw = self._graph(qs, qg).path()
+        if raw is None:
+            return None
+        return tighten(shortcut(raw, checker, window=SHORTCUT_WINDOW), checker)

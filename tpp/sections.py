@@ -1,0 +1,216 @@
+"""The sections of the scenario file that both versions share: the map, the obstacles, the
+elbow branches and the map image (``docs/formats.md``). Each reader takes the decoded value and
+its field path and returns a value of :mod:`tpp.scenario` or raises a one-line
+:class:`~tpp.errors.ScenarioError` naming the field (:mod:`tpp.fields`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from tpp.fields import (
+    error,
+    fmt_point,
+    join,
+    keys,
+    number,
+    pair,
+    point,
+    positive,
+    sequence,
+    show,
+    string,
+)
+from tpp.scenario import Circle, MapSpec, Obstacle, Polygon, Rectangle
+
+__all__ = ["CELLS_RTOL", "parse_elbow", "parse_map_spec", "parse_obstacle", "read_occupancy"]
+
+#: Relative tolerance on ``map.size / map.resolution`` being a whole number of cells.
+CELLS_RTOL = 1e-9
+
+
+# Sections -----------------------------------------------------------------------------------------
+def parse_map_spec(obj: Any, path: str) -> MapSpec:
+    raw = keys(obj, path, frozenset({"size", "resolution"}), frozenset({"origin"}))
+    size = pair(raw["size"], join(path, "size"), positive)
+    resolution = positive(raw["resolution"], join(path, "resolution"))
+    origin = point(raw["origin"], join(path, "origin")) if "origin" in raw else (0.0, 0.0)
+    for i, extent in enumerate(size):
+        cells = extent / resolution
+        if round(cells) < 1 or abs(cells - round(cells)) > CELLS_RTOL * max(cells, 1.0):
+            raise error(
+                f"{join(path, 'size')}[{i}]",
+                f"{extent:.12g} m is not a whole number of cells of "
+                f"{join(path, 'resolution')} {resolution:.12g} m ({cells:.12g} cells)",
+            )
+    return MapSpec(size=size, resolution_m=resolution, origin=origin)
+
+
+def _circle(raw: Mapping[str, Any], path: str) -> Circle:
+    return Circle(
+        center=point(raw["center"], join(path, "center")),
+        radius_m=positive(raw["radius"], join(path, "radius")),
+        id=_ident(raw, path),
+    )
+
+
+def _rectangle(raw: Mapping[str, Any], path: str) -> Rectangle:
+    angle = number(raw["angle"], join(path, "angle")) if "angle" in raw else 0.0
+    return Rectangle(
+        center=point(raw["center"], join(path, "center")),
+        size=pair(raw["size"], join(path, "size"), positive),
+        angle_rad=angle,
+        id=_ident(raw, path),
+    )
+
+
+def _polygon(raw: Mapping[str, Any], path: str) -> Polygon:
+    vpath = join(path, "vertices")
+    items = sequence(raw["vertices"], vpath)
+    if len(items) < 3:
+        raise error(vpath, f"a polygon needs at least 3 vertices, got {len(items)}")
+    verts = tuple(point(v, f"{vpath}[{i}]") for i, v in enumerate(items))
+    # (vertex, its predecessor), the closing edge last; a zero-length edge has no direction.
+    n = len(verts)
+    for i, j in [*((k, k - 1) for k in range(1, n)), (n - 1, 0)]:
+        if verts[i] == verts[j]:
+            raise error(
+                f"{vpath}[{i}]",
+                f"{fmt_point(verts[i])} repeats {vpath}[{j}]; give each vertex once, without "
+                "closing the ring",
+            )
+    hull = shapely.MultiPoint(verts).convex_hull
+    if hull.area <= 1e-9 * hull.length**2:
+        raise error(vpath, "the polygon has zero area (its vertices are collinear)")
+    shape = shapely.Polygon(verts)
+    if not shape.is_valid:
+        raise error(vpath, f"the polygon is not simple ({shapely.is_valid_reason(shape)})")
+    return Polygon(vertices_m=verts, id=_ident(raw, path))
+
+
+def _ident(raw: Mapping[str, Any], path: str) -> str | None:
+    """An obstacle's optional ``id``: a non-empty string without surrounding blanks."""
+    if "id" not in raw:
+        return None
+    ident = string(raw["id"], join(path, "id"))
+    if not ident.strip() or ident != ident.strip() or any(c in ident for c in ",:"):
+        raise error(
+            join(path, "id"),
+            f"expected a non-empty name without surrounding spaces, ',' or ':', got {show(ident)}",
+        )
+    return ident
+
+
+def parse_elbow(obj: Any, path: str) -> int:
+    """An elbow branch: the JSON integer 1 or -1 (the sign of theta2)."""
+    if isinstance(obj, bool) or not isinstance(obj, int) or obj not in (1, -1):
+        raise error(path, f"expected 1 or -1 (the sign of theta2), got {show(obj)}")
+    return int(obj)
+
+
+_OBSTACLE_TYPES: dict[
+    str, tuple[frozenset[str], frozenset[str], Callable[[Mapping[str, Any], str], Obstacle]]
+] = {
+    "circle": (frozenset({"type", "center", "radius"}), frozenset({"id"}), _circle),
+    "rectangle": (frozenset({"type", "center", "size"}), frozenset({"angle", "id"}), _rectangle),
+    "polygon": (frozenset({"type", "vertices"}), frozenset({"id"}), _polygon),
+}
+
+
+def parse_obstacle(obj: Any, path: str, *, height: bool = False) -> Obstacle:
+    """An obstacle object of the scenario file; with ``height`` (version 2) its required
+    ``height`` key too, kept in ``height_m``."""
+    if not isinstance(obj, Mapping):
+        raise error(path, f"expected an obstacle object, got {show(obj)}")
+    if "type" not in obj:
+        raise error(join(path, "type"), "required key is missing")
+    kind = string(obj["type"], join(path, "type"))
+    if kind not in _OBSTACLE_TYPES:
+        raise error(
+            join(path, "type"),
+            f"unknown obstacle type {show(kind)} (expected circle, polygon or rectangle)",
+        )
+    required, optional, build = _OBSTACLE_TYPES[kind]
+    if not height:
+        return build(keys(obj, path, required, optional), path)
+    raw = keys(obj, path, required | {"height"}, optional)
+    shape = build({k: v for k, v in raw.items() if k != "height"}, path)
+    return dataclasses.replace(shape, height_m=positive(raw["height"], join(path, "height")))
+
+
+# Map image ----------------------------------------------------------------------------------------
+#: Pillow mode -> (full scale, number of colour channels to average). Pillow opens 16-bit grey
+#: PNGs as "I;16" (older versions "I") and reduces 16-bit colour PNGs to 8-bit "RGB"/"RGBA".
+_IMAGE_MODES: dict[str, tuple[int, int]] = {
+    "1": (1, 1),
+    "L": (255, 1),
+    "LA": (255, 1),
+    "RGB": (255, 3),
+    "RGBA": (255, 3),
+    "I": (65535, 1),
+    "I;16": (65535, 1),
+    "I;16B": (65535, 1),
+    "I;16L": (65535, 1),
+}
+
+
+def read_occupancy(
+    path: str | os.PathLike[str], *, field_path: str = "map_image"
+) -> NDArray[np.bool_]:
+    """Decode an occupancy PNG: True where the luminance is below half of full scale.
+
+    Parameters
+    ----------
+    path : path-like
+        A PNG, grey or RGB(A), 8 or 16 bit. Alpha is ignored; luminance is the mean of the colour
+        channels. Pillow reduces 16-bit colour PNGs to their high byte, so a colour pixel within
+        1/256 of full scale of the threshold may fall either side; grey pixels are exact.
+    field_path : str, keyword-only
+        Field named in error messages.
+
+    Returns
+    -------
+    (rows, cols) ndarray of bool
+        Row 0 is the top row of the image.
+
+    Raises
+    ------
+    ScenarioError
+        If the file is missing, unreadable, not a PNG or of an unsupported pixel mode.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    file = Path(path)
+    try:
+        with Image.open(file) as opened:
+            opened.load()
+            image_format = opened.format
+            image = opened.convert("RGBA") if opened.mode in ("P", "PA") else opened
+            pixels = np.asarray(image)
+            mode = image.mode
+    except FileNotFoundError:
+        raise error(field_path, f"image file not found: {file}") from None
+    except (OSError, SyntaxError, ValueError, EOFError, Image.DecompressionBombError) as exc:
+        if isinstance(exc, UnidentifiedImageError):
+            reason = "not an image file Pillow can identify"
+        else:
+            reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        raise error(field_path, f"cannot read image {file} ({reason})") from None
+    if image_format != "PNG":
+        raise error(field_path, f"{file} is not a PNG image (format {image_format})")
+    if mode not in _IMAGE_MODES:
+        raise error(field_path, f"{file}: unsupported PNG pixel mode {mode!r}")
+    full_scale, channels = _IMAGE_MODES[mode]
+    values = pixels.astype(np.int64)
+    if values.ndim == 3:
+        values = values[..., :channels].sum(axis=-1)
+    # mean < full / 2, in integers: 2 * sum < full * channels.
+    return np.asarray(2 * values < full_scale * channels, dtype=bool)
