@@ -8,7 +8,7 @@ SCARA_TPP_CHROMIUM ?= /usr/bin/chromium
 export SCARA_TPP_CHROMIUM
 SOURCES := scara tpp optimization urdf tests examples
 
-.PHONY: test test-fast lint browser demo bench clean
+.PHONY: test test-fast lint browser demo demo3d bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -50,6 +50,12 @@ demo: $(STAMP)
 	$(BIN)/scara-tpp plan examples/scenarios/default.json --method tpp \
 		--out out/demo_result.json --html out/demo_report.html
 	@echo "open $(CURDIR)/out/demo_report.html in a browser"
+
+# Version 2, the whole arm: a low block the quill lifts over (link and quill clearances printed).
+demo3d: $(STAMP)
+	mkdir -p out
+	$(BIN)/scara-tpp plan examples/scenarios/arm_low_block.json --method tpp \
+		--out out/demo3d_result.json
 
 # The full benchmark (docs/benchmarks.md): about 7 minutes on 2 cores; --resume continues it.
 bench: $(STAMP)

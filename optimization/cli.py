@@ -166,7 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
         "(docs/benchmarks.md). plan: planners against the exact optimum; optimize: the whole "
         "pipeline; report: the HTML report's size and writing time; golden records the "
         "result files of many runs and compares them with an earlier recording; classes: plan "
-        "time with alternatives and what --objective time gains. Times are "
+        "time with alternatives and what --objective time gains; arm: the whole arm (version 2) "
+        "over generated scenarios, with independent checks. Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
@@ -175,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
         "which",
         nargs="?",
         default="all",
-        choices=["all", "plan", "optimize", "report", "golden", "classes"],
+        choices=["all", "plan", "optimize", "report", "golden", "classes", "arm"],
         help="which benchmark (default all: the full experiment)",
     )
     b.add_argument(
@@ -435,6 +436,10 @@ def _bench(args: argparse.Namespace) -> int:
         from optimization.bench.classes import main as classes_bench
 
         return classes_bench(count=args.count, seed=args.seed)
+    if args.which == "arm":
+        from optimization.bench.arm import main as arm_bench
+
+        return arm_bench(count=args.count, seed=args.seed)
     from optimization.bench.report import main as report_bench
 
     return report_bench(runs=args.runs)

@@ -19,7 +19,7 @@ from optimization.result import dumps_result
 from scara import Scara
 from tpp.errors import NoPathError
 from tpp.files import write_atomic
-from tpp.plan3d import DEFAULT_ALPHA_3D, DEFAULT_RESOLUTION_RAD, Status3D, plan_arm_path
+from tpp.plan3d import DEFAULT_ALPHA_3D, Status3D, plan_arm_path
 from tpp.scenario3d import Scenario3D
 
 __all__ = ["plan_arm_command"]
@@ -75,7 +75,7 @@ def plan_arm_command(
         robot=robot,
         optimized=optimized,
         dt_s=args.dt,
-        resolution_rad=DEFAULT_RESOLUTION_RAD,
+        resolution_rad=result.resolution_rad,
         plan_s=t_plan,
         total_s=time.perf_counter() - t_start,
     )

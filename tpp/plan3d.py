@@ -10,6 +10,7 @@ the same skeleton, the same ``alpha`` relaxation (in units of 0.01 rad here), th
 with start and goal joined by free segments, the same shortcutting and tightening, and every
 edge and segment proven free by :class:`~tpp.arm.ArmChecker`. Bridge cells (necks narrower
 than a cell) are not made in configuration space: a finer ``resolution_rad`` resolves them.
+Where the grid finds no path, grids of half the cell are tried, down to 1 degree.
 Path lengths are joint-space lengths [rad]; the start and goal configurations are the inverse
 kinematics of the tool-tip points on each elbow branch the scenario allows, and a path may change
 branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
@@ -35,6 +36,7 @@ horizontal motions inside the free region.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import time
@@ -70,6 +72,8 @@ __all__ = [
 
 #: Default cell of the configuration-space grid [rad] (2 degrees).
 DEFAULT_RESOLUTION_RAD = math.radians(2.0)
+#: The finest grid tried before there is said to be no path [rad] (1 degree).
+FINEST_RESOLUTION_RAD = math.radians(1.0)
 #: Default TPP relaxation on configuration-space maps (units of 0.01 rad).
 DEFAULT_ALPHA_3D = 4.0
 #: PRM defaults in configuration space: samples and neighbour radius [rad].
@@ -143,6 +147,7 @@ class Plan3D:
     candidates: tuple[Candidate3D, ...] = ()
     space: FreeSpace | None = field(default=None, repr=False)
     message: str = ""
+    resolution_rad: float = DEFAULT_RESOLUTION_RAD  # the grid's cell that gave the result
 
     @property
     def elbows(self) -> tuple[int, int]:
@@ -266,11 +271,14 @@ def plan_arm_path(
     prm_samples: int = PRM_SAMPLES_3D,
     prm_radius_rad: float = PRM_RADIUS_RAD,
     layers: Sequence[float] | None = None,
+    finest_rad: float = FINEST_RESOLUTION_RAD,
 ) -> Plan3D:
     """Plan the whole arm's motion; the result's ``status`` says whether it worked.
 
     ``layers`` replaces the traverse heights of the tool tip to choose from (default
-    :func:`layers_of`), e.g. one height to force going over or around [m].
+    :func:`layers_of`), e.g. one height to force going over or around [m]. When the grid finds
+    no path, the planner tries again on grids of half the cell down to ``finest_rad``: a
+    passage narrower than a cell needs a finer one.
     """
     method = Method(method)
     if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
@@ -321,6 +329,20 @@ def plan_arm_path(
             best = (est, q, z, traverse.space)
     candidates.sort(key=lambda c: (c.tip_z_m, -c.elbows[0], -c.elbows[1]))
     elapsed = time.perf_counter() - t0
+    if best is None and starts and goals and resolution_rad / 2.0 >= finest_rad * (1 - 1e-9):
+        finer = plan_arm_path(
+            scenario,
+            method,
+            alpha=alpha,
+            seed=seed,
+            robot=robot,
+            resolution_rad=resolution_rad / 2.0,
+            prm_samples=prm_samples,
+            prm_radius_rad=prm_radius_rad,
+            layers=layers,
+            finest_rad=finest_rad,
+        )
+        return dataclasses.replace(finer, compute_time_s=elapsed + finer.compute_time_s)
     if best is None:
         why = (
             "no free configuration at start or goal"
@@ -338,6 +360,7 @@ def plan_arm_path(
             compute_time_s=elapsed,
             candidates=tuple(candidates),
             message=why,
+            resolution_rad=resolution_rad,
         )
     _, q, z, space = best
     points = tip_points(robot, q)
@@ -352,6 +375,7 @@ def plan_arm_path(
         compute_time_s=elapsed,
         candidates=tuple(candidates),
         space=space,
+        resolution_rad=resolution_rad,
     )
 
 

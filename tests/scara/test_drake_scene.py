@@ -150,7 +150,8 @@ def test_drake_inverse_dynamics_equals_ours_for_all_three_joints(payload: float)
 
 @pytest.mark.parametrize("payload", [0.0, 1.0, 2.0])
 def test_pinocchio_agrees_on_the_v2_urdf(payload: float) -> None:
-    pin = pytest.importorskip("pinocchio")
+    import pinocchio as pin  # a test dependency (pyproject: pin): no skip
+
     robot = dataclasses.replace(ROBOT, payload_kg=payload)
     model = pin.buildModelFromXML(urdf_text_3d(robot))
     data = model.createData()

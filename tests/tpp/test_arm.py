@@ -149,3 +149,18 @@ def test_the_estimate_grows_with_every_joint_move():
     lifted = np.array([[0.0, 1.0, 0.1], [0.0, 1.0, 0.0], [0.5, 1.0, 0.0]])
     assert estimated_time_s(ROBOT, q) < estimated_time_s(ROBOT, longer)
     assert estimated_time_s(ROBOT, q) < estimated_time_s(ROBOT, lifted)
+
+
+@pytest.mark.parametrize("name", ["arm_low_block", "arm_tall_block", "arm_column", "arm_post"])
+def test_the_version_2_example_scenarios_load_and_plan(name):
+    from pathlib import Path
+
+    from tpp import load_scenario
+    from tpp.scenario3d import Scenario3D
+
+    path = Path(__file__).parents[2] / "examples" / "scenarios" / f"{name}.json"
+    scenario = load_scenario(path)
+    assert isinstance(scenario, Scenario3D)
+    result = plan_arm_path(scenario)
+    assert result.status is Status3D.OK
+    assert min(_free_dense(scenario, result.q).values()) >= 0.0
