@@ -8,7 +8,7 @@ SCARA_TPP_CHROMIUM ?= /usr/bin/chromium
 export SCARA_TPP_CHROMIUM
 SOURCES := scara tpp optimization urdf tests examples
 
-.PHONY: test test-fast lint browser demo demo3d bench clean
+.PHONY: test test-fast lint browser urdfdom demo demo3d bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -38,7 +38,24 @@ browser:
 	$(SCARA_TPP_CHROMIUM): run 'sudo apt-get install chromium' (Debian/Ubuntu) or set \
 	SCARA_TPP_CHROMIUM=/path/to/chromium, then make test again" >&2; exit 2; }
 
-test: lint browser
+# urdfdom's check_urdf (Debian's liburdfdom-tools) checks the URDFs in the tests; installed like
+# Chromium when missing, else one line saying what to run.
+urdfdom:
+	@if command -v check_urdf >/dev/null 2>&1; then :; \
+	elif command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+		echo "installing Debian's liburdfdom-tools for the URDF tests (apt-get install liburdfdom-tools)"; \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liburdfdom-tools >/dev/null || \
+		{ DEBIAN_FRONTEND=noninteractive apt-get update -qq && \
+		  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liburdfdom-tools >/dev/null; }; \
+	elif command -v apt-get >/dev/null 2>&1 && command -v sudo >/dev/null 2>&1 \
+		&& sudo -n true 2>/dev/null; then \
+		echo "installing Debian's liburdfdom-tools for the URDF tests (sudo apt-get install liburdfdom-tools)"; \
+		sudo DEBIAN_FRONTEND=noninteractive apt-get install -y -qq liburdfdom-tools >/dev/null; \
+	fi
+	@command -v check_urdf >/dev/null 2>&1 || { echo "error: the URDF tests need urdfdom's check_urdf: \
+	run 'sudo apt-get install liburdfdom-tools' (Debian/Ubuntu), then make test again" >&2; exit 2; }
+
+test: lint browser urdfdom
 	$(BIN)/python -m pytest
 
 # Everyday loop: no browser, no many-scenario sweeps, stop at the first failure.

@@ -289,3 +289,19 @@ def test_scene_excludes_robot_pairs_and_the_base_column() -> None:
     assert frames == {"world", *MOVING_BODIES}
     # 7 robot geometries (3 + 3 + 1) against one obstacle geometry, each pair once.
     assert len(pairs) == 7
+
+
+@pytest.mark.parametrize("name", ["scara.urdf", "scara3d.urdf"])
+def test_urdfdom_check_urdf_accepts_the_urdfs(name: str) -> None:
+    """urdfdom's own parser (``make test`` installs it: Debian's liburdfdom-tools)."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    tool = shutil.which("check_urdf")
+    assert tool is not None, "check_urdf is missing: sudo apt-get install liburdfdom-tools"
+    path = Path(__file__).parents[2] / "urdf" / name
+    done = subprocess.run([tool, str(path)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "Successfully Parsed XML" in done.stdout
+    assert "child(1):  quill" in done.stdout
