@@ -44,6 +44,7 @@ d3. Along a straight joint-space segment from ``q`` to ``q'`` every point moves 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -74,13 +75,14 @@ FloatArray = NDArray[np.float64]
 
 def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distance from points ``p`` to segments ``[a, b]``; all ``(..., 2)``, broadcast."""
-    ab = b - a
-    ap = p - a
-    den = np.sum(ab * ab, axis=-1)
-    safe = np.where(den > 0, den, 1.0)
-    t = np.where(den > 0, np.clip(np.sum(ap * ab, axis=-1) / safe, 0.0, 1.0), 0.0)
-    d = ap - t[..., None] * ab
-    return np.asarray(np.hypot(d[..., 0], d[..., 1]), dtype=float)
+    # By components: this is the innermost loop of every distance (no (..., 2) temporaries).
+    ax, ay = a[..., 0], a[..., 1]
+    abx, aby = b[..., 0] - ax, b[..., 1] - ay
+    apx, apy = p[..., 0] - ax, p[..., 1] - ay
+    den = abx * abx + aby * aby
+    t = apx * abx + apy * aby
+    t = np.where(den > 0, np.clip(t / np.where(den > 0, den, 1.0), 0.0, 1.0), 0.0)
+    return np.asarray(np.hypot(apx - t * abx, apy - t * aby), dtype=float)
 
 
 def _segment_convex(a: FloatArray, b: FloatArray, poly: FloatArray) -> FloatArray:
@@ -197,6 +199,7 @@ def clearance(robot: Scara, q: ArrayLike, prisms: Sequence[Prism]) -> dict[str, 
     }
 
 
+@functools.lru_cache(maxsize=4096)
 def _bounding_circle(prism: Prism) -> tuple[FloatArray, float]:
     """A disk that holds the prism's footprint: centre ``(2,)`` and radius [m]."""
     if prism.kind is PrismKind.CIRCLE:

@@ -6,11 +6,16 @@ centre is free (:mod:`tpp.arm`: every body, the joint limits, the tool tip over 
 its room to spare is how far in joint space the arm can move from it and stay free (the
 bodies' speed bounds, :meth:`tpp.arm.ArmChecker.room_rad`). That grid is a
 :class:`~tpp.freespace.FreeSpace` like the plane's, so TPP, TPP\\* and PRM run on it unchanged:
-the same skeleton, the same ``alpha`` relaxation (in units of 0.01 rad here), the same graph
-with start and goal joined by free segments, the same shortcutting and tightening, and every
-edge and segment proven free by :class:`~tpp.arm.ArmChecker`. Bridge cells (necks narrower
-than a cell) are not made in configuration space: a finer ``resolution_rad`` resolves them.
-Where the grid finds no path, grids of half the cell are tried, down to 1 degree.
+the same skeleton, the same ``alpha`` relaxation (in units of 0.01 rad here), the same graph with
+start and goal joined by free segments, the same shortcutting, and every edge and segment proven
+free by :class:`~tpp.arm.ArmChecker`. Two differences, both measured: grid edges that the cells'
+rooms do not prove free are dropped rather than checked (conservative; a proof costs far more
+here than in the plane), and are proven one by one only when no grid finds a path without them;
+and the path is not tightened (that cuts corners into more vertices, and the polyline route of
+the trajectory stage stops at each: on 30 generated scenarios leaving it out shortens the
+certified motions by 16 % on average). Bridge cells (necks narrower than a cell) are not made
+in configuration space; where the grid finds no path, grids of half the cell are tried, down to
+1 degree.
 Path lengths are joint-space lengths [rad]; the start and goal configurations are the inverse
 kinematics of the tool-tip points on each elbow branch the scenario allows, and a path may change
 branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
@@ -57,7 +62,7 @@ from tpp.grid import Grid
 from tpp.planner import Method, prm_path
 from tpp.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
 from tpp.scenario3d import Scenario3D
-from tpp.waypoints import path_length, shortcut, tighten
+from tpp.waypoints import path_length, shortcut
 
 __all__ = [
     "DEFAULT_RESOLUTION_RAD",
@@ -272,13 +277,15 @@ def plan_arm_path(
     prm_radius_rad: float = PRM_RADIUS_RAD,
     layers: Sequence[float] | None = None,
     finest_rad: float = FINEST_RESOLUTION_RAD,
+    exact_edges: bool = False,
 ) -> Plan3D:
     """Plan the whole arm's motion; the result's ``status`` says whether it worked.
 
     ``layers`` replaces the traverse heights of the tool tip to choose from (default
     :func:`layers_of`), e.g. one height to force going over or around [m]. When the grid finds
     no path, the planner tries again on grids of half the cell down to ``finest_rad``: a
-    passage narrower than a cell needs a finer one.
+    passage narrower than a cell needs a finer one; and when none of them does, again with the
+    grid edges near the obstacles proven one by one (``exact_edges``) rather than dropped.
     """
     method = Method(method)
     if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
@@ -316,7 +323,7 @@ def plan_arm_path(
             space = arm_space(
                 scenario, robot, d3, resolution_rad=resolution_rad, checker=base, links=links
             )
-            maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad)
+            maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges)
         traverse = maps[z]
         path = traverse.path(qs, qg)
         if path is None:
@@ -329,18 +336,25 @@ def plan_arm_path(
             best = (est, q, z, traverse.space)
     candidates.sort(key=lambda c: (c.tip_z_m, -c.elbows[0], -c.elbows[1]))
     elapsed = time.perf_counter() - t0
-    if best is None and starts and goals and resolution_rad / 2.0 >= finest_rad * (1 - 1e-9):
+    retry = None
+    if best is None and starts and goals and method is not Method.PRM:
+        if resolution_rad / 2.0 >= finest_rad * (1 - 1e-9):
+            retry = (resolution_rad / 2.0, exact_edges)
+        elif not exact_edges:
+            retry = (DEFAULT_RESOLUTION_RAD, True)
+    if retry is not None:
         finer = plan_arm_path(
             scenario,
             method,
             alpha=alpha,
             seed=seed,
             robot=robot,
-            resolution_rad=resolution_rad / 2.0,
+            resolution_rad=retry[0],
             prm_samples=prm_samples,
             prm_radius_rad=prm_radius_rad,
             layers=layers,
             finest_rad=finest_rad,
+            exact_edges=retry[1],
         )
         return dataclasses.replace(finer, compute_time_s=elapsed + finer.compute_time_s)
     if best is None:
@@ -416,8 +430,10 @@ class _Layer:
         seed: int,
         prm_samples: int,
         prm_radius_rad: float,
+        exact_edges: bool = False,
     ) -> None:
         self.space = space
+        self.exact_edges = exact_edges
         self.method = method
         self.alpha = alpha
         self.seed = seed
@@ -448,7 +464,7 @@ class _Layer:
                     else tpp_roadmap(space, self.alpha, skeleton=skeleton)
                 )
                 self._roadmap = (roadmap, skeleton)
-                edges, cells = grid_edges(roadmap, space)
+                edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
                 xy = space.nodes(cells)
                 lattice = stride_mask(cells, space.grid.resolution_m)
                 # Any roadmap node may take the ends' links (in the plane only the skeleton's,
@@ -457,4 +473,5 @@ class _Layer:
             raw = self._graph(qs, qg).path()
         if raw is None:
             return None
-        return tighten(shortcut(raw, checker, window=SHORTCUT_WINDOW), checker)
+        # No tightening: it cuts corners into more vertices, and the trajectory stops at each.
+        return shortcut(raw, checker, window=SHORTCUT_WINDOW)

@@ -95,7 +95,9 @@ def tpp_roadmap(
 Edges = tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]
 
 
-def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArray[np.intp]]:
+def grid_edges(
+    mask: NDArray[np.bool_], space: FreeSpace, *, exact: bool = True
+) -> tuple[Edges, NDArray[np.intp]]:
     """Return the 8-connected edges between True cells, each once, with their lengths [m].
 
     Edges that the cells' room to spare does not prove free (see :mod:`tpp.freespace`) are kept
@@ -150,7 +152,14 @@ def grid_edges(mask: NDArray[np.bool_], space: FreeSpace) -> tuple[Edges, NDArra
         tight = space.sector_tight[ca[:, 0], ca[:, 1]] | space.sector_tight[cb[:, 0], cb[:, 1]]
         test = np.nonzero((spare < w[pick]) | tight)[0]
         if test.size:
-            bad = pick[test[~space.checker.segments_free(xa[test], xb[test])]]
+            # Without ``exact`` the edges that the spares do not prove are dropped unchecked
+            # (conservative; used in configuration space, where a check costs far more).
+            ok = (
+                space.checker.segments_free(xa[test], xb[test])
+                if exact
+                else np.zeros(test.size, bool)
+            )
+            bad = pick[test[~ok]]
             if bad.size:
                 keep = np.ones(s.size, dtype=bool)
                 keep[bad] = False

@@ -13,8 +13,9 @@ pipeline:
 - **no path, correctly**: where the planner reports none, a finer search that errs the other
   way: the arm's configurations on a 0.5 degree grid with the quill fully up (the freest it can
   be), a cell counted free when its centre is (optimistic: a thin wall between centres is
-  missed), start and goal joined to the free cells that hold them on any allowed branch; if
-  even that finds them apart, no motion exists (up to what lies between cell centres).
+  missed), 4-connected (cells that touch only at a corner do not join: that would hop through
+  a wall), start and goal joined to the free cells around them on any allowed branch; if even
+  that finds them apart, no motion exists (up to what lies between cell centres).
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def no_path_confirmed(scenario: Scenario3D, robot: Scara) -> bool:
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
     rooms = checker.rooms(grid.reshape(-1, 2))
     free = np.all(rooms >= -1e-5, axis=1).reshape(grid.shape[:2])  # no planning buffer
-    labels, _ = ndimage.label(free, structure=np.ones((3, 3)))
+    labels, _ = ndimage.label(free)  # 4-connected: no diagonal hop between blocked corners
 
     def cells(point: tuple[float, float, float], elbow: int | None) -> set[int]:
         out = set()
