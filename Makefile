@@ -72,7 +72,8 @@ demo: $(STAMP)
 demo3d: $(STAMP)
 	mkdir -p out
 	$(BIN)/scara-tpp plan examples/scenarios/arm_low_block.json --method tpp \
-		--out out/demo3d_result.json
+		--out out/demo3d_result.json --html out/demo3d_report.html
+	@echo "open $(CURDIR)/out/demo3d_report.html in a browser"
 
 # The full benchmark (docs/benchmarks.md): about 7 minutes on 2 cores; --resume continues it.
 bench: $(STAMP)

@@ -3,7 +3,8 @@
 :func:`plan_arm_command` is what :mod:`optimization.cli` runs when the scenario file says
 ``"version": 2``: the configuration-space planner (:mod:`tpp.plan3d`), then, unless
 ``--no-optimize``, the three-joint trajectory (:mod:`optimization.arm.pipeline`), written as a
-version-2 result (:mod:`optimization.arm.result`). The options that only mean something in the
+version-2 result (:mod:`optimization.arm.result`) and, with ``--html``, its report
+(:mod:`optimization.arm.report`). The options that only mean something in the
 plane (homotopy classes, ``--objective time``, other ``--waypoints``) are refused by name.
 """
 
@@ -61,8 +62,6 @@ def plan_arm_command(
         When no trajectory passes its certificate (exit 1).
     """
     _refuse(args)
-    if html is not None:
-        raise OptionError("--html: the report of version-2 scenarios is not written yet")
     robot = Scara()
     alpha = DEFAULT_ALPHA_3D if args.alpha is None else args.alpha
     result = plan_arm_path(scenario, args.method, alpha=alpha, seed=args.seed, robot=robot)
@@ -80,6 +79,11 @@ def plan_arm_command(
         total_s=time.perf_counter() - t_start,
     )
     text = dumps_result(doc)
+    # Both files only once everything is computed; each is replaced atomically.
+    if html is not None:
+        from optimization.arm.report import write_arm_report
+
+        write_arm_report(scenario, result, optimized, robot, html, doc)
     if out is not None:
         write_atomic(out, text)
     if not args.quiet:
@@ -97,6 +101,7 @@ def plan_arm_command(
                 f"clearance {clear}"
             )
         print(line)
-        if out is not None:
-            print(f"result: {out}")
+        for label, path in (("result", out), ("report", html)):
+            if path is not None:
+                print(f"{label}: {path}")
     return 0
