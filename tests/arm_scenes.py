@@ -2,8 +2,6 @@
 
 import math
 
-import numpy as np
-
 from tpp.scenario import Circle, MapSpec, Rectangle
 from tpp.scenario3d import Scenario3D
 
@@ -54,4 +52,3 @@ def tall_under_link1(with_post=True):
 
 
 __all__ = ["MAP", "column_under_link2", "low_block", "polar", "tall_under_link1"]
-_ = np
