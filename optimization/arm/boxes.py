@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from tpp.arm import ArmChecker
 
-__all__ = ["PROOF_CELL_RAD", "Box", "Corridor3", "box_chain", "rectangle_free"]
+__all__ = ["PROOF_CELL_RAD", "Box", "Corridor3", "box_around", "box_chain", "rectangle_free"]
 
 Array = NDArray[np.float64]
 
@@ -164,6 +164,21 @@ def _box_at(checker: ArmChecker, points: Array, i: int) -> Box | None:
             lo, hi = grown
             return Box(np.array([lo[0], lo[1], 0.0]), np.array([hi[0], hi[1], d3_hi]))
     return None
+
+
+def box_around(checker: ArmChecker, q: Array) -> Box | None:
+    """A box proven free around configuration ``q`` (3,), its quill no deeper than ``q``'s: the
+    square its own rooms prove, doubled once when the doubled one is proven too (cheap, unlike
+    the corridor's growth); None when ``q`` has no room."""
+    at = checker.at(float(q[2]))
+    center = np.asarray(q[:2], dtype=float)
+    budget = float(_budget(at, center[None])[0])
+    if not budget > 0.0:
+        return None
+    lo, hi = center - budget, center + budget
+    if rectangle_free(at, center - 2.0 * budget, center + 2.0 * budget):
+        lo, hi = center - 2.0 * budget, center + 2.0 * budget
+    return Box(np.array([lo[0], lo[1], 0.0]), np.array([hi[0], hi[1], float(q[2])]))
 
 
 def _overlap(a: Box, b: Box) -> bool:

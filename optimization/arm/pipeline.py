@@ -1,25 +1,33 @@
 """From a planned motion of the whole arm to a certified three-joint trajectory.
 
-``optimize_arm(scenario, plan)`` tries, in order, and returns the first that its certificate
+``optimize_arm(scenario, plan)`` builds the slow, always-free motion first and then tries to
+beat it; it returns the fastest motion that its certificate
 (:func:`optimization.arm.certify.certify_arm`) accepts:
 
-1. **KTO in the box corridor** (:mod:`optimization.arm.refine`): Drake's
-   ``KinematicTrajectoryOptimization`` over ``(theta1, theta2, d3)`` with every control point
-   inside a chain of joint-space boxes proven free (:mod:`optimization.arm.boxes`), so the
-   B-spline's convex-hull property keeps the whole arm free at every instant; seeded with the
-   polyline motion below, its duration minimised;
-2. **the polyline**: the planner's joint-space waypoints followed exactly, from rest to rest on
-   each straight segment, each timed by smoothed toppra and rescaled to its binding limit
-   (:func:`optimization.arm.timing.time_line`): slow but free by construction (every segment
-   was proven free by the planner).
+1. **the polyline** (``polyline_toppra``): the planner's joint-space waypoints followed exactly,
+   from rest to rest on each straight segment, each timed by smoothed toppra and rescaled to its
+   binding limit (:func:`optimization.arm.timing.time_line`): free by construction (every
+   segment was proven free by the planner), but it stops at every vertex;
+2. **KTO seeded by the blended polyline** (``kto_sampled``,
+   :func:`optimization.arm.refine.refine_sampled`): the polyline with its corners blended inside
+   proven-free boxes and timed by toppra as one path (:mod:`optimization.arm.blend`), refined by
+   Drake's ``KinematicTrajectoryOptimization`` under every rate bound, with the arm in a box
+   proven free at 60 sampled times; between them the certificate's clearance bounds decide;
+3. **KTO in the box corridor** (``kto``, :func:`optimization.arm.refine.refine_in_boxes`): every
+   control point inside a chain of joint-space boxes proven free
+   (:mod:`optimization.arm.boxes`), so the B-spline's convex-hull property keeps the whole arm
+   free at every instant; tried when the second gives nothing certified (it is rarely faster:
+   its boxes keep away from the margin and the jerk bound binds along them).
 
-A motion that fails its certificate is never returned; when both fail,
+A motion that fails its certificate is never returned; when none passes,
 :class:`~optimization.errors.CertificationError` is raised.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -31,7 +39,7 @@ from optimization.arm.timing import ArmLimits, polyline_motion, rescale_arm
 from optimization.errors import CertificationError
 from optimization.motion import Motion
 from scara import Scara
-from tpp.arm import prisms_of
+from tpp.arm import ArmChecker, prisms_of
 from tpp.plan3d import Plan3D
 from tpp.scenario3d import Scenario3D
 
@@ -46,7 +54,8 @@ class ArmStatus(enum.StrEnum):
 
 
 class ArmRoute(enum.StrEnum):
-    KTO = "kto"
+    KTO = "kto"  # KTO with every control point in the box corridor
+    KTO_SAMPLED = "kto_sampled"  # KTO seeded by the blended polyline, in boxes at sample times
     POLYLINE_TOPPRA = "polyline_toppra"
 
 
@@ -114,33 +123,59 @@ def optimize_arm(
     slow = polyline_motion(robot, limits, plan.q)
     timing["parameterize"] = time.perf_counter() - t0
     slow_cert = check(slow)
+    best: ArmOptimized | None = None
     if refine:
-        from optimization.arm.refine import refine_in_boxes
+        from optimization.arm.blend import blended_seed
+        from optimization.arm.refine import refine_in_boxes, refine_sampled
 
         t0 = time.perf_counter()
-        refined = refine_in_boxes(
-            scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
+        checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+        seed = blended_seed(checker, robot, limits, plan.q)
+        runs = []
+        if seed is not None:
+            runs.append(
+                (
+                    ArmRoute.KTO_SAMPLED,
+                    lambda: refine_sampled(
+                        scenario, seed, robot=robot, limits=limits, max_iterations=max_iterations
+                    ),
+                )
+            )
+        runs.append(
+            (
+                ArmRoute.KTO,
+                lambda: refine_in_boxes(
+                    scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
+                ),
+            )
         )
-        timing["optimize"] = time.perf_counter() - t0
-        if refined.motion is not None:
+        for route, attempt in runs:
+            if best is not None:
+                break  # the blended refinement certified: the box corridor rarely beats it
+            refined = attempt()
+            if refined.motion is None:
+                notes.append(f"{route.value}: {refined.message}")
+                continue
             # KTO bounds the rates everywhere but the torques only at samples: rescale to the
             # binding limit (either way), then certify.
             fast = rescale_arm(refined.motion, robot, limits)[0]
             cert = check(fast)
-            if cert.ok and (not slow_cert.ok or fast.duration_s < slow.duration_s):
-                return ArmOptimized(
-                    ArmStatus.OPTIMIZED,
-                    ArmRoute.KTO,
-                    fast,
-                    limits,
-                    cert,
-                    timing,
-                    tuple(notes),
-                    refined.solver,
+            bar = (
+                best.duration_s
+                if best is not None
+                else (slow.duration_s if slow_cert.ok else math.inf)
+            )
+            if cert.ok and fast.duration_s < bar:
+                best = ArmOptimized(
+                    ArmStatus.OPTIMIZED, route, fast, limits, cert, timing, (), refined.solver
                 )
-            notes.append("kto: " + ("; ".join(cert.reasons) or "slower than the polyline"))
-        else:
-            notes.append("kto: " + refined.message)
+            else:
+                notes.append(
+                    f"{route.value}: " + ("; ".join(cert.reasons) or "slower than the polyline")
+                )
+        timing["optimize"] = time.perf_counter() - t0
+    if best is not None:
+        return dataclasses.replace(best, notes=tuple(notes))
     if slow_cert.ok:
         return ArmOptimized(
             ArmStatus.FALLBACK_TOPPRA,

@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,10 +44,12 @@ from tpp.arm import ArmChecker
 from tpp.plan3d import Plan3D
 from tpp.scenario3d import Scenario3D
 
-__all__ = ["ArmRefined", "refine_in_boxes"]
+__all__ = ["ArmRefined", "refine_in_boxes", "refine_sampled"]
 
 Array = NDArray[np.float64]
 ORDER = 5
+#: Normalised times at which :func:`refine_sampled` keeps the arm in a proven-free box.
+SAMPLES = 60
 _FIXED = 3  # control points pinned at each end (rest: zero velocity and acceleration)
 
 
@@ -129,11 +132,6 @@ def refine_in_boxes(
     energy_weight: float = 1e-3,
 ) -> ArmRefined:
     """Optimise a rest-to-rest trajectory inside the box corridor (module docstring)."""
-    from pydrake.math import BsplineBasis, KnotVectorType
-    from pydrake.planning import KinematicTrajectoryOptimization
-    from pydrake.solvers import SnoptSolver, SolverOptions
-    from pydrake.trajectories import BsplineTrajectory
-
     checker = ArmChecker.from_scenario(scenario, robot, 0.0)
     corridor = box_chain(checker, plan.q)
     if corridor is None:
@@ -152,9 +150,96 @@ def refine_in_boxes(
     if chosen is None:
         return ArmRefined(None, "the seed does not fit the box corridor", {}, len(boxes))
     n, point_box = chosen
+
+    def in_boxes(prog: Any, kto: Any) -> None:
+        cps = kto.control_points()
+        for i, box in enumerate(point_box):
+            prog.AddBoundingBoxConstraint(_vec(box.lo), _vec(box.hi), cps[:, i])
+
+    return _solve(
+        guess,
+        n,
+        in_boxes,
+        robot,
+        limits,
+        max_iterations,
+        num_effort_samples,
+        energy_weight,
+        {"boxes": len(boxes)},
+    )
+
+
+def refine_sampled(
+    scenario: Scenario3D,
+    seed: Motion,
+    *,
+    robot: Scara,
+    limits: ArmLimits,
+    samples: int = SAMPLES,
+    max_iterations: int = 60,
+    num_effort_samples: int = 40,
+    energy_weight: float = 1e-3,
+) -> ArmRefined:
+    """Optimise a rest-to-rest trajectory near ``seed`` (the blended polyline,
+    :func:`optimization.arm.blend.blended_seed`): at ``samples`` normalised times the arm must
+    be in a box proven free around where the seed is then (grown as the corridor's are, the
+    quill no deeper than the seed's). Unlike :func:`refine_in_boxes` this holds at those times
+    only: between them the certificate decides (it bounds every body's clearance there)."""
+    from optimization.arm.boxes import box_around
+
+    checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+    times = np.linspace(0.0, 1.0, samples + 2)[1:-1]
+    q = seed.evaluate(times * seed.duration_s)[0]
+    # Where the seed has no room for a box (it touches the margin there), no sample: the
+    # certificate decides there as between the others.
+    placed = []
+    for s_k, p in zip(times, q, strict=True):
+        box = box_around(checker, p)
+        if box is not None:
+            placed.append((float(s_k), box))
+    if len(placed) < samples // 2:
+        return ArmRefined(None, "the seed passes where few boxes are proven free", {}, 0)
+    n = int(min(60, max(16, round(12 + 8 * seed.duration_s))))
+
+    def at_samples(prog: Any, kto: Any) -> None:
+        for s_k, box in placed:
+            kto.AddPathPositionConstraint(_vec(box.lo), _vec(box.hi), s_k)
+
+    return _solve(
+        seed,
+        n,
+        at_samples,
+        robot,
+        limits,
+        max_iterations,
+        num_effort_samples,
+        energy_weight,
+        {"samples": len(placed)},
+    )
+
+
+def _solve(
+    guess: Motion,
+    n: int,
+    constrain: Callable[[Any, Any], None],
+    robot: Scara,
+    limits: ArmLimits,
+    max_iterations: int,
+    num_effort_samples: int,
+    energy_weight: float,
+    extra: dict[str, Any],
+) -> ArmRefined:
+    """One KTO solve seeded with ``guess`` fitted to ``n`` control points, with the corridor's
+    constraints added by ``constrain(prog, kto)`` (module docstring)."""
+    from pydrake.math import BsplineBasis, KnotVectorType
+    from pydrake.planning import KinematicTrajectoryOptimization
+    from pydrake.solvers import SnoptSolver, SolverOptions
+    from pydrake.trajectories import BsplineTrajectory
+
+    boxes_count = int(extra.get("boxes", 0))
     solver = SnoptSolver()
     if not solver.available() or not solver.enabled():
-        return ArmRefined(None, "SNOPT is not available in this Drake build", {}, len(boxes))
+        return ArmRefined(None, "SNOPT is not available in this Drake build", {}, boxes_count)
     start_time = time.perf_counter()
     cp, duration = _fit(guess, n)
     # Stretch the seed to the boundary of the control-point rate bounds.
@@ -190,8 +275,7 @@ def refine_in_boxes(
         kto.AddPathPositionConstraint(_vec(q_end), _vec(q_end), s)
         kto.AddPathVelocityConstraint(_vec(zero), _vec(zero), s)
         kto.AddPathAccelerationConstraint(_vec(zero), _vec(zero), s)
-    for i, box in enumerate(point_box):
-        prog.AddBoundingBoxConstraint(_vec(box.lo), _vec(box.hi), cps[:, i])
+    constrain(prog, kto)
     s_effort = np.linspace(0.0, 1.0, num_effort_samples)
     loaded = dataclasses.replace(robot, m2_kg=robot.m2_kg + limits.payload_kg)
     torque = TorqueSamples.build(loaded, n, ORDER, s_effort)
@@ -213,7 +297,7 @@ def refine_in_boxes(
         "status": f"{result.get_solution_result().name} (SNOPT info {info})",
         "control_points": n,
         "order": ORDER,
-        "boxes": len(boxes),
+        **extra,
         "solve_time_s": time.perf_counter() - start_time,
     }
     traj = kto.ReconstructTrajectory(result)
@@ -221,11 +305,11 @@ def refine_in_boxes(
     knots = np.asarray(traj.basis().knots(), dtype=float)
     if out.shape != (n, 3) or not np.all(np.isfinite(out)) or not np.all(np.isfinite(knots)):
         return ArmRefined(
-            None, "the solver returned non-finite control points", details, len(boxes)
+            None, "the solver returned non-finite control points", details, boxes_count
         )
     out[:_FIXED], out[-_FIXED:] = cp[0], cp[-1]  # exact rest at the exact start and goal
     length = float(knots[-1] - knots[0])
     if not (math.isfinite(length) and length > 0):
-        return ArmRefined(None, f"non-positive duration {length!r}", details, len(boxes))
+        return ArmRefined(None, f"non-positive duration {length!r}", details, boxes_count)
     motion = SplineMotion(spline=BSpline(knots - knots[0], out, ORDER - 1))
-    return ArmRefined(motion, "", details, len(boxes))
+    return ArmRefined(motion, "", details, boxes_count)

@@ -1,5 +1,6 @@
 """Three-joint trajectories of the whole arm: timing, the certificate, the pipeline, the result."""
 
+import itertools
 import json
 import math
 
@@ -14,7 +15,7 @@ from scara import Scara, ik
 from scara.bodies import body_distances
 from scara.dynamics import STANDARD_GRAVITY_M_S2, inverse_dynamics_v2
 from tests.arm_scenes import column_under_link2, low_block
-from tpp.arm import prisms_of
+from tpp.arm import ArmChecker, prisms_of
 from tpp.plan3d import plan_arm_path
 
 ROBOT = Scara()
@@ -118,15 +119,41 @@ def test_the_written_trajectory_keeps_every_body_clear_between_samples_too():
         assert truth >= 0.0
 
 
-def test_kto_in_the_boxes_is_certified_or_the_polyline_is():
-    s = low_block(0.04)
+def test_the_refined_motion_is_certified_and_faster_than_the_polyline():
+    s = low_block(0.19)
     plan = plan_arm_path(s)
-    result = optimize_arm(s, plan)  # real Drake KTO with SNOPT in the box corridor
-    assert result.certificate.ok
+    result = optimize_arm(s, plan)  # real Drake KTO with SNOPT, seeded by the blended polyline
     polyline = optimize_arm(s, plan, refine=False)
-    assert result.duration_s <= polyline.duration_s + 1e-9
-    if result.route is ArmRoute.KTO:
-        assert result.solver["name"] == "SNOPT"
+    assert result.certificate.ok
+    assert result.route is ArmRoute.KTO_SAMPLED
+    assert result.solver["name"] == "SNOPT"
+    assert result.duration_s < 0.9 * polyline.duration_s  # no stop at the vertices
+
+
+def test_the_box_corridor_is_free_and_kto_keeps_its_control_points_in_it():
+    from optimization.arm.boxes import box_chain
+    from optimization.arm.refine import refine_in_boxes
+
+    s = column_under_link2()
+    plan = plan_arm_path(s)
+    checker = ArmChecker.from_scenario(s, ROBOT, 0.0)
+    corridor = box_chain(checker, plan.q)
+    assert corridor is not None
+    rng = np.random.default_rng(5)
+    prisms = list(prisms_of(s))
+    for box in corridor.boxes:  # every configuration in a box is free (exact distances)
+        q = rng.uniform(box.lo, box.hi, size=(400, 3))
+        q = np.vstack([q, box.lo, box.hi, [box.lo[0], box.hi[1], box.hi[2]]])
+        dist = body_distances(ROBOT, q, prisms)
+        assert min(float(d.min()) for d in dist.values()) >= s.safety_margin_m
+    guide = corridor.guide  # each guide segment lies in one box
+    for a, b in itertools.pairwise(guide):
+        assert any(box.contains(np.vstack([a, b])).all() for box in corridor.boxes)
+    refined = refine_in_boxes(s, plan, robot=ROBOT, limits=ArmLimits.of(ROBOT))
+    assert refined.motion is not None
+    cp = refined.motion.control_points
+    inside = [any(box.contains(c[None], tol=1e-6)[0] for box in corridor.boxes) for c in cp]
+    assert all(inside)  # the convex hull of each span lies in a proven-free box
 
 
 def test_the_cli_writes_a_version_2_result(tmp_path, capsys):

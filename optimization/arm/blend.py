@@ -1,0 +1,135 @@
+"""The planner's joint polyline with its corners blended, timed as one path: the seed of the
+sampled refinement (:func:`optimization.arm.refine.refine_sampled`).
+
+The path is a quintic B-spline in a path parameter whose control polygon is the polyline itself:
+control points lie on its segments, spaced ``d`` near each interior vertex (``d`` chosen per
+vertex) and evenly in between. A B-spline lies in the convex hull of each run of six consecutive
+control points: on a segment where they are collinear, and near a vertex in the triangle they
+span; that triangle's bounding box, with the quill as deep as its deepest corner, is proven free
+(:func:`optimization.arm.boxes.rectangle_free`), halving ``d`` until it is. So the path is free,
+and it leaves the start and reaches the goal along the first and last segments (a vertical rise
+stays vertical over its first control points). toppra times it as one path (velocity,
+acceleration, effort) and the profile is smoothed as for a segment; that motion does not stop
+at the vertices, but its jerk and torque are not bounded yet (the refinement does that).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import BSpline
+
+from optimization.arm.boxes import rectangle_free
+from optimization.arm.timing import ArmLimits, efforts
+from optimization.motion import Motion, PathMotion, clamped_uniform_knots
+from optimization.timing import smoothed_law, time_optimal
+from scara import Scara
+from tpp.arm import ArmChecker
+
+__all__ = ["blended_seed"]
+
+Array = NDArray[np.float64]
+DEGREE = 5
+#: Control points that one span depends on (degree + 1).
+_RUN = DEGREE + 1
+#: Halvings of a corner's spacing before the corner is given up.
+_HALVINGS = 8
+
+
+@dataclass(frozen=True)
+class _SplineJointPath:
+    """A joint-space B-spline ``q(u)`` with the toppra path interface."""
+
+    spline: BSpline
+
+    @property
+    def dof(self) -> int:
+        return int(np.shape(self.spline.c)[1])
+
+    @property
+    def path_interval(self) -> Array:
+        return np.array([float(self.spline.t[0]), float(self.spline.t[-1])])
+
+    def __call__(self, u: ArrayLike, order: int = 0) -> Array:
+        lo, hi = self.path_interval
+        uu = np.clip(np.asarray(u, dtype=float), lo, hi)
+        return np.asarray(self.spline(uu, nu=order))
+
+
+def _corner_spacing(checker: ArmChecker, a: Array, v: Array, b: Array) -> float | None:
+    """The largest control-point spacing at vertex ``v`` (between ``a`` and ``b``) whose
+    triangle of control points around it is proven free, or None."""
+    u_in, u_out = (v - a), (b - v)
+    len_in, len_out = float(np.linalg.norm(u_in)), float(np.linalg.norm(u_out))
+    d = min(len_in, len_out) / (2.0 * _RUN)
+    for _ in range(_HALVINGS):
+        corners = np.vstack([v - _RUN * d * u_in / len_in, v, v + _RUN * d * u_out / len_out])
+        at = checker.at(float(corners[:, 2].max()))
+        if rectangle_free(at, corners[:, :2].min(axis=0), corners[:, :2].max(axis=0)):
+            return d
+        d *= 0.5
+    return None
+
+
+def _control_polygon(checker: ArmChecker, q: Array) -> list[Array] | None:
+    """Control points on the polyline ``q`` (module docstring); None when a corner cannot be
+    blended."""
+    spacing = [0.0]
+    for a, v, b in zip(q[:-2], q[1:-1], q[2:], strict=True):
+        d = _corner_spacing(checker, a, v, b)
+        if d is None:
+            return None
+        spacing.append(d)
+    spacing.append(0.0)
+    points: list[Array] = [q[0]]
+    for i, (a, b) in enumerate(itertools.pairwise(q)):
+        length = float(np.linalg.norm(b - a))
+        u = (b - a) / length
+        d0, d1 = spacing[i], spacing[i + 1]
+        near0 = [k * d0 for k in range(1, _RUN)] if d0 > 0 else []
+        near1 = [length - k * d1 for k in range(_RUN - 1, 0, -1)] if d1 > 0 else []
+        lo = near0[-1] if near0 else 0.0
+        hi = near1[0] if near1 else length
+        middle = max(2, math.ceil((hi - lo) / max(length / 8.0, 1e-9)))
+        along = [*near0, *np.linspace(lo, hi, middle + 1)[1:-1].tolist(), *near1]
+        points += [a + s * u for s in along if 0.0 < s < length]
+        points.append(b)
+    return points
+
+
+def blended_seed(
+    checker: ArmChecker, robot: Scara, limits: ArmLimits, q: Array, *, num_grid: int = 400
+) -> Motion | None:
+    """The blended, timed motion along the joint polyline ``q`` ``(N, 3)`` (module docstring),
+    or None when a corner cannot be blended or toppra finds no profile."""
+    polygon = _control_polygon(checker, np.asarray(q, dtype=float))
+    if polygon is None or len(polygon) < _RUN:
+        return None
+    cp = np.vstack(polygon)
+    n = cp.shape[0]
+    knots = clamped_uniform_knots(n, _RUN, 0.0, float(n - DEGREE))
+    path = _SplineJointPath(BSpline(knots, cp, DEGREE))
+
+    def idyn(qq: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
+        return efforts(robot, limits, np.asarray(qq), np.asarray(qd), np.asarray(qdd))
+
+    # toppra's interpolated discretisation sometimes finds a tight corner uncontrollable on one
+    # grid and not on another; the seed only needs one of them.
+    for grid in (num_grid, 150, 100):
+        profile = time_optimal(
+            path,
+            robot,
+            inverse_dynamics_fn=idyn,
+            num_grid=grid,
+            limits=(limits.velocity, limits.acceleration, limits.effort),
+        )
+        if profile.ok:
+            break
+    else:
+        return None
+    w = min(0.1, 0.25 * profile.duration_s)
+    return PathMotion(path, smoothed_law(profile, windows_s=(w, 2.0 * w)))
