@@ -57,6 +57,7 @@ class ArmRow:
     route: str
     clearance_m: float  # the smallest, over the bodies, checked independently
     confirmed: bool  # no path: the optimistic search agrees; else True
+    polyline_s: float = math.nan  # the polyline route's certified duration, for comparison
 
 
 def independent_clearance(scenario: Scenario3D, motion: object, robot: Scara) -> float:
@@ -145,6 +146,7 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
             continue
         end = time.perf_counter() - t0
         clear = independent_clearance(s, result.motion, robot)
+        polyline = optimize_arm(s, again, robot=robot, refine=False).duration_s
         rows.append(
             ArmRow(
                 s.name or "",
@@ -155,6 +157,7 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
                 result.route.value,
                 clear,
                 True,
+                polyline,
             )
         )
     return rows
@@ -189,6 +192,12 @@ def report(rows: list[ArmRow]) -> str:
         lines.append(
             f"end to end (certified): median {statistics.median(r.end_to_end_s for r in done):.3f}"
             f" [s], p95 {np.percentile([r.end_to_end_s for r in done], 95):.3f} [s]"
+        )
+        saved = [1.0 - r.duration_s / r.polyline_s for r in done]
+        lines.append(
+            f"duration against the polyline route: median {100 * statistics.median(saved):.1f} "
+            f"% shorter, max {100 * max(saved):.1f} %, never longer: "
+            f"{all(x >= -1e-12 for x in saved)}"
         )
         routes = Counter(r.route for r in done)
         lines.append(
