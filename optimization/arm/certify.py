@@ -43,6 +43,8 @@ Array = NDArray[np.float64]
 #: Slack on the limits and on the end conditions.
 _RTOL = 1e-9
 _END_TOL = 1e-6
+#: Slack on the joint limits [rad, m].
+_JOINT_TOL = 1e-9
 #: Halvings of an interval whose bounds break a limit before it counts as a failure.
 MAX_REFINE = 12
 
@@ -150,6 +152,10 @@ class _Checker:
         speeds = lipschitz_bounds(robot)
         self.speeds = np.vstack([speeds[name] for name in MOVING_BODIES])  # (3 bodies, 3)
         self.tip_speed = np.array([robot.l1_m + robot.l2_m, robot.l2_m, 0.0])
+        self.joint_box = (
+            np.array([*robot.q_lower(), 0.0]),
+            np.array([*robot.q_upper(), robot.d3_max_m]),
+        )
 
     def sample(self, t: Array) -> _Samples:
         q, qd, qdd, qddd = self.motion.evaluate(t)
@@ -210,6 +216,13 @@ class _Checker:
         bad |= np.any(bound["clear"] < 0.0, axis=1) | (bound["inside"] < 0.0)
         for end in (a, b):
             ends_ok &= np.all(end.clear >= 0.0, axis=1) & (end.inside >= 0.0)
+        # The joint limits: a motion that comes to rest on one (the quill fully up) needs short
+        # intervals there for the bound to clear it.
+        lo, hi = self.joint_box
+        bad |= np.any(bound["q_lo"] < lo - _JOINT_TOL, axis=1)
+        bad |= np.any(bound["q_hi"] > hi + _JOINT_TOL, axis=1)
+        for end in (a, b):
+            ends_ok &= np.all((end.q >= lo - _JOINT_TOL) & (end.q <= hi + _JOINT_TOL), axis=1)
         return np.asarray(bad & ends_ok)
 
 
@@ -272,11 +285,10 @@ def certify_arm(
         for i, r in enumerate(ratios[name]):
             if r > 1.0 + _RTOL:
                 reasons.append(f"{name} of joint {i + 1} reaches {r:.6g} x its limit")
-    lo = np.array([*robot.q_lower(), 0.0])
-    hi = np.array([*robot.q_upper(), robot.d3_max_m])
+    lo, hi = check.joint_box
     for i in range(3):
-        if merged["q_lo"][:, i].min(initial=math.inf) < lo[i] - 1e-9 or (
-            merged["q_hi"][:, i].max(initial=-math.inf) > hi[i] + 1e-9
+        if merged["q_lo"][:, i].min(initial=math.inf) < lo[i] - _JOINT_TOL or (
+            merged["q_hi"][:, i].max(initial=-math.inf) > hi[i] + _JOINT_TOL
         ):
             reasons.append(f"joint {i + 1} may leave its limits")
     clearance = {

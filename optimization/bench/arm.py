@@ -146,7 +146,10 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
             continue
         end = time.perf_counter() - t0
         clear = independent_clearance(s, result.motion, robot)
-        polyline = optimize_arm(s, again, robot=robot, refine=False).duration_s
+        try:
+            polyline = optimize_arm(s, again, robot=robot, refine=False).duration_s
+        except CertificationError:  # the polyline alone not certified: nothing to compare
+            polyline = math.nan
         rows.append(
             ArmRow(
                 s.name or "",
@@ -193,7 +196,7 @@ def report(rows: list[ArmRow]) -> str:
             f"end to end (certified): median {statistics.median(r.end_to_end_s for r in done):.3f}"
             f" [s], p95 {np.percentile([r.end_to_end_s for r in done], 95):.3f} [s]"
         )
-        saved = [1.0 - r.duration_s / r.polyline_s for r in done]
+        saved = [1.0 - r.duration_s / r.polyline_s for r in done if r.polyline_s == r.polyline_s]
         lines.append(
             f"duration against the polyline route: median {100 * statistics.median(saved):.1f} "
             f"% shorter, max {100 * max(saved):.1f} %, never longer: "

@@ -236,3 +236,17 @@ def test_no_path_for_the_arm_is_exit_3(tmp_path, capsys):
     scen.write_text(json.dumps(doc))
     assert main(["plan", str(scen), "--no-optimize"]) == 3
     assert capsys.readouterr().err.startswith("error: no path")
+
+
+def test_a_motion_that_rests_with_the_quill_fully_up_is_certified():
+    """d3 = 0 is joint 3's limit: the bound between samples must not call it a breach (it did
+    for this generated scenario, whose traverse runs with the quill fully up)."""
+    from tpp.generate3d import random_scenarios3d
+
+    s = random_scenarios3d(145, 2023)[144]
+    plan = plan_arm_path(s)
+    assert plan.tip_z_m == pytest.approx(0.22)
+    result = optimize_arm(s, plan, refine=False)
+    assert result.certificate.ok
+    q = result.motion.evaluate(np.linspace(0.0, result.duration_s, 20001))[0]
+    assert q[:, 2].min() >= -1e-9
