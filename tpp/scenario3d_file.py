@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import os
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,7 +24,13 @@ from scara.dynamics import STANDARD_GRAVITY_M_S2
 from tpp.arm import ArmChecker, d3_of_tip_z, prisms_of
 from tpp.fields import error, keys, number, positive, sequence, show, string
 from tpp.scenario3d import Scenario3D
-from tpp.sections import parse_elbow, parse_map_spec, parse_obstacle, read_occupancy
+from tpp.sections import (
+    map_image_name,
+    parse_elbows,
+    parse_map_spec,
+    parse_obstacles,
+    read_map_image,
+)
 
 __all__ = ["parse_scenario3d"]
 
@@ -99,21 +104,8 @@ def parse_scenario3d(
     margin = positive(raw["safety_margin"], "safety_margin")
     start = _tip_point(raw["start"], "start", arm)
     goal = _tip_point(raw["goal"], "goal", arm)
-    items = sequence(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
-    obstacles = tuple(
-        parse_obstacle(o, f"obstacles[{i}]", height=True) for i, o in enumerate(items)
-    )
-    seen: dict[str, int] = {}
-    for i, o in enumerate(obstacles):
-        if o.id is not None and seen.setdefault(o.id, i) != i:
-            raise error(f"obstacles[{i}].id", f"{show(o.id)} is already obstacles[{seen[o.id]}]")
-    elbows = {k: parse_elbow(raw[k], k) for k in ("start_elbow", "goal_elbow") if k in raw}
-    if len(set(elbows.values())) > 1:
-        raise error(
-            "goal_elbow",
-            f"{elbows['goal_elbow']:+d} differs from start_elbow {elbows['start_elbow']:+d}; a "
-            "motion stays on one elbow branch",
-        )
+    obstacles = parse_obstacles(raw, height=True)
+    elbows = parse_elbows(raw)
     payload = 0.0
     if "payload_kg" in raw:
         payload = number(raw["payload_kg"], "payload_kg")
@@ -127,23 +119,14 @@ def parse_scenario3d(
                 f"({arm.d3_force:.6g} N for the quill's {arm.m3_kg:.6g} kg and the payload: "
                 f"less than {most:.6g} kg)",
             )
-    image: str | None = None
+    image = map_image_name(raw)
     image_height: float | None = None
     occupancy: NDArray[np.bool_] | None = None
-    if "map_image" in raw:
-        image = string(raw["map_image"], "map_image")
-        if not image.strip():
-            raise error("map_image", f"expected a path to a PNG file, got {show(image)}")
+    if image is not None:
         if "map_image_height" not in raw:
             raise error("map_image_height", "required with map_image (the pixels' height)")
         image_height = positive(raw["map_image_height"], "map_image_height")
-        occupancy = read_occupancy(Path(base_dir if base_dir is not None else ".") / image)
-        if occupancy.shape != spec.shape:
-            raise error(
-                "map_image",
-                f"image {show(image)} has shape (rows, cols) = {occupancy.shape}, but the map "
-                f"is {spec.shape} cells (map.size / map.resolution)",
-            )
+        occupancy = read_map_image(image, spec, base_dir)
     elif "map_image_height" in raw:
         raise error("map_image_height", "given without map_image")
     scenario = Scenario3D(

@@ -16,9 +16,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
 from scara.kinematics import reachable
 from scara.robot import Scara
 from tpp.errors import ScenarioError
@@ -29,7 +26,6 @@ from tpp.fields import (
     keys,
     point,
     positive,
-    sequence,
     show,
     string,
 )
@@ -38,7 +34,14 @@ from tpp.free import FreeChecker
 from tpp.scenario import Scenario
 from tpp.scenario3d import Scenario3D
 from tpp.scenario3d_file import parse_scenario3d
-from tpp.sections import parse_elbow, parse_map_spec, parse_obstacle, read_occupancy
+from tpp.sections import (
+    map_image_name,
+    parse_elbows,
+    parse_map_spec,
+    parse_obstacles,
+    read_map_image,
+    read_occupancy,
+)
 
 __all__ = [
     "dump_scenario",
@@ -108,32 +111,10 @@ def parse_scenario(
     margin = positive(raw["safety_margin"], "safety_margin")
     start = point(raw["start"], "start")
     goal = point(raw["goal"], "goal")
-    items = sequence(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
-    obstacles = tuple(parse_obstacle(o, f"obstacles[{i}]") for i, o in enumerate(items))
-    seen: dict[str, int] = {}
-    for i, o in enumerate(obstacles):
-        if o.id is not None and seen.setdefault(o.id, i) != i:
-            raise error(f"obstacles[{i}].id", f"{show(o.id)} is already obstacles[{seen[o.id]}]")
-    elbows = {k: parse_elbow(raw[k], k) for k in ("start_elbow", "goal_elbow") if k in raw}
-    if len(set(elbows.values())) > 1:
-        raise error(
-            "goal_elbow",
-            f"{elbows['goal_elbow']:+d} differs from start_elbow {elbows['start_elbow']:+d}; a "
-            "motion stays on one elbow branch",
-        )
-    image: str | None = None
-    occupancy: NDArray[np.bool_] | None = None
-    if "map_image" in raw:
-        image = string(raw["map_image"], "map_image")
-        if not image.strip():
-            raise error("map_image", f"expected a path to a PNG file, got {show(image)}")
-        occupancy = read_occupancy(Path(base_dir if base_dir is not None else ".") / image)
-        if occupancy.shape != spec.shape:
-            raise error(
-                "map_image",
-                f"image {show(image)} has shape (rows, cols) = {occupancy.shape}, but the map "
-                f"is {spec.shape} cells (map.size / map.resolution)",
-            )
+    obstacles = parse_obstacles(raw)
+    elbows = parse_elbows(raw)
+    image = map_image_name(raw)
+    occupancy = read_map_image(image, spec, base_dir) if image is not None else None
     scenario = Scenario(
         map=spec,
         safety_margin_m=margin,

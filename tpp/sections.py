@@ -31,7 +31,17 @@ from tpp.fields import (
 )
 from tpp.scenario import Circle, MapSpec, Obstacle, Polygon, Rectangle
 
-__all__ = ["CELLS_RTOL", "parse_elbow", "parse_map_spec", "parse_obstacle", "read_occupancy"]
+__all__ = [
+    "CELLS_RTOL",
+    "map_image_name",
+    "parse_elbow",
+    "parse_elbows",
+    "parse_map_spec",
+    "parse_obstacle",
+    "parse_obstacles",
+    "read_map_image",
+    "read_occupancy",
+]
 
 #: Relative tolerance on ``map.size / map.resolution`` being a whole number of cells.
 CELLS_RTOL = 1e-9
@@ -214,3 +224,54 @@ def read_occupancy(
         values = values[..., :channels].sum(axis=-1)
     # mean < full / 2, in integers: 2 * sum < full * channels.
     return np.asarray(2 * values < full_scale * channels, dtype=bool)
+
+
+def parse_obstacles(raw: Mapping[str, Any], *, height: bool = False) -> tuple[Obstacle, ...]:
+    """The scenario's optional ``obstacles`` list (each with its ``height`` in version 2), with
+    every ``id`` given once."""
+    items = sequence(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
+    obstacles = tuple(
+        parse_obstacle(o, f"obstacles[{i}]", height=height) for i, o in enumerate(items)
+    )
+    seen: dict[str, int] = {}
+    for i, o in enumerate(obstacles):
+        if o.id is not None and seen.setdefault(o.id, i) != i:
+            raise error(f"obstacles[{i}].id", f"{show(o.id)} is already obstacles[{seen[o.id]}]")
+    return obstacles
+
+
+def parse_elbows(raw: Mapping[str, Any]) -> dict[str, int]:
+    """The optional ``start_elbow`` and ``goal_elbow``, which must agree (a motion stays on one
+    elbow branch)."""
+    elbows = {k: parse_elbow(raw[k], k) for k in ("start_elbow", "goal_elbow") if k in raw}
+    if len(set(elbows.values())) > 1:
+        raise error(
+            "goal_elbow",
+            f"{elbows['goal_elbow']:+d} differs from start_elbow {elbows['start_elbow']:+d}; a "
+            "motion stays on one elbow branch",
+        )
+    return elbows
+
+
+def map_image_name(raw: Mapping[str, Any]) -> str | None:
+    """The optional ``map_image`` path as written (not read yet)."""
+    if "map_image" not in raw:
+        return None
+    image = string(raw["map_image"], "map_image")
+    if not image.strip():
+        raise error("map_image", f"expected a path to a PNG file, got {show(image)}")
+    return image
+
+
+def read_map_image(
+    image: str, spec: MapSpec, base_dir: str | os.PathLike[str] | None
+) -> NDArray[np.bool_]:
+    """The map image's occupancy, relative to ``base_dir``; its shape must be the map's."""
+    occupancy = read_occupancy(Path(base_dir if base_dir is not None else ".") / image)
+    if occupancy.shape != spec.shape:
+        raise error(
+            "map_image",
+            f"image {show(image)} has shape (rows, cols) = {occupancy.shape}, but the map "
+            f"is {spec.shape} cells (map.size / map.resolution)",
+        )
+    return occupancy

@@ -16,17 +16,13 @@ functions.
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import gc
 import html
 import itertools
 import logging
 import math
 import os
-import re
-from collections.abc import Iterator, Sequence
-from importlib import resources
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +46,8 @@ from optimization.arm.report_figures import (
 )
 from optimization.motion import sample_times
 from optimization.report.figures import png_base64
-from optimization.report.scene import ANIMATION_FPS
+from optimization.report.page import static_text
+from optimization.report.scene import ANIMATION_FPS, CDN_RE, quiet_drake
 from optimization.report.shapes import (
     GOAL_RGB,
     MARGIN_RGBA,
@@ -76,8 +73,6 @@ Array = NDArray[np.float64]
 
 _TABLE_RGB = (0.93, 0.93, 0.9)
 _BASE_RGB = (0.6, 0.6, 0.62)
-# Meshcat's WebXR controller models load from a CDN; only used in a VR session, stripped here.
-_CDN_RE = re.compile(r"""https?://cdn\.[^"'`\s]*""")
 
 
 def write_arm_report(
@@ -148,25 +143,7 @@ def render_arm_html(
     return _page(scenario, plan, optimized, doc, scene, figures, samples)
 
 
-@functools.cache
-def _static(name: str) -> str:
-    """The version-1 report's package data file ``static/<name>``, read once per process."""
-    return (resources.files("optimization.report") / "static" / name).read_text(encoding="utf-8")
-
-
 # -- the 3D view ----------------------------------------------------------------------------
-
-
-@contextlib.contextmanager
-def _quiet_drake() -> Iterator[None]:
-    """Silence Drake's INFO line "Meshcat listening for connections at ..."."""
-    drake_logger = logging.getLogger("drake")
-    level = drake_logger.level
-    drake_logger.setLevel(max(level, logging.WARNING))
-    try:
-        yield
-    finally:
-        drake_logger.setLevel(level)
 
 
 def arm_scene_html(
@@ -187,7 +164,7 @@ def arm_scene_html(
     """
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    with _quiet_drake():
+    with quiet_drake():
         meshcat = Meshcat(MeshcatParams(host="localhost", port=None))
     try:
         page = _record_scene(meshcat, scenario, plan, optimized, robot)
@@ -196,7 +173,7 @@ def arm_scene_html(
         # links: collect now so that the server thread stops and its port is free.
         del meshcat
         gc.collect()
-    return _CDN_RE.sub("", page)
+    return CDN_RE.sub("", page)
 
 
 def _add_arm(builder: Any, robot: Scara) -> tuple[Any, Any]:
@@ -419,7 +396,7 @@ def _page(
             '<div id="controls"><button id="play" type="button">Play</button>'
             '<input id="time" type="range" min="0" max="1" step="0.001" value="0">'
             '<span id="time-label"></span></div>'
-            f"<script>\n{_static('controls.js')}</script>"
+            f"<script>\n{static_text('controls.js')}</script>"
         )
     else:
         controls = '<p class="sub">Path-only result: the arm is shown at the start.</p>'
@@ -439,7 +416,7 @@ def _page(
 <meta charset="utf-8">
 <title>{esc(title)}</title>
 <style>
-{_static("report.css")}</style>
+{static_text("report.css")}</style>
 </head>
 <body>
 <h1>{esc(title)}</h1>

@@ -10,7 +10,6 @@ timing), assembled into the page by :mod:`optimization.arm.report`.
 
 from __future__ import annotations
 
-import html
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -21,6 +20,7 @@ from numpy.typing import NDArray
 
 from optimization.arm.pipeline import ArmOptimized
 from optimization.motion import sample_times
+from optimization.report.page import html_table
 from optimization.report.shapes import GOAL_RGB, START_RGB, TRACE_RGB, path_color, path_label
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances
@@ -221,32 +221,6 @@ def joint_figure(optimized: ArmOptimized) -> Any:
 # -- tables -------------------------------------------------------------------------------
 
 
-def _fmt(value: Any) -> str:
-    """A table cell: booleans as yes/no, integers as they are, floats to 4 digits."""
-    if value is None:
-        return "-"
-    if isinstance(value, bool | np.bool_):
-        return "yes" if value else "no"
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    if isinstance(value, float | np.floating):
-        return f"{float(value):.4g}"
-    return str(value)
-
-
-def _table(title: str, rows: Sequence[Sequence[Any]], header: Sequence[str] = ()) -> str:
-    """An HTML table with a caption and an optional header row; ``""`` without rows."""
-    if not rows:
-        return ""
-    esc = html.escape
-    head = "".join(f"<th>{esc(h)}</th>" for h in header)
-    body = "".join(
-        "<tr>" + "".join(f"<td>{esc(_fmt(c))}</td>" for c in row) + "</tr>" for row in rows
-    )
-    thead = f"<thead><tr>{head}</tr></thead>" if header else ""
-    return f"<table><caption>{esc(title)}</caption>{thead}<tbody>{body}</tbody></table>"
-
-
 def elbows_text(elbows: Sequence[int]) -> str:
     """The elbow signs at start and goal, ``"+1 / -1"``."""
     return f"{elbows[0]:+d} / {elbows[1]:+d}"
@@ -263,7 +237,7 @@ def plan_tables(plan: Plan3D) -> list[str]:
         ("tool-tip path length [m]", plan.length),
         ("configuration-space cell [deg]", math.degrees(plan.resolution_rad)),
     ]
-    out = [_table("Plan", rows, ("item", "value"))]
+    out = [html_table("Plan", rows, ("item", "value"))]
     cands = []
     for c in plan.candidates:
         tried = not math.isnan(c.estimated_time_s)
@@ -280,7 +254,7 @@ def plan_tables(plan: Plan3D) -> list[str]:
             )
         )
     header = ("tip z [m]", "elbows", "outcome", "joint length [rad]", "estimate [s]", "chosen")
-    out.append(_table("Traverse heights and elbows considered", cands, header))
+    out.append(html_table("Traverse heights and elbows considered", cands, header))
     return out
 
 
@@ -297,7 +271,7 @@ def certificate_tables(optimized: ArmOptimized, samples: ClearanceSamples | None
     ]
     rows += [("reason", r) for r in cert.reasons]
     rows += [("note", n) for n in optimized.notes]
-    out = [_table("Certificate", rows, ("item", "value"))]
+    out = [html_table("Certificate", rows, ("item", "value"))]
     clear = []
     for name in MOVING_BODIES:
         sampled = None
@@ -315,13 +289,13 @@ def certificate_tables(optimized: ArmOptimized, samples: ClearanceSamples | None
             )
         )
     header = ("body", "certified bound [mm]", "smallest at the samples [mm]", "in the figure [mm]")
-    out.append(_table("Clearance per body (beyond the safety margin)", clear, header))
+    out.append(html_table("Clearance per body (beyond the safety margin)", clear, header))
     ratios = [
         (name, *(100.0 * r for r in values))
         for name, values in optimized.certificate.ratios.items()
     ]
     header = ("quantity", "joint 1 [%]", "joint 2 [%]", "joint 3 [%]")
-    out.append(_table("Largest bound over the motion, % of the limit", ratios, header))
+    out.append(html_table("Largest bound over the motion, % of the limit", ratios, header))
     return out
 
 
@@ -334,8 +308,10 @@ def limits_tables(optimized: ArmOptimized) -> list[str]:
         ("jerk [rad/s³, rad/s³, m/s³]", *lim.jerk),
         ("effort [N m, N m, N]", *lim.effort),
     ]
-    table = _table("Limits", rows, ("quantity", "joint 1", "joint 2", "joint 3"))
-    payload = _table("Load", [("payload at the tool tip [kg]", lim.payload_kg)], ("item", "value"))
+    table = html_table("Limits", rows, ("quantity", "joint 1", "joint 2", "joint 3"))
+    payload = html_table(
+        "Load", [("payload at the tool tip [kg]", lim.payload_kg)], ("item", "value")
+    )
     return [table, payload]
 
 
@@ -349,7 +325,7 @@ def run_tables(plan: Plan3D, optimized: ArmOptimized | None, doc: dict[str, Any]
             (timing if key.endswith("time_s") else solver).append((key, value))
     timing += list(doc.get("timing", {}).items())
     return [
-        _table("Metrics", metrics, ("metric", "value")),
-        _table("Solver", solver, ("item", "value")),
-        _table("Timing [s]", timing, ("stage", "time [s]")),
+        html_table("Metrics", metrics, ("metric", "value")),
+        html_table("Solver", solver, ("item", "value")),
+        html_table("Timing [s]", timing, ("stage", "time [s]")),
     ]

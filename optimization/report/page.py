@@ -73,13 +73,15 @@ def render_html(data: ReportData) -> str:
 
 
 @functools.cache
-def _static(name: str) -> str:
+def static_text(name: str) -> str:
     """The text of the package data file ``static/<name>``, read once per process."""
     return (resources.files("optimization.report") / "static" / name).read_text(encoding="utf-8")
 
 
-def _fmt(value: Any) -> str:
-    """A table cell: booleans as yes/no, integers as they are, floats to 4 digits."""
+def table_cell(value: Any) -> str:
+    """A table cell: booleans as yes/no, integers as they are, floats to 4 digits, None as -."""
+    if value is None:
+        return "-"
     if isinstance(value, bool | np.bool_):
         return "yes" if value else "no"
     if isinstance(value, int | np.integer):
@@ -89,14 +91,14 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-def _table(title: str, rows: Sequence[Sequence[Any]], header: Sequence[str] = ()) -> str:
+def html_table(title: str, rows: Sequence[Sequence[Any]], header: Sequence[str] = ()) -> str:
     """An HTML table with a caption and an optional header row; ``""`` without rows."""
     if not rows:
         return ""
     esc = html.escape
     head = "".join(f"<th>{esc(h)}</th>" for h in header)
     body = "".join(
-        "<tr>" + "".join(f"<td>{esc(_fmt(c))}</td>" for c in row) + "</tr>" for row in rows
+        "<tr>" + "".join(f"<td>{esc(table_cell(c))}</td>" for c in row) + "</tr>" for row in rows
     )
     thead = f"<thead><tr>{head}</tr></thead>" if header else ""
     return f"<table><caption>{esc(title)}</caption>{thead}<tbody>{body}</tbody></table>"
@@ -113,9 +115,11 @@ def _tables(data: ReportData) -> str:
         )
         for name, p in data.paths.items()
     ]
-    parts.append(_table("Paths", path_rows, ("method", "points", "length [cm]")))
+    parts.append(html_table("Paths", path_rows, ("method", "points", "length [cm]")))
     parts.append(
-        _table("Metrics (paper table 2, energy)", list(data.metrics.items()), ("metric", "value"))
+        html_table(
+            "Metrics (paper table 2, energy)", list(data.metrics.items()), ("metric", "value")
+        )
     )
     traj = data.trajectory
     if traj is not None:
@@ -133,7 +137,7 @@ def _tables(data: ReportData) -> str:
                 bound = float(limits[key][j])
                 rows.append((f"{key} joint {j + 1} [{unit}]", peak, bound, 100.0 * peak / bound))
         parts.append(
-            _table(
+            html_table(
                 "Trajectory peaks against limits",
                 rows,
                 ("quantity", "peak |value|", "limit", "% of limit"),
@@ -144,7 +148,7 @@ def _tables(data: ReportData) -> str:
             ("samples", int(traj.t.size)),
             ("energy |tau qd| [J]", mechanical_energy_j(traj.t, traj.tau, traj.qd)),
         ]
-        parts.append(_table("Trajectory", summary, ("quantity", "value")))
+        parts.append(html_table("Trajectory", summary, ("quantity", "value")))
     if data.alternatives:
         rows = [
             (
@@ -158,11 +162,11 @@ def _tables(data: ReportData) -> str:
             for i, a in enumerate(data.alternatives)
         ]
         header = ("class", "elbow", "length [cm]", "estimate [s]", "certified [s]", "chosen")
-        parts.append(_table("Homotopy classes and elbow branches", rows, header))
+        parts.append(html_table("Homotopy classes and elbow branches", rows, header))
     if data.certificate is not None:
-        parts.append(_table("Certificate", list(data.certificate.items()), ("check", "value")))
-    parts.append(_table("Run and solver", list(data.solver.items()), ("item", "value")))
-    parts.append(_table("Timing [s]", list(data.timing.items()), ("stage", "time [s]")))
+        parts.append(html_table("Certificate", list(data.certificate.items()), ("check", "value")))
+    parts.append(html_table("Run and solver", list(data.solver.items()), ("item", "value")))
+    parts.append(html_table("Timing [s]", list(data.timing.items()), ("stage", "time [s]")))
     return "\n".join(p for p in parts if p)
 
 
@@ -195,7 +199,7 @@ def _legend(data: ReportData) -> str:
 def _page(data: ReportData, scene: str, map_png: str, joints_png: str | None) -> str:
     """The page around the scene's HTML and the base64 PNGs (``joints_png`` None: no trajectory)."""
     esc = html.escape
-    css = _static("report.css")
+    css = static_text("report.css")
     name = data.scenario.name or "scenario"
     title = data.title or f"{name}: {path_label(data.primary)}"
     status = data.solver.get("status")
@@ -210,7 +214,7 @@ def _page(data: ReportData, scene: str, map_png: str, joints_png: str | None) ->
     srcdoc = scene.replace("&", "&amp;").replace('"', "&quot;")
     if data.trajectory is not None:
         # The script drives Meshcat's animator (``viewer.animator`` in the frame) from the slider.
-        script = _static("controls.js")
+        script = static_text("controls.js")
         controls = (
             '<div id="controls"><button id="play" type="button">Play</button>'
             '<input id="time" type="range" min="0" max="1" step="0.001" value="0">'

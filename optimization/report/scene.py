@@ -55,11 +55,11 @@ ARM_OPACITY = 0.6
 ANIMATION_FPS = 30.0
 _TABLE_RGB = (0.93, 0.93, 0.9)
 # Meshcat's WebXR controller models load from a CDN; only used in a VR session, stripped here.
-_CDN_RE = re.compile(r"""https?://cdn\.[^"'`\s]*""")
+CDN_RE = re.compile(r"""https?://cdn\.[^"'`\s]*""")
 
 
 @contextlib.contextmanager
-def _quiet_drake() -> Iterator[None]:
+def quiet_drake() -> Iterator[None]:
     """Silence Drake's INFO line "Meshcat listening for connections at ..."."""
     drake_logger = logging.getLogger("drake")
     level = drake_logger.level
@@ -80,7 +80,7 @@ def meshcat_scene_html(data: ReportData) -> str:
     """
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    with _quiet_drake():
+    with quiet_drake():
         meshcat = Meshcat(MeshcatParams(host="localhost", port=None))
     try:
         page = _record_scene(meshcat, data)
@@ -90,7 +90,7 @@ def meshcat_scene_html(data: ReportData) -> str:
         # server thread stops and its port is free when this returns.
         del meshcat
         gc.collect()
-    return _CDN_RE.sub("", page)
+    return CDN_RE.sub("", page)
 
 
 def _record_scene(meshcat: Any, data: ReportData) -> str:
