@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tpp.cycle import Cycle, Leg
 from tpp.scenario import MapSpec, Obstacle, Scenario
 
 __all__ = ["Scenario3D"]
@@ -26,7 +27,10 @@ class Scenario3D:
 
     ``occupancy`` is the optional map image decoded as in version 1; each occupied pixel is a
     prism of ``map_image_height_m``. ``payload_kg`` rides at the tool tip for the whole motion.
-    ``start_elbow`` / ``goal_elbow`` as in version 1.
+    ``start_elbow`` / ``goal_elbow`` as in version 1. With a ``cycle`` (pick and place), ``start``
+    and ``goal`` are its first two stations' points, ``payload_kg`` is 0 (each leg carries its
+    own), ``start_elbow`` fixes the elbow at the first station and ``goal_elbow`` is None; each
+    leg is planned as the scenario :meth:`leg_scenario`.
     """
 
     map: MapSpec
@@ -41,6 +45,7 @@ class Scenario3D:
     start_elbow: int | None = None
     goal_elbow: int | None = None
     payload_kg: float = 0.0
+    cycle: Cycle | None = None
 
     version = 2
 
@@ -70,6 +75,21 @@ class Scenario3D:
             goal_elbow=self.goal_elbow,
         )
 
+    def leg_scenario(self, leg: Leg, start_elbow: int | None, goal_elbow: int | None) -> Scenario3D:
+        """The motion of one leg of the cycle between the top of its depart and the top of its
+        approach (the vertical ends are added by the trajectory stage), with its payload."""
+        (xa, ya, za), (xb, yb, zb) = leg.start.point, leg.end.point
+        return replace(
+            self,
+            start=(xa, ya, za + leg.depart_m),
+            goal=(xb, yb, zb + leg.approach_m),
+            payload_kg=leg.payload_kg,
+            start_elbow=start_elbow,
+            goal_elbow=goal_elbow,
+            cycle=None,
+            name=f"{self.name or 'cycle'}: {leg.label}",
+        )
+
     def with_obstacles(self, obstacles: tuple[Obstacle, ...]) -> Scenario3D:
         """The same scenario with other obstacles."""
         return replace(self, obstacles=obstacles)
@@ -81,13 +101,16 @@ class Scenario3D:
             out["name"] = self.name
         out["map"] = self.map.to_json()
         out["safety_margin"] = self.safety_margin_m
-        out["start"] = list(self.start)
-        out["goal"] = list(self.goal)
+        if self.cycle is None:
+            out["start"] = list(self.start)
+            out["goal"] = list(self.goal)
+        else:
+            out["cycle"] = self.cycle.to_json()
         out["obstacles"] = [o.to_json() for o in self.obstacles]
         if self.map_image is not None:
             out["map_image"] = self.map_image
             out["map_image_height"] = self.map_image_height_m
-        if self.payload_kg:
+        if self.payload_kg and self.cycle is None:
             out["payload_kg"] = self.payload_kg
         for key in ("start_elbow", "goal_elbow"):
             if getattr(self, key) is not None:

@@ -2,27 +2,37 @@
 
 The format is "Version 2" of ``docs/formats.md``: version 1's keys, start and goal as tool-tip
 points ``[x, y, z]``, a ``height`` on every obstacle, ``map_image_height`` with a map image and
-an optional ``payload_kg``. :func:`parse_scenario3d` is what
+an optional ``payload_kg``; or, instead of start, goal and payload, a pick-and-place ``cycle``
+(:mod:`tpp.cycle_file`). :func:`parse_scenario3d` is what
 :func:`tpp.scenario_file.parse_scenario` calls for ``"version": 2``; every error is a one-line
-:class:`~tpp.errors.ScenarioError` naming the field. Start and goal must be free configurations
-of the arm (:mod:`tpp.arm`) on at least one elbow branch that ``start_elbow`` / ``goal_elbow``
-allow.
+:class:`~tpp.errors.ScenarioError` naming the field. Start and goal (or every station) must be
+free configurations of the arm (:mod:`tpp.arm`) on at least one elbow branch that
+``start_elbow`` / ``goal_elbow`` allow.
 """
 
 from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from scara import Scara, UnreachableError, ik
+from scara import Scara
 from scara.bodies import base_clearance
-from scara.dynamics import STANDARD_GRAVITY_M_S2
-from tpp.arm import ArmChecker, d3_of_tip_z, prisms_of
-from tpp.fields import error, keys, number, positive, sequence, show, string
+from tpp.arm import ArmChecker, prisms_of
+from tpp.cycle_file import (
+    SAME_POINT_TOL_M,
+    check_cycle_free,
+    end_reason,
+    fmt3,
+    parse_cycle,
+    payload_kg,
+    tip_point,
+)
+from tpp.fields import error, keys, positive, string
 from tpp.scenario3d import Scenario3D
 from tpp.sections import (
     map_image_name,
@@ -32,9 +42,11 @@ from tpp.sections import (
     read_map_image,
 )
 
-__all__ = ["parse_scenario3d"]
+__all__ = ["SAME_POINT_TOL_M", "parse_scenario3d"]
 
 _TOP_REQUIRED = frozenset({"version", "map", "safety_margin", "start", "goal"})
+#: With a cycle, its stations replace start and goal.
+_CYCLE_REQUIRED = frozenset({"version", "map", "safety_margin", "cycle"})
 _TOP_OPTIONAL = frozenset(
     {
         "name",
@@ -44,47 +56,20 @@ _TOP_OPTIONAL = frozenset(
         "payload_kg",
         "start_elbow",
         "goal_elbow",
+        "cycle",
+        "start",  # required without a cycle, refused with one (by name)
+        "goal",
     }
 )
-#: Start and goal closer than this are "equal" [m].
-SAME_POINT_TOL_M = 1e-6
-
-
-def _tip_point(obj: Any, path: str, robot: Scara) -> tuple[float, float, float]:
-    raw = sequence(obj, path, length=3, what="numbers")
-    x, y, z = (number(raw[i], f"{path}[{i}]") for i in range(3))
-    top = robot.bodies.tip_height_m
-    low = top - robot.d3_max_m
-    if not low - 1e-12 <= z <= top + 1e-12:
-        raise error(
-            f"{path}[2]",
-            f"the tool tip's height must be in [{low:.6g}, {top:.6g}] m (the quill's stroke), "
-            f"got {show(raw[2])}",
-        )
-    return (x, y, z)
-
-
-def _fmt(p: tuple[float, ...]) -> str:
-    return "(" + ", ".join(f"{v:.6g}" for v in p) + ")"
-
-
-def _end_reason(
-    checker: ArmChecker, robot: Scara, point: tuple[float, float, float], elbow: int | None
-) -> str | None:
-    """None when ``point`` is a free tool-tip position on an allowed branch, else why not."""
-    at = checker.at(float(d3_of_tip_z(robot, point[2])))
-    reasons = []
-    for branch in (1, -1) if elbow is None else (elbow,):
-        try:
-            q = ik(robot, point[:2], elbow=branch)
-        except UnreachableError as exc:
-            reasons.append(f"elbow {branch:+d}: {exc}")
-            continue
-        why = at.why_not_free(q)
-        if why is None:
-            return None
-        reasons.append(f"elbow {branch:+d}: {why}")
-    return f"{_fmt(point)} is not a free configuration (" + "; ".join(reasons) + ")"
+#: Keys a file with a cycle must not give, and why.
+_NOT_WITH_CYCLE = {
+    "start": "not allowed with cycle (the tool starts at the first station)",
+    "goal": "not allowed with cycle (the stations are the points the tool visits)",
+    "payload_kg": "not allowed with cycle (the stations' payload_after_kg set what each leg "
+    "carries)",
+    "goal_elbow": "not allowed with cycle: a cycle has no goal (start_elbow fixes the elbow at "
+    "the first station)",
+}
 
 
 def parse_scenario3d(
@@ -98,27 +83,24 @@ def parse_scenario3d(
         On any breach of the format (module docstring), naming the field and the value.
     """
     arm = robot if robot is not None else Scara()
-    raw = keys(obj, "", _TOP_REQUIRED, _TOP_OPTIONAL)
+    with_cycle = isinstance(obj, Mapping) and "cycle" in obj
+    raw = keys(obj, "", _CYCLE_REQUIRED if with_cycle else _TOP_REQUIRED, _TOP_OPTIONAL)
+    if with_cycle:
+        for key, why in _NOT_WITH_CYCLE.items():
+            if key in raw:
+                raise error(key, why)
     name = string(raw["name"], "name") if "name" in raw else None
     spec = parse_map_spec(raw["map"], "map")
     margin = positive(raw["safety_margin"], "safety_margin")
-    start = _tip_point(raw["start"], "start", arm)
-    goal = _tip_point(raw["goal"], "goal", arm)
+    cycle = parse_cycle(raw["cycle"], "cycle", robot=arm) if with_cycle else None
+    if cycle is None:
+        start = tip_point(raw["start"], "start", arm)
+        goal = tip_point(raw["goal"], "goal", arm)
+    else:
+        start, goal = cycle.stations[0].point, cycle.stations[1].point
     obstacles = parse_obstacles(raw, height=True)
     elbows = parse_elbows(raw)
-    payload = 0.0
-    if "payload_kg" in raw:
-        payload = number(raw["payload_kg"], "payload_kg")
-        if payload < 0:
-            raise error("payload_kg", f"must be >= 0, got {show(raw['payload_kg'])}")
-        most = arm.d3_force / STANDARD_GRAVITY_M_S2 - arm.m3_kg
-        if payload >= most:
-            raise error(
-                "payload_kg",
-                f"{payload:.6g} kg is more than joint 3 can hold against gravity "
-                f"({arm.d3_force:.6g} N for the quill's {arm.m3_kg:.6g} kg and the payload: "
-                f"less than {most:.6g} kg)",
-            )
+    payload = payload_kg(raw["payload_kg"], "payload_kg", arm) if "payload_kg" in raw else 0.0
     image = map_image_name(raw)
     image_height: float | None = None
     occupancy: NDArray[np.bool_] | None = None
@@ -142,6 +124,7 @@ def parse_scenario3d(
         start_elbow=elbows.get("start_elbow"),
         goal_elbow=elbows.get("goal_elbow"),
         payload_kg=payload,
+        cycle=cycle,
     )
     prisms = prisms_of(scenario)
     for k, d in enumerate(base_clearance(arm, list(prisms))):
@@ -153,10 +136,13 @@ def parse_scenario3d(
                 "about (0, 0))",
             )
     checker = ArmChecker.from_scenario(scenario, arm, 0.0)
+    if cycle is not None:
+        check_cycle_free(cycle, checker, arm, path="cycle", first_elbow=elbows.get("start_elbow"))
+        return scenario
     for label, where3 in (("start", start), ("goal", goal)):
-        reason = _end_reason(checker, arm, where3, elbows.get(f"{label}_elbow"))
+        reason = end_reason(checker, arm, where3, elbows.get(f"{label}_elbow"))
         if reason is not None:
             raise error(label, reason)
     if math.dist(start, goal) <= SAME_POINT_TOL_M:
-        raise error("goal", f"{_fmt(goal)} is equal to start {_fmt(start)}")
+        raise error("goal", f"{fmt3(goal)} is equal to start {fmt3(start)}")
     return scenario
