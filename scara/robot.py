@@ -150,6 +150,12 @@ class Scara:
     bodies : ArmBodies
         The arm's solids for collision checking (version 2). With the quill fully down the tool
         tip, ``bodies.tip_height_m - d3_max_m``, must not be below the table (z = 0).
+    continuous_torque : tuple of 2 float or None
+        Rated continuous (RMS) torques of joints 1-2 [N m], each in ``(0, torque[i]]``; None:
+        half of ``torque`` (:meth:`rated_continuous`).
+    continuous_d3_force : float or None
+        Rated continuous (RMS) force of joint 3 [N], in ``(0, d3_force]``; None: half of
+        ``d3_force``.
     """
 
     l1_m: float = 0.35
@@ -171,6 +177,8 @@ class Scara:
     m3_kg: float = 1.0
     payload_kg: float = 0.0
     bodies: ArmBodies = ArmBodies()
+    continuous_torque: tuple[float, float] | None = None
+    continuous_d3_force: float | None = None
 
     def __post_init__(self) -> None:
         positive = ("l1_m", "l2_m", "d1_m", "m1_kg", "m2_kg", "d3_max_m")
@@ -197,6 +205,7 @@ class Scara:
                 )
             if not (-math.pi <= self.q_min[i] and self.q_max[i] <= math.pi):
                 raise ScaraError(f"robot joint {i + 1} limits must lie in [-pi, pi]")
+        self._check_continuous()
 
     def _check_v2(self) -> None:
         if self.m3_kg > self.m2_kg:
@@ -216,6 +225,41 @@ class Scara:
                 f"robot.d3_max_m = {self.d3_max_m!r} puts the tool tip at z = {lowest!r} m, below "
                 f"the table (bodies.quill.z_range_m[0] = {self.bodies.tip_height_m!r})"
             )
+
+    def _check_continuous(self) -> None:
+        if self.continuous_torque is not None:
+            value = self.continuous_torque
+            if len(value) != 2 or not all(math.isfinite(v) for v in value):
+                raise ScaraError(f"robot.continuous_torque must be 2 finite numbers, got {value!r}")
+            for i, v in enumerate(value):
+                if not 0 < v <= self.torque[i]:
+                    raise ScaraError(
+                        f"robot.continuous_torque[{i}] must be in (0, robot.torque[{i}] = "
+                        f"{self.torque[i]!r}], got {v!r}"
+                    )
+            object.__setattr__(self, "continuous_torque", (float(value[0]), float(value[1])))
+        if self.continuous_d3_force is not None:
+            f = self.continuous_d3_force
+            if not (math.isfinite(f) and 0 < f <= self.d3_force):
+                raise ScaraError(
+                    f"robot.continuous_d3_force must be in (0, robot.d3_force = "
+                    f"{self.d3_force!r}], got {f!r}"
+                )
+            object.__setattr__(self, "continuous_d3_force", float(f))
+
+    def rated_continuous(self) -> NDArray[np.float64]:
+        """Rated continuous efforts ``[tau1, tau2, f3]``, shape (3,) [N m, N m, N].
+
+        The ``continuous_*`` fields where given, else half the peak ``torque`` and ``d3_force``
+        (a common ratio of a servo's continuous to its peak rating).
+        """
+        peak = np.array([*self.torque, self.d3_force], dtype=float)
+        out = 0.5 * peak
+        if self.continuous_torque is not None:
+            out[:2] = self.continuous_torque
+        if self.continuous_d3_force is not None:
+            out[2] = self.continuous_d3_force
+        return out
 
     # Derived figures -------------------------------------------------------------------------
     @functools.cached_property
