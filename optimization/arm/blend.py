@@ -38,6 +38,8 @@ DEGREE = 5
 _RUN = DEGREE + 1
 #: Halvings of a corner's spacing before the corner is given up.
 _HALVINGS = 8
+#: A corner whose spacing would be below this cannot be blended.
+_MIN_SPACING = 1e-6
 
 
 @dataclass(frozen=True)
@@ -60,12 +62,14 @@ class _SplineJointPath:
         return np.asarray(self.spline(uu, nu=order))
 
 
-def _corner_spacing(checker: ArmChecker, a: Array, v: Array, b: Array) -> float | None:
-    """The largest control-point spacing at vertex ``v`` (between ``a`` and ``b``) whose
-    triangle of control points around it is proven free, or None."""
+def _corner_spacing(
+    checker: ArmChecker, a: Array, v: Array, b: Array, cap: float = math.inf
+) -> float | None:
+    """The largest control-point spacing at vertex ``v`` (between ``a`` and ``b``), at most
+    ``cap``, whose triangle of control points around it is proven free, or None."""
     u_in, u_out = (v - a), (b - v)
     len_in, len_out = float(np.linalg.norm(u_in)), float(np.linalg.norm(u_out))
-    d = min(len_in, len_out) / (2.0 * _RUN)
+    d = min(min(len_in, len_out) / (2.0 * _RUN), cap)
     for _ in range(_HALVINGS):
         corners = np.vstack([v - _RUN * d * u_in / len_in, v, v + _RUN * d * u_out / len_out])
         at = checker.at(float(corners[:, 2].max()))
@@ -75,12 +79,25 @@ def _corner_spacing(checker: ArmChecker, a: Array, v: Array, b: Array) -> float 
     return None
 
 
-def _control_polygon(checker: ArmChecker, q: Array) -> list[Array] | None:
+def _control_polygon(
+    checker: ArmChecker, q: Array, keep_m: tuple[float, float] = (0.0, 0.0)
+) -> list[Array] | None:
     """Control points on the polyline ``q`` (module docstring); None when a corner cannot be
     blended."""
     spacing = [0.0]
-    for a, v, b in zip(q[:-2], q[1:-1], q[2:], strict=True):
-        d = _corner_spacing(checker, a, v, b)
+    last = q.shape[0] - 2
+    for i, (a, v, b) in enumerate(zip(q[:-2], q[1:-1], q[2:], strict=True)):
+        # The spline leaves a segment's line only within 4 spacings of its end vertex (the
+        # first span that involves a control point past the vertex starts at a combination of
+        # the five before it): the kept length of the first and last segments stays on them.
+        cap = math.inf
+        if i == 0:
+            cap = (float(np.linalg.norm(v - a)) - keep_m[0]) / _RUN
+        if i == last - 1:
+            cap = min(cap, (float(np.linalg.norm(b - v)) - keep_m[1]) / _RUN)
+        if cap <= _MIN_SPACING:
+            return None
+        d = _corner_spacing(checker, a, v, b, cap)
         if d is None:
             return None
         spacing.append(d)
@@ -102,11 +119,19 @@ def _control_polygon(checker: ArmChecker, q: Array) -> list[Array] | None:
 
 
 def blended_seed(
-    checker: ArmChecker, robot: Scara, limits: ArmLimits, q: Array, *, num_grid: int = 400
+    checker: ArmChecker,
+    robot: Scara,
+    limits: ArmLimits,
+    q: Array,
+    *,
+    num_grid: int = 400,
+    keep_m: tuple[float, float] = (0.0, 0.0),
 ) -> Motion | None:
     """The blended, timed motion along the joint polyline ``q`` ``(N, 3)`` (module docstring),
-    or None when a corner cannot be blended or toppra finds no profile."""
-    polygon = _control_polygon(checker, np.asarray(q, dtype=float))
+    or None when a corner cannot be blended or toppra finds no profile. ``keep_m``: the lengths
+    at the start of the first segment and at the end of the last that the motion follows
+    exactly, unblended (a pick-and-place leg's vertical depart and approach)."""
+    polygon = _control_polygon(checker, np.asarray(q, dtype=float), keep_m)
     if polygon is None or len(polygon) < _RUN:
         return None
     cp = np.vstack(polygon)

@@ -20,6 +20,13 @@ Each bound is compared with its limit; an interval whose bound breaks one is hal
 again (up to ``MAX_REFINE`` times: near a point of contact the bound needs short intervals),
 and the motion fails only where that does not clear it. The smallest clearance bound per body
 is what the result file reports as ``clearance_m``.
+
+A pick-and-place leg (``keep_m``) must also leave its start straight up over the first
+``keep_m[0]`` of the quill's stroke and arrive straight down over the last ``keep_m[1]``: the
+tool tip's plan-view position is compared with the station's at every sample until the tip is
+that high (``vertical_drift_m``; at most :data:`VERTICAL_TOL_M`). The motions built for legs
+keep joints 1-2 exactly still there (pinned control points, or a straight vertical segment), so
+samples suffice.
 """
 
 from __future__ import annotations
@@ -37,7 +44,13 @@ from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances, lipschitz_bounds
 from scara.kinematics import fk
 
-__all__ = ["ArmCertificate", "certify_arm", "effort_rate_bound"]
+__all__ = [
+    "VERTICAL_TOL_M",
+    "ArmCertificate",
+    "certify_arm",
+    "effort_rate_bound",
+    "vertical_drift_m",
+]
 
 Array = NDArray[np.float64]
 #: Slack on the limits and on the end conditions.
@@ -47,6 +60,8 @@ _END_TOL = 1e-6
 _JOINT_TOL = 1e-9
 #: Halvings of an interval whose bounds break a limit before it counts as a failure.
 MAX_REFINE = 12
+#: How far the tool tip may move in plan view during a vertical depart or approach [m].
+VERTICAL_TOL_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -75,17 +90,45 @@ class ArmCertificate:
     sampled_clearance_m: dict[str, float]
     ratios: dict[str, list[float]]
     reasons: tuple[str, ...] = field(default=())
+    vertical_drift_m: float | None = None  # only for legs with a depart or approach
 
     def to_json(self) -> dict[str, Any]:
-        return {
+        out = {
             "ok": self.ok,
             "dt": self.dt_s,
             "samples": self.samples,
-            "clearance_m": dict(self.clearance_m),
-            "sampled_clearance_m": dict(self.sampled_clearance_m),
+            # No obstacle at all: no finite clearance (null).
+            "clearance_m": {k: _finite_or_none(v) for k, v in self.clearance_m.items()},
+            "sampled_clearance_m": {
+                k: _finite_or_none(v) for k, v in self.sampled_clearance_m.items()
+            },
             "limit_ratios": {k: list(v) for k, v in self.ratios.items()},
             "reasons": list(self.reasons),
         }
+        if self.vertical_drift_m is not None:
+            out["vertical_drift_m"] = self.vertical_drift_m
+        return out
+
+
+def _finite_or_none(x: float) -> float | None:
+    return x if math.isfinite(x) else None
+
+
+def vertical_drift_m(robot: Scara, q: Array, keep_m: tuple[float, float]) -> float:
+    """The largest plan-view distance of the tool tip from the first (last) sample's while the
+    samples ``q`` ``(N, 3)`` have not yet risen ``keep_m[0]`` (have already sunk to within
+    ``keep_m[1]`` of the end) [m]; 0 when nothing is kept."""
+    xy = fk(robot, q[:, :2])
+    d3 = q[:, 2]
+    drift = 0.0
+    for keep, order in ((keep_m[0], slice(None)), (keep_m[1], slice(None, None, -1))):
+        if keep <= 0:
+            continue
+        d, p = d3[order], xy[order]
+        high = np.nonzero(d <= d[0] - keep + 1e-12)[0]
+        last = int(high[0]) if high.size else d.size - 1
+        drift = max(drift, float(np.max(np.linalg.norm(p[: last + 1] - p[0], axis=1))))
+    return drift
 
 
 def effort_rate_bound(robot: Scara, payload_kg: float, v: Array, a: Array, j: Array) -> Array:
@@ -249,10 +292,12 @@ def certify_arm(
     *,
     dt_s: float = 1e-3,
     max_refine: int = MAX_REFINE,
+    keep_m: tuple[float, float] | None = None,
 ) -> ArmCertificate:
     """Check ``motion`` (``q = [theta1, theta2, d3]``) over its whole duration (module
     docstring) and return the certificate. An interval whose bounds break a limit is halved
-    and its halves bounded again, up to ``max_refine`` times, before it counts as a failure."""
+    and its halves bounded again, up to ``max_refine`` times, before it counts as a failure.
+    ``keep_m``: a leg's vertical depart and approach (module docstring)."""
     check = _Checker(motion, robot, limits, list(prisms), margin_m, map_lo, map_hi)
     t = sample_times(motion.duration_s, dt_s)
     t = np.union1d(t, np.clip(motion.breakpoints_s(), 0.0, motion.duration_s))
@@ -311,6 +356,11 @@ def certify_arm(
     ends = np.abs(np.vstack([points.qd[[0, -1]], points.qdd[[0, -1]]]))
     if ends.max() > _END_TOL:
         reasons.append("the motion does not start and end at rest")
+    drift = None
+    if keep_m is not None:
+        drift = vertical_drift_m(robot, points.q, keep_m)
+        if drift > VERTICAL_TOL_M:
+            reasons.append(f"the tool moves {drift:.3g} m in plan view during depart or approach")
     return ArmCertificate(
         ok=not reasons,
         dt_s=dt_s,
@@ -319,4 +369,5 @@ def certify_arm(
         sampled_clearance_m=sampled,
         ratios=ratios,
         reasons=tuple(reasons),
+        vertical_drift_m=drift,
     )

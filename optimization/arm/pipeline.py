@@ -17,7 +17,15 @@ beat it; it returns the fastest motion that its certificate
    control point inside a chain of joint-space boxes proven free
    (:mod:`optimization.arm.boxes`), so the B-spline's convex-hull property keeps the whole arm
    free at every instant; tried when the second gives nothing certified (it is rarely faster:
-   its boxes keep away from the margin and the jerk bound binds along them).
+   its boxes keep away from the margin and the jerk bound binds along them);
+4. **the blended polyline itself** (``blended``), rescaled uniformly to its binding limit (jerk,
+   mostly), when neither KTO route certifies.
+
+A pick-and-place leg (``keep_m``: the vertical depart and approach, :mod:`optimization.cycle`)
+keeps them in every route: the blend leaves the kept lengths unblended (a corner with no room
+for a blend beyond them is a stop: the seed is a chain of a straight vertical move and the
+blended rest), KTO pins joints 1-2 there, the box corridor is not tried, and the certificate
+checks the plan-view position.
 
 A motion that fails its certificate is never returned; when none passes,
 :class:`~optimization.errors.CertificationError` is raised.
@@ -43,9 +51,11 @@ from tpp.arm import ArmChecker, prisms_of
 from tpp.plan3d import Plan3D
 from tpp.scenario3d import Scenario3D
 
-__all__ = ["ArmOptimized", "ArmRoute", "ArmStatus", "optimize_arm"]
+__all__ = ["ArmOptimized", "ArmRoute", "ArmStatus", "optimize_arm", "split_seed"]
 
 Array = NDArray[np.float64]
+#: A kept vertical length this close to its segment's length leaves no room to blend [m].
+_NO_ROOM_M = 1e-5
 
 
 class ArmStatus(enum.StrEnum):
@@ -56,6 +66,8 @@ class ArmStatus(enum.StrEnum):
 class ArmRoute(enum.StrEnum):
     KTO = "kto"  # KTO with every control point in the box corridor
     KTO_SAMPLED = "kto_sampled"  # KTO seeded by the blended polyline, in boxes at sample times
+    BLENDED = "blended"  # the blended polyline itself, rescaled to its binding limit
+    ARCH = "arch"  # a pick-and-place leg: Z moves overlapping a traverse (optimization.cycle)
     POLYLINE_TOPPRA = "polyline_toppra"
 
 
@@ -85,6 +97,7 @@ def optimize_arm(
     certify_dt_s: float = 1e-3,
     max_iterations: int = 60,
     refine: bool = True,
+    keep_m: tuple[float, float] | None = None,
 ) -> ArmOptimized:
     """Turn ``plan`` into a certified rest-to-rest trajectory (module docstring).
 
@@ -115,6 +128,7 @@ def optimize_arm(
             start,
             goal,
             dt_s=certify_dt_s,
+            keep_m=keep_m,
         )
         timing["certify"] = timing.get("certify", 0.0) + time.perf_counter() - t0
         return cert
@@ -126,29 +140,39 @@ def optimize_arm(
     best: ArmOptimized | None = None
     if refine:
         from optimization.arm.blend import blended_seed
-        from optimization.arm.refine import refine_in_boxes, refine_sampled
+        from optimization.arm.refine import ArmRefined, refine_in_boxes, refine_sampled
 
         t0 = time.perf_counter()
         checker = ArmChecker.from_scenario(scenario, robot, 0.0)
-        seed = blended_seed(checker, robot, limits, plan.q)
+        kept = keep_m or (0.0, 0.0)
+        seed = blended_seed(checker, robot, limits, plan.q, keep_m=kept)
+        if seed is None and keep_m is not None:
+            seed = split_seed(checker, robot, limits, plan.q, kept)
         runs = []
         if seed is not None:
             runs.append(
                 (
                     ArmRoute.KTO_SAMPLED,
                     lambda: refine_sampled(
-                        scenario, seed, robot=robot, limits=limits, max_iterations=max_iterations
+                        scenario,
+                        seed,
+                        robot=robot,
+                        limits=limits,
+                        max_iterations=max_iterations,
+                        keep_m=kept,
                     ),
                 )
             )
-        runs.append(
-            (
-                ArmRoute.KTO,
-                lambda: refine_in_boxes(
-                    scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
-                ),
+            runs.append((ArmRoute.BLENDED, lambda: ArmRefined(seed, "", {}, 0)))
+        if keep_m is None:
+            runs.append(
+                (
+                    ArmRoute.KTO,
+                    lambda: refine_in_boxes(
+                        scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
+                    ),
+                )
             )
-        )
         for route, attempt in runs:
             if best is not None:
                 break  # the blended refinement certified: the box corridor rarely beats it
@@ -188,3 +212,33 @@ def optimize_arm(
         )
     notes.append("polyline: " + "; ".join(slow_cert.reasons))
     raise CertificationError("no trajectory could be certified: " + "; ".join(notes))
+
+
+def split_seed(
+    checker: ArmChecker, robot: Scara, limits: ArmLimits, q: Array, keep_m: tuple[float, float]
+) -> Motion | None:
+    """The blended seed of a leg whose first or last corner has no room for a blend beyond the
+    kept vertical length: a stop there, the straight segment timed alone, the rest blended."""
+    from optimization.arm.blend import blended_seed
+    from optimization.arm.timing import time_line
+    from optimization.motion import ChainMotion
+
+    lo, hi = 0, q.shape[0] - 1
+    head: list[Motion] = []
+    tail: list[Motion] = []
+    if keep_m[0] > 0 and float(np.linalg.norm(q[1] - q[0])) - keep_m[0] <= _NO_ROOM_M:
+        head, lo = [time_line(robot, limits, q[0], q[1])], 1
+    if keep_m[1] > 0 and float(np.linalg.norm(q[-1] - q[-2])) - keep_m[1] <= _NO_ROOM_M:
+        tail, hi = [time_line(robot, limits, q[-2], q[-1])], q.shape[0] - 2
+    if (not head and not tail) or hi - lo < 1:
+        return None
+    middle = q[lo : hi + 1]
+    inner = (0.0 if head else keep_m[0], 0.0 if tail else keep_m[1])
+    body = (
+        blended_seed(checker, robot, limits, middle, keep_m=inner)
+        if middle.shape[0] > 2
+        else time_line(robot, limits, middle[0], middle[1])
+    )
+    if body is None:
+        return None
+    return ChainMotion((*head, body, *tail))

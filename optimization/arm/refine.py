@@ -179,12 +179,17 @@ def refine_sampled(
     max_iterations: int = 60,
     num_effort_samples: int = 40,
     energy_weight: float = 1e-3,
+    keep_m: tuple[float, float] = (0.0, 0.0),
 ) -> ArmRefined:
     """Optimise a rest-to-rest trajectory near ``seed`` (the blended polyline,
     :func:`optimization.arm.blend.blended_seed`): at ``samples`` normalised times the arm must
     be in a box proven free around where the seed is then (grown as the corridor's are, the
     quill no deeper than the seed's). Unlike :func:`refine_in_boxes` this holds at those times
-    only: between them the certificate decides (it bounds every body's clearance there)."""
+    only: between them the certificate decides (it bounds every body's clearance there).
+
+    ``keep_m``: a vertical rise at the start and descent at the goal of these lengths [m]
+    that the motion must keep exactly (a pick-and-place leg's depart and approach,
+    :func:`_vertical_ends`); the seed must follow them too."""
     from optimization.arm.boxes import box_around
 
     checker = ArmChecker.from_scenario(scenario, robot, 0.0)
@@ -215,6 +220,7 @@ def refine_sampled(
         num_effort_samples,
         energy_weight,
         {"samples": len(placed)},
+        keep_m,
     )
 
 
@@ -228,9 +234,11 @@ def _solve(
     num_effort_samples: int,
     energy_weight: float,
     extra: dict[str, Any],
+    keep_m: tuple[float, float] = (0.0, 0.0),
 ) -> ArmRefined:
     """One KTO solve seeded with ``guess`` fitted to ``n`` control points, with the corridor's
-    constraints added by ``constrain(prog, kto)`` (module docstring)."""
+    constraints added by ``constrain(prog, kto)`` (module docstring) and the vertical ends
+    ``keep_m`` (:func:`_vertical_ends`)."""
     from pydrake.math import BsplineBasis, KnotVectorType
     from pydrake.planning import KinematicTrajectoryOptimization
     from pydrake.solvers import SnoptSolver, SolverOptions
@@ -242,6 +250,11 @@ def _solve(
         return ArmRefined(None, "SNOPT is not available in this Drake build", {}, boxes_count)
     start_time = time.perf_counter()
     cp, duration = _fit(guess, n)
+    ends = _vertical_ends(guess, cp, keep_m)
+    if ends is None:
+        return ArmRefined(None, "no room for the vertical depart and approach", {}, boxes_count)
+    for end in ends:
+        cp[end.points, :2] = end.theta
     # Stretch the seed to the boundary of the control-point rate bounds.
     spline = BSpline(clamped_uniform_knots(n, ORDER, 0.0, duration), cp, ORDER - 1)
     factor = max(
@@ -276,6 +289,13 @@ def _solve(
         kto.AddPathVelocityConstraint(_vec(zero), _vec(zero), s)
         kto.AddPathAccelerationConstraint(_vec(zero), _vec(zero), s)
     constrain(prog, kto)
+    inf = np.full(3, np.inf)
+    for end in ends:
+        for i in end.points:
+            prog.AddBoundingBoxConstraint(_vec(end.theta), _vec(end.theta), cps[:2, i])
+        hi_v = inf.copy()
+        hi_v[2] = end.d3
+        kto.AddPathPositionConstraint(_vec(-inf), _vec(hi_v), end.s)
     s_effort = np.linspace(0.0, 1.0, num_effort_samples)
     loaded = dataclasses.replace(robot, m2_kg=robot.m2_kg + limits.payload_kg)
     torque = TorqueSamples.build(loaded, n, ORDER, s_effort)
@@ -308,8 +328,66 @@ def _solve(
             None, "the solver returned non-finite control points", details, boxes_count
         )
     out[:_FIXED], out[-_FIXED:] = cp[0], cp[-1]  # exact rest at the exact start and goal
+    for end in ends:
+        out[end.points, :2] = end.theta  # exactly vertical (the bounds hold to rounding)
     length = float(knots[-1] - knots[0])
     if not (math.isfinite(length) and length > 0):
         return ArmRefined(None, f"non-positive duration {length!r}", details, boxes_count)
-    motion = SplineMotion(spline=BSpline(knots - knots[0], out, ORDER - 1))
-    return ArmRefined(motion, "", details, boxes_count)
+    spline = BSpline(knots - knots[0], out, ORDER - 1)
+    for end in ends:
+        d3 = float(spline(end.s * length)[2])
+        if d3 - end.d3 > 1e-9:
+            return ArmRefined(
+                None, "the solution leaves a vertical end too early", details, boxes_count
+            )
+    return ArmRefined(SplineMotion(spline=spline), "", details, boxes_count)
+
+
+@dataclass(frozen=True)
+class _VerticalEnd:
+    """Control points whose ``(theta1, theta2)`` are pinned to ``theta`` (so every knot span
+    that they alone shape is vertical), and the normalised time ``s`` at the inner end of
+    those spans, where the quill must be at least as high as ``d3`` (``d3`` there at most)."""
+
+    points: list[int]
+    theta: Array
+    s: float
+    d3: float
+
+
+def _vertical_ends(
+    guess: Motion, cp: Array, keep_m: tuple[float, float]
+) -> list[_VerticalEnd] | None:
+    """The pinned control points that keep the start's rise and the goal's descent vertical
+    over ``keep_m`` (lengths of d3 [m]), placed one knot span past where ``guess`` gets there;
+    an empty list when there is nothing to keep, None when the spans do not fit.
+
+    Span ``j`` of the clamped uniform basis covers normalised times ``[j, j + 1] / (n - 4)``
+    and depends on control points ``j .. j + 4`` only: pinning points ``0 .. m + 3`` keeps spans
+    ``0 .. m - 1`` vertical, up to ``s = m / (n - 4)``."""
+    n = cp.shape[0]
+    spans = n - ORDER + 1
+    duration = guess.duration_s
+    t = np.linspace(0.0, duration, 2001)
+    d3 = guess.evaluate(t)[0][:, 2]
+    out: list[_VerticalEnd] = []
+    front_last = -1
+    if keep_m[0] > 0:
+        target = float(cp[0, 2]) - keep_m[0]
+        reached = np.nonzero(d3 <= target + 1e-12)[0]
+        if reached.size == 0:
+            return None
+        m = min(math.ceil(t[reached[0]] / duration * spans) + 1, spans)
+        front_last = m + ORDER - 2
+        out.append(_VerticalEnd(list(range(front_last + 1)), cp[0, :2].copy(), m / spans, target))
+    if keep_m[1] > 0:
+        target = float(cp[-1, 2]) - keep_m[1]
+        reached = np.nonzero(d3 <= target + 1e-12)[0]
+        if reached.size == 0:
+            return None
+        m = min(math.ceil((duration - t[reached[-1]]) / duration * spans) + 1, spans)
+        first = n - 1 - (m + ORDER - 2)
+        if first <= front_last:
+            return None
+        out.append(_VerticalEnd(list(range(first, n)), cp[-1, :2].copy(), 1.0 - m / spans, target))
+    return out

@@ -21,10 +21,11 @@ from scara import J_PER_KWH, Scara, mechanical_energy_j
 from tpp.metrics import motion_metrics
 from tpp.plan3d import Plan3D, tip_points
 
-__all__ = ["arm_result_document"]
+__all__ = ["arm_result_document", "trajectory_block"]
 
 
-def _trajectory(optimized: ArmOptimized, robot: Scara, dt_s: float) -> dict[str, Any]:
+def trajectory_block(optimized: ArmOptimized, robot: Scara, dt_s: float) -> dict[str, Any]:
+    """The ``trajectory`` block of ``optimized`` sampled every ``dt_s``, and its ``metrics``."""
     from optimization.arm.timing import efforts
 
     motion = optimized.motion
@@ -86,7 +87,7 @@ def arm_result_document(
     }
     timing = {"plan": plan_s}
     if optimized is not None:
-        block = _trajectory(optimized, robot, dt_s)
+        block = trajectory_block(optimized, robot, dt_s)
         doc["trajectory"] = block["trajectory"]
         doc["limits"] = optimized.limits.to_json()
         metrics = {**block["metrics"], "compute_time_s": plan.compute_time_s}
