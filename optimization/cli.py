@@ -133,6 +133,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-optimize", action="store_true", help="plan the path only")
     p.add_argument(
+        "--thermal",
+        choices=["report", "enforce"],
+        default="report",
+        help="cycles: report the RMS efforts against the rated ones (default), or slow the "
+        "cycle down until they hold",
+    )
+    p.add_argument(
         "--dt",
         type=_finite(float, low=0.0, strict=True),
         default=0.01,
@@ -167,7 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
         "pipeline; report: the HTML report's size and writing time; golden records the "
         "result files of many runs and compares them with an earlier recording; classes: plan "
         "time with alternatives and what --objective time gains; arm: the whole arm (version 2) "
-        "over generated scenarios, with independent checks. Times are "
+        "over generated scenarios, with independent checks; cycle: the standard pick-and-place "
+        "cycle against three references. Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
@@ -176,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
         "which",
         nargs="?",
         default="all",
-        choices=["all", "plan", "optimize", "report", "golden", "classes", "arm"],
+        choices=["all", "plan", "optimize", "report", "golden", "classes", "arm", "cycle"],
         help="which benchmark (default all: the full experiment)",
     )
     b.add_argument(
@@ -440,6 +448,10 @@ def _bench(args: argparse.Namespace) -> int:
         from optimization.bench.arm import main as arm_bench
 
         return arm_bench(count=args.count, seed=args.seed)
+    if args.which == "cycle":
+        from optimization.bench.cycle import main as cycle_bench
+
+        return cycle_bench(obstacles=True)
     from optimization.bench.report import main as report_bench
 
     return report_bench(runs=args.runs)
@@ -462,7 +474,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ScenarioError as exc:
         return _fail(EXIT_USAGE, str(exc))
     except NoPathError as exc:
-        return _fail(EXIT_NO_PATH, f"no path: {exc}")
+        text = str(exc)  # a cycle's leg: "from pick to place"
+        return _fail(
+            EXIT_NO_PATH, f"no path {text}" if text.startswith("from ") else f"no path: {text}"
+        )
     except CertificationError as exc:
         return _fail(EXIT_FAILED, f"no certified trajectory: {exc}")
     except OSError as exc:

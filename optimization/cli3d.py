@@ -16,6 +16,7 @@ from pathlib import Path
 
 from optimization.arm.pipeline import optimize_arm
 from optimization.arm.result import arm_result_document
+from optimization.cycle.thermal import ThermalError
 from optimization.result import dumps_result
 from scara import Scara
 from tpp.errors import NoPathError
@@ -62,6 +63,10 @@ def plan_arm_command(
         When no trajectory passes its certificate (exit 1).
     """
     _refuse(args)
+    if scenario.cycle is not None:
+        return _plan_cycle_command(args, scenario, out, html, t_start)
+    if args.thermal != "report":
+        raise OptionError("--thermal: only for scenarios with a cycle")
     robot = Scara()
     alpha = DEFAULT_ALPHA_3D if args.alpha is None else args.alpha
     result = plan_arm_path(scenario, args.method, alpha=alpha, seed=args.seed, robot=robot)
@@ -101,6 +106,56 @@ def plan_arm_command(
                 f"clearance {clear}"
             )
         print(line)
+        for label, path in (("result", out), ("report", html)):
+            if path is not None:
+                print(f"{label}: {path}")
+    return 0
+
+
+def _plan_cycle_command(
+    args: argparse.Namespace,
+    scenario: Scenario3D,
+    out: Path | None,
+    html: Path | None,
+    t_start: float,
+) -> int:
+    """Plan and time every leg of the scenario's cycle, write its result (and report)."""
+    from optimization.cycle.plan import plan_cycle
+    from optimization.cycle.result import cycle_result_document
+
+    if args.no_optimize:
+        raise OptionError("--no-optimize: a cycle is planned and timed leg by leg")
+    robot = Scara()
+    try:
+        result = plan_cycle(
+            scenario,
+            robot=robot,
+            method=args.method,
+            alpha=args.alpha,
+            seed=args.seed,
+            thermal=args.thermal,
+        )
+    except ThermalError as exc:
+        raise OptionError(f"--thermal: {exc}") from None
+    doc = cycle_result_document(
+        result, robot=robot, dt_s=args.dt, total_s=time.perf_counter() - t_start
+    )
+    text = dumps_result(doc)
+    if html is not None:
+        from optimization.cycle.report import write_cycle_report  # type: ignore[import-not-found]
+
+        write_cycle_report(result, robot, html, doc)
+    if out is not None:
+        write_atomic(out, text)
+    if not args.quiet:
+        legs = ", ".join(
+            f"{lm.leg.start.id}->{lm.leg.end.id} {lm.duration_s:.3f} s" for lm in result.legs
+        )
+        hot = "holds" if result.thermal.ok else "exceeded"
+        print(
+            f"cycle of {len(result.legs)} legs: {result.cycle_time_s:.3f} s ({legs}); "
+            f"RMS efforts {hot} (largest {max(result.thermal.ratio):.2f} x rated)"
+        )
         for label, path in (("result", out), ("report", html)):
             if path is not None:
                 print(f"{label}: {path}")

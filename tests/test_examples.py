@@ -71,3 +71,21 @@ def test_export_rejects_a_bad_period(tmp_path):
     )
     assert proc.returncode == 2
     assert "--period" in proc.stderr
+
+
+def test_export_setpoints_of_a_cycle_marks_legs_and_dwells(tmp_path):
+    scene = EXAMPLES / "scenarios" / "cycle_standard.json"
+    run_example("export_setpoints.py", str(scene), "--out", "cycle.csv", cwd=tmp_path)
+    with (tmp_path / "cycle.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert {"d3 [m]", "f3 [N]", "z [m]", "leg", "segment"} <= set(rows[0])
+    t = np.array([float(r["t [s]"]) for r in rows])
+    assert np.all(np.diff(t) > 0) and np.all(np.diff(t) <= 0.004 + 1e-9)
+    kinds = [(r["leg"], r["segment"]) for r in rows]
+    # Each leg moves, then dwells (0.1 s at each station), in this order.
+    firsts = [k for i, k in enumerate(kinds) if i == 0 or kinds[i - 1] != k]
+    assert firsts == [("0", "move"), ("0", "dwell"), ("1", "move"), ("1", "dwell")]
+    # Leaving pick it carries 1 kg; resting at pick at the end it holds what it picks there.
+    g, m3 = 9.81, Scara().m3_kg
+    assert abs(float(rows[0]["f3 [N]"]) + (m3 + 1.0) * g) < 1e-9
+    assert abs(float(rows[-1]["f3 [N]"]) + (m3 + 1.0) * g) < 1e-9

@@ -1,0 +1,289 @@
+"""One leg of a pick-and-place cycle: the traverse height and the blend chosen by trajectory time,
+the vertical ends kept exactly.
+
+A leg (:class:`tpp.cycle.Leg`) runs from rest at one station to rest at the next. It leaves
+straight up for ``depart_m``, arrives straight down over the last ``approach_m``, and rises at
+least ``lift_m`` above the higher station. For each traverse height it allows
+(:func:`leg_heights`: the lowest, each obstacle top plus the margin above that, the top of the
+stroke), the planner of the whole arm finds the path between the stations' plan-view positions
+with the quill at that height (:func:`tpp.plan3d.plan_arm_path` on that layer alone), and the
+whole-arm pipeline times it (:func:`optimization.arm.pipeline.optimize_arm`: KTO, toppra,
+certified); the arch motion (:mod:`optimization.cycle.arch`) then overlaps joint 3's rise and
+descent with it, as far as the depart and approach rules allow (``blend`` 1), or half as far,
+or not at all (sequential), the first that passes the certificate with the vertical ends
+checked. The two heights of smallest estimated time are timed so, and the faster certified
+motion wins (a higher one only when faster by more than :data:`HIGHER_GAIN`): obstacles
+between the stations decide over or around by trajectory time.
+
+When no arch motion passes (the overlap dips into an obstacle and even the sequential one
+fails), the leg's whole joint polyline (stations included) goes through the pipeline with the
+vertical ends kept (``keep_m``: blended corners, KTO with joints 1-2 pinned over them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from optimization.arm.certify import ArmCertificate, certify_arm
+from optimization.arm.pipeline import ArmOptimized, ArmRoute, optimize_arm
+from optimization.arm.timing import ArmLimits
+from optimization.cycle.arch import ArchMotion, arch_motion
+from optimization.cycle.scurve import vertical_move
+from optimization.errors import CertificationError
+from scara import Scara
+from tpp.arm import d3_of_tip_z, prisms_of, tip_z_of_d3
+from tpp.cycle import Leg
+from tpp.plan3d import (
+    DEFAULT_ALPHA_3D,
+    Plan3D,
+    Status3D,
+    estimated_time_s,
+    layers_of,
+    plan_arm_path,
+    tip_points,
+)
+from tpp.planner import Method
+from tpp.scenario3d import Scenario3D
+
+__all__ = ["BLENDS", "LegCandidate", "LegMotion", "leg_heights", "plan_leg"]
+
+Array = NDArray[np.float64]
+#: Shares of the rise and descent overlapped with the traverse, tried in order.
+BLENDS = (1.0, 0.5, 0.0)
+#: Traverse heights timed in full per leg (the best by the planner's estimate).
+HEIGHTS_TIMED = 2
+#: A higher traverse wins only when it is faster by more than this share (the arm need not
+#: rise further for a gain within the optimiser's noise).
+HIGHER_GAIN = 0.005
+#: Heights closer than this are one [m].
+_SAME_M = 1e-6
+
+
+@dataclass(frozen=True)
+class LegCandidate:
+    """One traverse height of a leg: what planning and timing gave."""
+
+    tip_z_m: float
+    planned: bool  # a path was found at this height
+    estimated_s: float  # the planner's estimate (rest to rest per segment; inf: no path)
+    certified_s: float | None = None  # the certified motion's time, when timed
+    blend: float | None = None  # the blend that certified
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "tip_z": self.tip_z_m,
+            "planned": self.planned,
+            "estimated_time": self.estimated_s if math.isfinite(self.estimated_s) else None,
+            "certified_time": self.certified_s,
+            "blend": self.blend,
+        }
+
+
+@dataclass(frozen=True)
+class LegMotion:
+    """A leg's certified motion: ``plan.q`` is the whole leg's joint polyline, stations
+    included; ``optimized`` its trajectory (certified with the kept vertical ends); ``blend``
+    the arch's overlap (None: the fallback through the pipeline)."""
+
+    leg: Leg
+    plan: Plan3D
+    optimized: ArmOptimized
+    candidates: tuple[LegCandidate, ...]
+    blend: float | None
+
+    @property
+    def duration_s(self) -> float:
+        return self.optimized.duration_s
+
+    @property
+    def keep_m(self) -> tuple[float, float]:
+        return (self.leg.depart_m, self.leg.approach_m)
+
+    @property
+    def end_elbow(self) -> int:
+        return self.plan.elbows[1]
+
+
+def leg_heights(scenario: Scenario3D, leg: Leg, robot: Scara) -> list[float]:
+    """The traverse heights of the tool tip to try for ``leg``, lowest first (module
+    docstring) [m]; ``scenario`` is the leg's (:meth:`Scenario3D.leg_scenario`)."""
+    top = float(tip_z_of_d3(robot, 0.0))
+    floor = min(leg.floor_m, top)
+    heights = [z for z in layers_of(scenario, robot) if z >= floor - _SAME_M] + [floor]
+    out: list[float] = []
+    for z in sorted(heights):
+        if not out or z - out[-1] > _SAME_M:
+            out.append(z)
+    return out
+
+
+def _leg_polyline(robot: Scara, leg: Leg, q: Array) -> Array:
+    """Joint waypoints of the traverse (at its height) with the stations' configurations at
+    both ends; repeated ones dropped."""
+    d3_a = float(d3_of_tip_z(robot, leg.start.point[2]))
+    d3_b = float(d3_of_tip_z(robot, leg.end.point[2]))
+    full = np.vstack([np.append(q[0, :2], d3_a), q, np.append(q[-1, :2], d3_b)])
+    moved = np.ones(full.shape[0], dtype=bool)
+    moved[1:] = np.any(np.abs(np.diff(full, axis=0)) > 1e-12, axis=1)
+    return full[moved]
+
+
+class _Leg:
+    """What timing one leg needs: its problem, limits and certificate."""
+
+    def __init__(self, scenario: Scenario3D, leg: Leg, robot: Scara, certify_dt_s: float):
+        self.problem = scenario
+        self.leg = leg
+        self.robot = robot
+        self.limits = ArmLimits.of(robot, leg.payload_kg)
+        self.keep = (leg.depart_m, leg.approach_m)
+        self.prisms = prisms_of(scenario)
+        self.lo = np.asarray(scenario.map.origin, dtype=float)
+        self.hi = self.lo + np.asarray(scenario.map.size, dtype=float)
+        self.dt = certify_dt_s
+
+    def certify(self, motion: ArchMotion, q: Array) -> ArmCertificate:
+        return certify_arm(
+            motion,
+            self.robot,
+            self.limits,
+            self.prisms,
+            self.problem.safety_margin_m,
+            self.lo,
+            self.hi,
+            q[0],
+            q[-1],
+            dt_s=self.dt,
+            keep_m=self.keep,
+        )
+
+    def arch(self, traverse: ArmOptimized, q: Array) -> tuple[ArmOptimized, float] | None:
+        """The certified arch motion of largest blend over ``traverse``, or None."""
+        top_a = traverse.motion.evaluate([0.0])[0][0]
+        top_b = traverse.motion.evaluate([traverse.duration_s])[0][0]
+        rise = vertical_move(self.robot, self.limits, q[0], top_a)
+        descent = vertical_move(self.robot, self.limits, top_b, q[-1])
+        for blend in BLENDS:
+            motion = arch_motion(
+                traverse.motion,
+                rise,
+                descent,
+                depart_m=self.leg.depart_m,
+                approach_m=self.leg.approach_m,
+                blend=blend,
+            )
+            cert = self.certify(motion, q)
+            if cert.ok:
+                arch = dataclasses.replace(
+                    traverse,
+                    route=ArmRoute.ARCH,
+                    motion=motion,
+                    certificate=cert,
+                    notes=(*traverse.notes, f"traverse: {traverse.route.value}"),
+                )
+                return arch, blend
+        return None
+
+
+def plan_leg(
+    scenario: Scenario3D,
+    leg: Leg,
+    *,
+    start_elbow: int | None,
+    goal_elbow: int | None,
+    robot: Scara | None = None,
+    method: Method | str = Method.TPP,
+    alpha: float | None = None,
+    seed: int = 0,
+    heights: list[float] | None = None,
+    certify_dt_s: float = 1e-3,
+) -> LegMotion | None:
+    """Plan and time ``leg`` of the cycle ``scenario`` (module docstring); None when no height
+    gives a path. ``heights`` replaces :func:`leg_heights`.
+
+    Raises
+    ------
+    CertificationError
+        When paths exist but no motion along them passes its certificate.
+    """
+    robot = robot or Scara()
+    problem = scenario.leg_scenario(leg, start_elbow, goal_elbow)
+    timer = _Leg(problem, leg, robot, certify_dt_s)
+    (xa, ya, _), (xb, yb, _) = leg.start.point, leg.end.point
+    planned: list[tuple[float, float, Scenario3D, Plan3D, Array]] = []
+    candidates: dict[float, LegCandidate] = {}
+    for z in heights if heights is not None else leg_heights(problem, leg, robot):
+        layer = dataclasses.replace(problem, start=(xa, ya, z), goal=(xb, yb, z))
+        plan = plan_arm_path(
+            layer,
+            method,
+            alpha=DEFAULT_ALPHA_3D if alpha is None else alpha,
+            seed=seed,
+            robot=robot,
+            layers=[z],
+        )
+        if plan.status is not Status3D.OK:
+            candidates[z] = LegCandidate(z, False, math.inf)
+            continue
+        q = _leg_polyline(robot, leg, plan.q)
+        estimate = estimated_time_s(robot, q)
+        candidates[z] = LegCandidate(z, True, estimate)
+        planned.append((estimate, z, layer, plan, q))
+    if not planned:
+        return None
+    planned.sort(key=lambda item: (item[0], item[1]))
+    best: tuple[ArmOptimized, float, Plan3D, Array] | None = None
+    failures = []
+    for _, z, layer, plan, q in planned[:HEIGHTS_TIMED]:
+        try:
+            traverse = optimize_arm(layer, plan, robot=robot, certify_dt_s=certify_dt_s)
+        except CertificationError as exc:
+            failures.append(f"z = {z:.4f} m: {exc}")
+            continue
+        found = timer.arch(traverse, q)
+        if found is None:
+            failures.append(f"z = {z:.4f} m: no arch motion passes its certificate")
+            continue
+        motion, blend = found
+        candidates[z] = dataclasses.replace(
+            candidates[z], certified_s=motion.duration_s, blend=blend
+        )
+        if (
+            best is None
+            or motion.duration_s < best[0].duration_s * (1.0 - HIGHER_GAIN)
+            or (
+                z < best[2].tip_z_m
+                and motion.duration_s <= best[0].duration_s * (1.0 + HIGHER_GAIN)
+            )
+        ):
+            best = (motion, blend, plan, q)
+    ordered = tuple(candidates[k] for k in sorted(candidates))
+    if best is not None:
+        motion, blend, plan, q = best
+        return LegMotion(leg, _full_plan(robot, plan, q), motion, ordered, blend)
+    # The fallback: the whole polyline through the pipeline with the ends kept.
+    for _, z, _, plan, q in planned:
+        full = _full_plan(robot, plan, q)
+        try:
+            fallback = optimize_arm(
+                problem, full, robot=robot, certify_dt_s=certify_dt_s, keep_m=timer.keep
+            )
+        except CertificationError as exc:
+            failures.append(f"z = {z:.4f} m, whole leg: {exc}")
+            continue
+        candidates[z] = dataclasses.replace(candidates[z], certified_s=fallback.duration_s)
+        ordered = tuple(candidates[k] for k in sorted(candidates))
+        return LegMotion(leg, full, fallback, ordered, None)
+    raise CertificationError(f"{leg.label}: " + "; ".join(failures))
+
+
+def _full_plan(robot: Scara, plan: Plan3D, q: Array) -> Plan3D:
+    """``plan`` with the whole leg's waypoints (stations included)."""
+    points = tip_points(robot, q)
+    length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+    return dataclasses.replace(plan, q=q, points=points, length=length)

@@ -1,0 +1,183 @@
+"""A whole pick-and-place cycle: its legs in order, the cycle time, the thermal check.
+
+:func:`plan_cycle` plans and times every leg of a version-2 scenario's ``cycle``
+(:func:`optimization.cycle.legs.plan_leg`), in order: each leg starts on the elbow branch on which
+the previous one arrived (the arm is there), and the last leg of a closed cycle arrives on the
+branch the first one left from, so the cycle can repeat. ``cycle_time_s`` is the sum of the leg
+durations and the dwell at every station where a leg ends.
+
+**Thermal check.** Every leg respects the peak torques; continuous cycling also needs the RMS of
+each joint's effort over the repeated cycle (dwells included, joint 3 holding its load against
+gravity there) within the motors' rated continuous efforts (:meth:`scara.Scara.rated_continuous`;
+:mod:`optimization.cycle.thermal`). It is always reported; with ``thermal="enforce"`` a cycle that
+breaks it is slowed by the cheaper of a uniform time scaling of every leg and one extra dwell,
+just enough (slowing keeps every certified bound and the geometry: the legs are re-certified).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from optimization.arm.certify import certify_arm
+from optimization.arm.timing import efforts
+from optimization.cycle.legs import LegMotion, plan_leg
+from optimization.cycle.thermal import (
+    ThermalFix,
+    ThermalLeg,
+    ThermalReport,
+    enforce_thermal,
+    thermal_check,
+)
+from optimization.errors import CertificationError
+from optimization.motion import ScaledMotion, sample_times
+from scara import Scara
+from tpp.arm import prisms_of
+from tpp.errors import NoPathError
+from tpp.planner import Method
+from tpp.scenario3d import Scenario3D
+
+__all__ = ["CycleResult", "Thermal", "plan_cycle", "thermal_legs"]
+
+
+class Thermal(enum.StrEnum):
+    REPORT = "report"  # report the RMS efforts against the rated ones
+    ENFORCE = "enforce"  # and slow the cycle down until they hold
+
+
+@dataclass(frozen=True)
+class CycleResult:
+    """The certified legs of a cycle, in order, and what the thermal check found."""
+
+    scenario: Scenario3D
+    legs: tuple[LegMotion, ...]
+    thermal: ThermalReport
+    fix: ThermalFix | None
+    compute_time_s: float
+
+    @property
+    def extra_dwell_s(self) -> float:
+        return self.fix.extra_dwell_s if self.fix is not None else 0.0
+
+    @property
+    def cycle_time_s(self) -> float:
+        assert self.scenario.cycle is not None
+        moving = sum(leg.duration_s for leg in self.legs)
+        return moving + self.scenario.cycle.dwell_s() + self.extra_dwell_s
+
+
+def thermal_legs(
+    legs: tuple[LegMotion, ...], robot: Scara, *, dt_s: float = 1e-3
+) -> list[ThermalLeg]:
+    """The legs' efforts sampled every ``dt_s``, with what joint 3 carries while moving and
+    while resting after each (the payload of the leg that follows: it holds what it picked)."""
+    out = []
+    for k, lm in enumerate(legs):
+        motion = lm.optimized.motion
+        t = sample_times(motion.duration_s, dt_s)
+        q, qd, qdd, _ = motion.evaluate(t)
+        tau = efforts(robot, lm.optimized.limits, q, qd, qdd)
+        after = legs[(k + 1) % len(legs)].leg.payload_kg
+        if k + 1 == len(legs) and lm.leg.end.id != legs[0].leg.start.id:
+            after = lm.leg.payload_kg  # an open cycle's end: it keeps what it carried
+        out.append(
+            ThermalLeg(
+                t=t,
+                effort=tau,
+                carried_kg=robot.m3_kg + lm.leg.payload_kg,
+                dwell_s=lm.leg.end.dwell_s,
+                dwell_carried_kg=robot.m3_kg + after,
+            )
+        )
+    return out
+
+
+def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) -> LegMotion:
+    """``lm`` run ``factor`` times slower, re-certified."""
+    motion = ScaledMotion(lm.optimized.motion, factor)
+    lo = np.asarray(scenario.map.origin, dtype=float)
+    q = lm.plan.q
+    cert = certify_arm(
+        motion,
+        robot,
+        lm.optimized.limits,
+        prisms_of(scenario),
+        scenario.safety_margin_m,
+        lo,
+        lo + np.asarray(scenario.map.size, dtype=float),
+        q[0],
+        q[-1],
+        keep_m=lm.keep_m,
+    )
+    if not cert.ok:
+        raise CertificationError(f"{lm.leg.label} slowed down: " + "; ".join(cert.reasons))
+    optimized = dataclasses.replace(lm.optimized, motion=motion, certificate=cert)
+    return dataclasses.replace(lm, optimized=optimized)
+
+
+def plan_cycle(
+    scenario: Scenario3D,
+    *,
+    robot: Scara | None = None,
+    method: Method | str = Method.TPP,
+    alpha: float | None = None,
+    seed: int = 0,
+    thermal: Thermal | str = Thermal.REPORT,
+    certify_dt_s: float = 1e-3,
+    **leg_options: Any,
+) -> CycleResult:
+    """Plan, time and check the cycle of ``scenario`` (module docstring).
+
+    Raises
+    ------
+    NoPathError
+        Naming the leg that has no collision-free path (``from pick to place``).
+    CertificationError
+        When a leg has paths but no certified motion.
+    ValueError
+        When ``thermal="enforce"`` and no slowing down can make the RMS efforts hold.
+    """
+    if scenario.cycle is None:
+        raise ValueError("plan_cycle needs a scenario with a cycle")
+    t0 = time.perf_counter()
+    robot = robot or Scara()
+    thermal = Thermal(thermal)
+    legs = scenario.cycle.legs()
+    elbow = scenario.start_elbow
+    first: int | None = None
+    done: list[LegMotion] = []
+    for k, leg in enumerate(legs):
+        closing = scenario.cycle.closed and k == len(legs) - 1
+        lm = plan_leg(
+            scenario,
+            leg,
+            start_elbow=elbow,
+            goal_elbow=first if closing else None,
+            robot=robot,
+            method=method,
+            alpha=alpha,
+            seed=seed,
+            certify_dt_s=certify_dt_s,
+            **leg_options,
+        )
+        if lm is None:
+            raise NoPathError(leg.label)
+        if first is None:
+            first = lm.plan.elbows[0]
+        elbow = lm.end_elbow
+        done.append(lm)
+    timed = tuple(done)
+    rated = robot.rated_continuous()
+    report = thermal_check(thermal_legs(timed, robot), rated)
+    fix = None
+    if thermal is Thermal.ENFORCE and not report.ok:
+        fix = enforce_thermal(thermal_legs(timed, robot), rated)
+        if fix.kind == "scale":
+            timed = tuple(_slowed(lm, scenario, robot, fix.scale) for lm in timed)
+        report = fix.report
+    return CycleResult(scenario, timed, report, fix, time.perf_counter() - t0)
