@@ -8,7 +8,7 @@ SCARA_TPP_CHROMIUM ?= /usr/bin/chromium
 export SCARA_TPP_CHROMIUM
 SOURCES := scara tpp optimization urdf tests examples
 
-.PHONY: test test-fast lint browser urdfdom demo demo3d bench clean
+.PHONY: test test-fast lint browser urdfdom demo demo3d democycle bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -74,6 +74,13 @@ demo3d: $(STAMP)
 	$(BIN)/scara-tpp plan examples/scenarios/arm_low_block.json --method tpp \
 		--out out/demo3d_result.json --html out/demo3d_report.html
 	@echo "open $(CURDIR)/out/demo3d_report.html in a browser"
+
+# A pick-and-place cycle over a low block: cycle time, legs, thermal check.
+democycle: $(STAMP)
+	mkdir -p out
+	$(BIN)/scara-tpp plan examples/scenarios/cycle_low_block.json \
+		--out out/democycle_result.json --html out/democycle_report.html
+	@echo "open $(CURDIR)/out/democycle_report.html in a browser"
 
 # The full benchmark (docs/benchmarks.md): about 7 minutes on 2 cores; --resume continues it.
 bench: $(STAMP)
