@@ -142,7 +142,7 @@ def _plan_cycle_command(
     )
     text = dumps_result(doc)
     if html is not None:
-        from optimization.cycle.report import write_cycle_report  # type: ignore[import-not-found]
+        from optimization.cycle.report import write_cycle_report
 
         write_cycle_report(result, robot, html, doc)
     if out is not None:

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from optimization.motion import Motion
 
-__all__ = ["ArchMotion", "arch_motion"]
+__all__ = ["ArchMotion", "arch_motion", "arch_timing"]
 
 Array = NDArray[np.float64]
 
@@ -122,6 +122,23 @@ def arch_motion(
     """Overlap ``rise``, ``traverse`` and ``descent`` (module docstring). ``rise`` lifts joint 3
     (d3 decreasing) from the start station to the traverse height, ``descent`` lowers it to the
     goal station; ``blend`` in ``[0, 1]``."""
+    theta_start, descent_start = arch_timing(
+        traverse.duration_s, rise, descent, depart_m=depart_m, approach_m=approach_m, blend=blend
+    )
+    return ArchMotion(traverse, rise, descent, theta_start, descent_start, float(blend))
+
+
+def arch_timing(
+    traverse_s: float,
+    rise: Motion,
+    descent: Motion,
+    *,
+    depart_m: float,
+    approach_m: float,
+    blend: float = 1.0,
+) -> tuple[float, float]:
+    """When joints 1-2 start and when the descent starts, for a traverse of ``traverse_s``
+    (module docstring) [s]; the arch lasts ``descent_start + descent.duration_s``."""
     if not (0.0 <= blend <= 1.0 and math.isfinite(blend)):
         raise ValueError(f"blend must be in [0, 1], got {blend!r}")
     d3_a = float(rise.evaluate(np.array([0.0]))[0][0, 2])
@@ -129,8 +146,7 @@ def arch_motion(
     t_depart = _time_at_d3(rise, d3_a - depart_m, rising=True)
     t_approach = _time_at_d3(descent, d3_b - approach_m, rising=False)
     theta_start = t_depart + (1.0 - blend) * (rise.duration_s - t_depart)
-    # Joints 1-2 stop when the descent reaches the approach height (or, with less blend, earlier
-    # in the descent's time: the descent starts later).
-    wait = t_approach - blend * t_approach
-    descent_start = max(theta_start + traverse.duration_s + wait - t_approach, rise.duration_s)
-    return ArchMotion(traverse, rise, descent, theta_start, descent_start, float(blend))
+    # Joints 1-2 stop when the descent reaches the approach height (with less blend, earlier in
+    # the descent: it starts later), and the descent never starts before the rise has ended.
+    descent_start = max(theta_start + traverse_s - blend * t_approach, rise.duration_s)
+    return theta_start, descent_start

@@ -6,12 +6,15 @@ straight up for ``depart_m``, arrives straight down over the last ``approach_m``
 least ``lift_m`` above the higher station. For each traverse height it allows
 (:func:`leg_heights`: the lowest, each obstacle top plus the margin above that, the top of the
 stroke), the planner of the whole arm finds the path between the stations' plan-view positions
-with the quill at that height (:func:`tpp.plan3d.plan_arm_path` on that layer alone), and the
-whole-arm pipeline times it (:func:`optimization.arm.pipeline.optimize_arm`: KTO, toppra,
+with the quill at that height (:func:`tpp.plan3d.plan_arm_path` on that layer alone); heights a
+little above each layer (:data:`EXTRA_HEIGHTS_M`, below the next layer) share its path, since a
+longer rise reaches the depart height sooner. Each is estimated as an arch (the traverse rest to
+rest per segment, the exact rise and descent), and for the best the whole-arm pipeline times
+the traverse (:func:`optimization.arm.pipeline.optimize_arm`: KTO, toppra,
 certified); the arch motion (:mod:`optimization.cycle.arch`) then overlaps joint 3's rise and
 descent with it, as far as the depart and approach rules allow (``blend`` 1), or half as far,
 or not at all (sequential), the first that passes the certificate with the vertical ends
-checked. The two heights of smallest estimated time are timed so, and the faster certified
+checked. The two heights of smallest estimate are timed so, and the faster certified
 motion wins (a higher one only when faster by more than :data:`HIGHER_GAIN`): obstacles
 between the stations decide over or around by trajectory time.
 
@@ -32,7 +35,7 @@ from numpy.typing import NDArray
 from optimization.arm.certify import ArmCertificate, certify_arm
 from optimization.arm.pipeline import ArmOptimized, ArmRoute, optimize_arm
 from optimization.arm.timing import ArmLimits
-from optimization.cycle.arch import ArchMotion, arch_motion
+from optimization.cycle.arch import ArchMotion, arch_motion, arch_timing
 from optimization.cycle.scurve import vertical_move
 from optimization.errors import CertificationError
 from scara import Scara
@@ -60,6 +63,8 @@ HEIGHTS_TIMED = 2
 #: A higher traverse wins only when it is faster by more than this share (the arm need not
 #: rise further for a gain within the optimiser's noise).
 HIGHER_GAIN = 0.005
+#: Heights tried above each layer (below the next one) [m].
+EXTRA_HEIGHTS_M = (0.01, 0.02, 0.04, 0.08)
 #: Heights closer than this are one [m].
 _SAME_M = 1e-6
 
@@ -162,6 +167,18 @@ class _Leg:
             keep_m=self.keep,
         )
 
+    def estimate(self, q: Array, traverse: Array) -> float:
+        """The arch's time from station ``q[0]`` to ``q[-1]`` along the ``traverse`` waypoints,
+        with the planner's estimate of the traverse (rest to rest per segment) and the exact
+        rise and descent [s]."""
+        rise = vertical_move(self.robot, self.limits, q[0], traverse[0])
+        descent = vertical_move(self.robot, self.limits, traverse[-1], q[-1])
+        across = estimated_time_s(self.robot, traverse)
+        _, start = arch_timing(
+            across, rise, descent, depart_m=self.leg.depart_m, approach_m=self.leg.approach_m
+        )
+        return start + descent.duration_s
+
     def arch(self, traverse: ArmOptimized, q: Array) -> tuple[ArmOptimized, float] | None:
         """The certified arch motion of largest blend over ``traverse``, or None."""
         top_a = traverse.motion.evaluate([0.0])[0][0]
@@ -217,7 +234,9 @@ def plan_leg(
     (xa, ya, _), (xb, yb, _) = leg.start.point, leg.end.point
     planned: list[tuple[float, float, Scenario3D, Plan3D, Array]] = []
     candidates: dict[float, LegCandidate] = {}
-    for z in heights if heights is not None else leg_heights(problem, leg, robot):
+    structural = heights if heights is not None else leg_heights(problem, leg, robot)
+    top = float(tip_z_of_d3(robot, 0.0))
+    for k, z in enumerate(structural):
         layer = dataclasses.replace(problem, start=(xa, ya, z), goal=(xb, yb, z))
         plan = plan_arm_path(
             layer,
@@ -230,10 +249,19 @@ def plan_leg(
         if plan.status is not Status3D.OK:
             candidates[z] = LegCandidate(z, False, math.inf)
             continue
-        q = _leg_polyline(robot, leg, plan.q)
-        estimate = estimated_time_s(robot, q)
-        candidates[z] = LegCandidate(z, True, estimate)
-        planned.append((estimate, z, layer, plan, q))
+        # A longer rise reaches the depart height sooner (its S-curve keeps full jerk longer):
+        # heights between this layer and the next share its path (raising only frees the arm).
+        above = structural[k + 1] if k + 1 < len(structural) else top + _SAME_M
+        extra = [] if heights is not None else [z + e for e in EXTRA_HEIGHTS_M]
+        for zz in [z, *[h for h in extra if h < above - _SAME_M and h <= top]]:
+            d3 = float(d3_of_tip_z(robot, zz))
+            at = dataclasses.replace(problem, start=(xa, ya, zz), goal=(xb, yb, zz))
+            moved = dataclasses.replace(plan, q=plan.q.copy(), tip_z_m=zz)
+            moved.q[:, 2] = d3
+            q = _leg_polyline(robot, leg, moved.q)
+            estimate = timer.estimate(q, moved.q)
+            candidates[zz] = LegCandidate(zz, True, estimate)
+            planned.append((estimate, zz, at, moved, q))
     if not planned:
         return None
     planned.sort(key=lambda item: (item[0], item[1]))

@@ -96,6 +96,9 @@ class SCurveMotion:
 
     def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
         tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
+        if not self.phases:  # no move at all
+            rest = np.zeros((tt.size, 3))
+            return np.tile(self.start, (tt.size, 1)), rest, rest.copy(), rest.copy()
         bounds = self.breakpoints_s()
         states = self._states()
         jerks = np.array([jj for _, jj in self.phases] + [0.0])
@@ -130,10 +133,12 @@ def vertical_move(
     """The time-optimal motion of joint 3 alone from ``start`` to ``end`` (module docstring),
     with ``limits``' payload.
 
+    Equal ends give a motion of no duration.
+
     Raises
     ------
     ValueError
-        If joints 1-2 differ between ``start`` and ``end`` or the ends are equal.
+        If joints 1-2 differ between ``start`` and ``end``.
     """
     a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     if np.any(np.abs(a[:2] - b[:2]) > 1e-12):
@@ -142,6 +147,8 @@ def vertical_move(
     accel = min(
         float(limits.acceleration[2]), float(limits.effort[2]) / mass - STANDARD_GRAVITY_M_S2
     )
+    if abs(float(b[2] - a[2])) <= 1e-12:
+        return SCurveMotion(a, b, ())
     phases = s_curve_phases(
         abs(float(b[2] - a[2])),
         FILL * float(limits.velocity[2]),
