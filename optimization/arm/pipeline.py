@@ -18,8 +18,9 @@ beat it; it returns the fastest motion that its certificate
    (:mod:`optimization.arm.boxes`), so the B-spline's convex-hull property keeps the whole arm
    free at every instant; tried when the second gives nothing certified (it is rarely faster:
    its boxes keep away from the margin and the jerk bound binds along them);
-4. **the blended polyline itself** (``blended``), rescaled uniformly to its binding limit (jerk,
-   mostly), when neither KTO route certifies.
+4. **the blended polyline itself** (``blended``, status ``fallback_toppra``: toppra, no KTO),
+   rescaled uniformly to its binding limit (jerk, mostly); tried after the second gives nothing
+   certified, before the third.
 
 A pick-and-place leg (``keep_m``: the vertical depart and approach, :mod:`optimization.cycle`)
 keeps them in every route: the blend leaves the kept lengths unblended (a corner with no room
@@ -190,9 +191,10 @@ def optimize_arm(
                 else (slow.duration_s if slow_cert.ok else math.inf)
             )
             if cert.ok and fast.duration_s < bar:
-                best = ArmOptimized(
-                    ArmStatus.OPTIMIZED, route, fast, limits, cert, timing, (), refined.solver
+                kind = (
+                    ArmStatus.FALLBACK_TOPPRA if route is ArmRoute.BLENDED else ArmStatus.OPTIMIZED
                 )
+                best = ArmOptimized(kind, route, fast, limits, cert, timing, (), refined.solver)
             else:
                 notes.append(
                     f"{route.value}: " + ("; ".join(cert.reasons) or "slower than the polyline")
