@@ -24,7 +24,7 @@ from tpp.scenario import Obstacle
 from tpp.scenario3d import Scenario3D
 from tpp.scenario3d_file import parse_scenario3d
 
-__all__ = ["HEIGHT_RANGE_M", "random_scenario3d", "random_scenarios3d"]
+__all__ = ["HEIGHT_RANGE_M", "random_layout3d", "random_scenario3d", "random_scenarios3d"]
 
 #: Obstacle heights [m].
 HEIGHT_RANGE_M = (0.02, 0.5)
@@ -36,6 +36,31 @@ def _tip_z(rng: np.random.Generator, robot: Scara) -> float:
     return round(float(rng.uniform(top - robot.d3_max_m, top)), 4)
 
 
+def random_layout3d(
+    rng: np.random.Generator, robot: Scara, heights: tuple[float, float] = HEIGHT_RANGE_M
+) -> tuple[Obstacle, ...]:
+    """Table 3's obstacles, each with a height uniform in ``heights`` [m] and clear of the base
+    column (redrawn while it is not)."""
+    w, h = TABLE3_MAP.size
+    clear = robot.bodies.base.radius_m
+    kinds = [_KINDS[i % 4] for i in range(TABLE3_OBSTACLES)]
+    rng.shuffle(kinds)
+    obstacles: list[Obstacle] = []
+    for kind in kinds:
+        while True:
+            center = (
+                round(float(rng.uniform(0.05, w - 0.05)), 4),
+                round(float(rng.uniform(0.05, h - 0.05)), 4),
+            )
+            shape = random_obstacle(kind, center, rng)
+            height = round(float(rng.uniform(*heights)), 4)
+            # Off the base column (a disk about the origin) with room to spare.
+            if math.hypot(*center) > clear + 0.06:
+                obstacles.append(dataclasses.replace(shape, height_m=height))
+                break
+    return tuple(obstacles)
+
+
 def random_scenario3d(
     rng: np.random.Generator | int, *, robot: Scara | None = None, name: str | None = None
 ) -> Scenario3D:
@@ -43,23 +68,8 @@ def random_scenario3d(
     rng = np.random.default_rng(rng)
     robot = robot or Scara()
     w, h = TABLE3_MAP.size
-    clear = robot.bodies.base.radius_m
     while True:
-        kinds = [_KINDS[i % 4] for i in range(TABLE3_OBSTACLES)]
-        rng.shuffle(kinds)
-        obstacles: list[Obstacle] = []
-        for kind in kinds:
-            while True:
-                center = (
-                    round(float(rng.uniform(0.05, w - 0.05)), 4),
-                    round(float(rng.uniform(0.05, h - 0.05)), 4),
-                )
-                shape = random_obstacle(kind, center, rng)
-                height = round(float(rng.uniform(*HEIGHT_RANGE_M)), 4)
-                # Off the base column (a disk about the origin) with room to spare.
-                if math.hypot(*center) > clear + 0.06:
-                    obstacles.append(dataclasses.replace(shape, height_m=height))
-                    break
+        obstacles = random_layout3d(rng, robot)
         start = (*TABLE3_START, _tip_z(rng, robot))
         for _ in range(200):
             goal_xy = (round(float(rng.uniform(0, w)), 4), round(float(rng.uniform(0, h)), 4))
@@ -70,7 +80,7 @@ def random_scenario3d(
                 safety_margin_m=TABLE3_MARGIN_M,
                 start=start,
                 goal=(*goal_xy, _tip_z(rng, robot)),
-                obstacles=tuple(obstacles),
+                obstacles=obstacles,
                 name=name,
             )
             try:

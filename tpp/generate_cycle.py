@@ -25,8 +25,8 @@ from scara import Scara
 from tpp.arm import ArmChecker
 from tpp.cycle import Cycle, Station
 from tpp.cycle_file import end_reason
-from tpp.generate import random_obstacle
-from tpp.paper import TABLE3_MAP, TABLE3_MARGIN_M, TABLE3_OBSTACLES
+from tpp.generate3d import random_layout3d
+from tpp.paper import TABLE3_MAP, TABLE3_MARGIN_M
 from tpp.scenario import Obstacle
 from tpp.scenario3d import Scenario3D
 from tpp.scenario3d_file import parse_scenario3d
@@ -47,29 +47,11 @@ MIN_STATION_DISTANCE_M = 0.15
 RISE_RANGE_M = (0.0, 0.03)
 #: Draws of one station's point before the layout is redrawn.
 _STATION_DRAWS = 200
-_KINDS = ("circle", "rectangle", "triangle", "polygon")
 
 
 def _layout(rng: np.random.Generator, robot: Scara) -> tuple[Obstacle, ...]:
     """Table 3's obstacles with low heights, each clear of the base column."""
-    w, h = TABLE3_MAP.size
-    clear = robot.bodies.base.radius_m
-    kinds = [_KINDS[i % 4] for i in range(TABLE3_OBSTACLES)]
-    rng.shuffle(kinds)
-    obstacles: list[Obstacle] = []
-    for kind in kinds:
-        while True:
-            center = (
-                round(float(rng.uniform(0.05, w - 0.05)), 4),
-                round(float(rng.uniform(0.05, h - 0.05)), 4),
-            )
-            shape = random_obstacle(kind, center, rng)
-            height = round(float(rng.uniform(*LOW_HEIGHT_RANGE_M)), 4)
-            # Off the base column (a disk about the origin) with room to spare, as generate3d.
-            if math.hypot(*center) > clear + 0.06:
-                obstacles.append(dataclasses.replace(shape, height_m=height))
-                break
-    return tuple(obstacles)
+    return random_layout3d(rng, robot, LOW_HEIGHT_RANGE_M)
 
 
 def _station_point(
