@@ -5,7 +5,10 @@ duration; ``dt`` = 1 ms by default) with analytic derivatives, and the torque co
 ``CalcInverseDynamics`` (:class:`scara.drake_model.DrakeInverseDynamics`). Checks and tolerances:
 
 - ``|qd|``, ``|qdd|``, ``|qddd|``, ``|tau|`` per joint at every sample, within the limit times
-  ``1 + 1e-9`` (:data:`RELATIVE_TOLERANCE`);
+  ``1 + 1e-9`` (:data:`RELATIVE_TOLERANCE`), and **between samples**: their bounds on every
+  interval (the breakpoints added, intervals halved where a bound is close;
+  :mod:`optimization.between`) within the same tolerance. The slacks reported are the sampled
+  ones (the result file's ``margins``); the bounds decide ``ok`` too;
 - joint angles in their box; the tool point at least ``safety_margin`` from the obstacles' true
   shapes, inside the map rectangle and inside the reachable annulus ``[r_min, r_max]``, at every
   sample **and between samples**, each to :data:`GEOMETRIC_TOLERANCE_M` (1e-6 m or rad, the
@@ -34,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from optimization.between import RateBounds, rate_bounds
 from optimization.corridor import Corridor
 from optimization.motion import Motion, sample_times, tool_derivatives
 from scara import Scara
@@ -90,6 +94,9 @@ class Certificate:
         Largest ``|qd|`` or ``|qdd|`` at either end [rad/s or rad/s^2].
     max_tool_speed_m_s : float
         Largest sampled tool speed [m/s].
+    between_samples : RateBounds or None
+        The bounds of the rates and torques between samples (:mod:`optimization.between`);
+        None when the motion was not sampled or not finite. ``ok`` needs them within the limits.
     """
 
     ok: bool
@@ -110,6 +117,7 @@ class Certificate:
     endpoint_m: float
     rest: float
     max_tool_speed_m_s: float
+    between_samples: RateBounds | None = None
 
     def margins(self) -> dict[str, float]:
         """Return the slacks by name (the corridor's only if it was checked)."""
@@ -240,6 +248,17 @@ def certify(
                 f"{name} of joint {worst[1] + 1} is {abs(float(x[worst])):.6g} at t = "
                 f"{t[worst[0]]:.4f} s, over its limit {lim[worst[1]]:.6g}",
             )
+    # The same limits between samples (and at the breakpoints), where the samples keep them.
+    between = rate_bounds(motion, robot, dt_s=dt_s) if finite else None
+    if between is not None:
+        for name, ratios in between.ratios.items():
+            j = int(np.argmax(ratios))
+            if ratios[j] > 1.0 + RELATIVE_TOLERANCE and name not in checks:
+                fail(
+                    name,
+                    f"{name} of joint {j + 1} may reach {ratios[j]:.9g} x its limit between "
+                    f"samples near t = {between.worst_time_s[name]:.4f} s",
+                )
 
     # Cartesian kinematics and the between-sample terms.
     p, v, acc = tool_derivatives(robot, q, qd, qdd)
@@ -356,4 +375,5 @@ def certify(
         endpoint_m=endpoint,
         rest=rest,
         max_tool_speed_m_s=float(speed.max()),
+        between_samples=between,
     )

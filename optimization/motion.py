@@ -206,7 +206,7 @@ class LinePath:
         r2, _ = _velocity_terms(self.robot, q, q1, np.zeros_like(q1))
         q2 = np.asarray(np.linalg.solve(jac, -r2[..., None])[..., 0], dtype=float)
         _, r3 = _velocity_terms(self.robot, q, q1, q2)
-        q3 = np.linalg.solve(jac, -r3[..., None])[..., 0]
+        q3 = np.asarray(np.linalg.solve(jac, -r3[..., None])[..., 0], dtype=float)
         shape = (*uu.shape, 2)
         return q.reshape(shape), q1.reshape(shape), q2.reshape(shape), q3.reshape(shape)
 

@@ -98,9 +98,9 @@ class _Edges:
     def convex(self) -> bool:
         """Whether every polygon turns one way only at all its vertices."""
         ex, ey = self.ex[:, 0], self.ey[:, 0]
-        sizes = np.diff(np.append(self.starts, ex.shape[0]))
+        sizes = np.diff(np.append(self.starts, ex.shape[0])).astype(np.intp)
         nxt = np.arange(ex.shape[0]) + 1
-        nxt[self.starts + sizes - 1] = self.starts
+        nxt[np.asarray(self.starts + sizes - 1, dtype=np.intp)] = self.starts
         turn = ex * ey[nxt] - ey * ex[nxt]
         left = np.add.reduceat((turn > 0).astype(np.intp), self.starts)
         right = np.add.reduceat((turn < 0).astype(np.intp), self.starts)

@@ -11,7 +11,7 @@ an interval ``[t_k, t_k + h]`` between samples:
   joint by joint (a function whose slope is bounded by ``S`` exceeds its larger end value by at
   most ``S h / 2``);
 - the efforts: ``|tau| <= max(|tau_k|, |tau_k+1|) + R h / 2`` with ``R`` a bound on ``|d tau /
-  dt|`` from ``V``, ``A``, ``J`` (:func:`effort_rate_bound`);
+  dt|`` from ``V``, ``A``, ``J`` (:func:`optimization.between.effort_rate_bound`);
 - clearance: no point of body ``b`` moves faster than ``L_b . V`` (its speed bounds,
   :func:`scara.bodies.lipschitz_bounds`), so its clearance on the interval is at least
   ``(c_k + c_k+1 - L_b . V h) / 2``; the tool tip's distance inside the map likewise.
@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from optimization.arm.timing import ArmLimits, efforts
+from optimization.between import effort_rate_bound
 from optimization.motion import Motion, sample_times
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances, lipschitz_bounds
@@ -129,37 +130,6 @@ def vertical_drift_m(robot: Scara, q: Array, keep_m: tuple[float, float]) -> flo
         last = int(high[0]) if high.size else d.size - 1
         drift = max(drift, float(np.max(np.linalg.norm(p[: last + 1] - p[0], axis=1))))
     return drift
-
-
-def effort_rate_bound(robot: Scara, payload_kg: float, v: Array, a: Array, j: Array) -> Array:
-    """A bound on ``|d/dt [tau1, tau2, f3]|`` given bounds ``v``, ``a``, ``j`` ``(N, 3)`` on
-    ``|qd|``, ``|qdd|``, ``|qddd|``: the time derivative of the point-mass model (``m2`` plus
-    the payload at the tip, ``|sin|, |cos| <= 1``), term by term. With
-    ``b = m l1 l2``, ``c = m l2^2`` and ``a0 = m1 l1^2 + m (l1^2 + l2^2)``:
-
-    - ``tau1 = (a0 + 2 b cos th2) th1'' + (c + b cos th2) th2'' - b sin th2 (2 th1' th2' + th2'^2)``
-    - ``tau2 = (c + b cos th2) th1'' + c th2'' + b sin th2 th1'^2``
-    - ``f3 = (m3 + payload) (d3'' - g)``.
-    """
-    m = robot.m2_kg + payload_kg
-    l1, l2 = robot.l1_m, robot.l2_m
-    a0 = robot.m1_kg * l1 * l1 + m * (l1 * l1 + l2 * l2)
-    b = m * l1 * l2
-    c = m * l2 * l2
-    v1, v2 = v[:, 0], v[:, 1]
-    a1, a2 = a[:, 0], a[:, 1]
-    j1, j2 = j[:, 0], j[:, 1]
-    r1 = (
-        (a0 + 2 * b) * j1
-        + 2 * b * v2 * a1  # d/dt of 2 b cos th2, times th1''
-        + (c + b) * j2
-        + b * v2 * a2  # d/dt of b cos th2, times th2''
-        + b * v2 * (2 * v1 * v2 + v2 * v2)  # d/dt of sin th2
-        + b * (2 * a1 * v2 + 2 * v1 * a2 + 2 * v2 * a2)
-    )
-    r2 = (c + b) * j1 + b * v2 * a1 + c * j2 + b * v2 * v1 * v1 + 2 * b * v1 * a1
-    r3 = (robot.m3_kg + payload_kg) * j[:, 2]
-    return np.column_stack([r1, r2, r3])
 
 
 @dataclass(frozen=True)
