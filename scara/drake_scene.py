@@ -19,18 +19,32 @@ included, and for a link (a box and two cylinders) it reports the deepest penetr
 of them, so its negative values can differ from :mod:`scara.bodies` (see there); non-negative
 distances are the same quantity.
 
-**Accuracy.** Drake 1.51 computes every distance that involves a cylinder with FCL's iterative
-GJK (libccd), which stops early on these shapes (vertical extrusions, parallel faces): measured
-on random scenes, 5-10 % of the non-negative pairs come out more than 1e-6 m too large, by up to
-0.12 m (never too small; box-box pairs are exact). Plan and certify with :mod:`scara.bodies`;
-``tests/scara/test_drake_scene.py`` settles each disagreement with a convex program.
+**Accuracy.** Drake 1.51 computes every pairwise distance that involves a cylinder with FCL's
+iterative GJK (libccd), which stops early on these shapes (vertical extrusions, parallel faces):
+measured on random scenes, 5-10 % of the non-negative pairs come out more than 1e-6 m too large,
+by up to 0.12 m (never too small; box-box pairs are exact). The point query
+``ComputeSignedDistanceToPoint`` is exact on boxes, cylinders and convex hulls (errors ~1e-15 m),
+so :meth:`DrakeScene.refined_distances` corrects the pairwise value with SceneGraph alone: from
+the pairwise witness points it alternates projections, ``y = proj_B(x)``, ``x = proj_A(y)``, a
+body ``A`` being the union of its geometries (a convex stadium slab or a cylinder: the nearest of
+their nearest points) and ``B`` one convex piece of the prism. Both points stay in their sets, so
+``|x - y|`` is an upper bound that decreases monotonically, and for disjoint convex sets it
+converges to their distance (in one step between parallel faces, geometrically between curved
+ones, slower the nearer they touch); it stops when an iteration gains at most ``tol``, the
+prism's value being the smallest over its pieces. An iteration costs two point queries
+(3-120 us, by how many geometries lie within the threshold, the current distance); on the test
+scenes a piece takes 2-6 iterations, at most ~1800 (curved surfaces nearly touching), ~0.35 ms,
+and the refined values match the closed form to 1e-10 m. Penetrating pairs are left as
+reported. ``tests/scara/test_drake_scene.py`` checks the closed form against the refined values
+to 1e-6 m, and independently with a convex program.
 
 pydrake is imported lazily, so ``import scara`` stays light.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -40,7 +54,7 @@ from scara.bodies import Prism, PrismKind
 from scara.robot import MOVING_BODIES, Scara
 from scara.urdf import default_urdf3d_path, urdf_text_3d
 
-__all__ = ["DrakeScene", "prism_shapes"]
+__all__ = ["DrakeScene", "Refinement", "prism_shapes"]
 
 #: Colour of the obstacles' visual geometry (RGBA).
 _OBSTACLE_RGBA = np.array([0.55, 0.35, 0.3, 1.0])
@@ -86,6 +100,78 @@ def prism_shapes(prism: Prism) -> list[tuple[Any, Any]]:
     return out
 
 
+@dataclass(frozen=True)
+class Refinement:
+    """Signed distances from :meth:`DrakeScene.refined_distances`, per moving body.
+
+    Each dict is keyed like :meth:`DrakeScene.distances`, with arrays of shape ``(N, M)``.
+
+    Attributes
+    ----------
+    pairwise : dict
+        ``ComputeSignedDistancePairwiseClosestPoints`` (what ``distances`` returns) [m].
+    refined : dict
+        The same after alternating projections on the selected positive pairs [m].
+    iterations : dict
+        Iterations taken (the most over the prism's pieces), 0 where not refined.
+    converged : dict
+        False where some piece hit ``max_iter`` before an iteration gained ``tol`` or less.
+    """
+
+    pairwise: dict[str, NDArray[np.float64]]
+    refined: dict[str, NDArray[np.float64]]
+    iterations: dict[str, NDArray[np.int64]]
+    converged: dict[str, NDArray[np.bool_]]
+
+
+def _project(query: Any, p: NDArray[np.float64], ids: frozenset[Any], bound: float) -> Any:
+    """Return the nearest point to ``p`` of the union of geometries ``ids`` (``p`` if inside).
+
+    ``bound`` is an upper bound on the distance (the query's threshold, with a margin); if
+    nothing of ``ids`` comes back within it, the query is repeated without a threshold.
+    """
+    for threshold in (bound * (1 + 1e-9) + 1e-12, np.inf):
+        best = None
+        for r in query.ComputeSignedDistanceToPoint(p, threshold):
+            if r.id_G in ids and (best is None or r.distance < best.distance):
+                best = r
+        if best is not None:
+            if best.distance <= 0.0:
+                return p
+            return p - best.distance * np.asarray(best.grad_W, dtype=float)
+    raise RuntimeError("a point query found none of the geometries")  # pragma: no cover
+
+
+def _alternate(
+    query: Any,
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    body: frozenset[Any],
+    piece: frozenset[Any],
+    tol: float,
+    max_iter: int,
+) -> tuple[float, int, bool]:
+    """Alternating projections between a body (``x`` in it) and a piece (``y`` in it).
+
+    Returns
+    -------
+    distance : float
+        ``|x - y|`` at the end: an upper bound on the distance, never above the start's [m].
+    iterations : int
+    converged : bool
+        Whether an iteration gained ``tol`` or less within ``max_iter`` iterations.
+    """
+    dist = float(np.linalg.norm(x - y))
+    for k in range(1, max_iter + 1):
+        y1 = _project(query, x, piece, dist)
+        x1 = _project(query, y1, body, float(np.linalg.norm(x - y1)))
+        new = float(np.linalg.norm(x1 - y1))
+        if new >= dist - tol:
+            return min(new, dist), k, True
+        x, y, dist = x1, y1, new
+    return dist, max_iter, False
+
+
 class DrakeScene:
     """The version-2 SCARA and prism obstacles in a Drake diagram, for distance queries.
 
@@ -122,7 +208,7 @@ class DrakeScene:
         else:
             parser.AddModelsFromString(urdf_text_3d(self.robot), "urdf")
         plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
-        #: Which prism each obstacle geometry belongs to.
+        #: Which prism each obstacle geometry (a convex piece) belongs to.
         self._prism_of: dict[Any, int] = {}
         world = plant.world_body()
         for i, prism in enumerate(self.prisms):
@@ -135,12 +221,14 @@ class DrakeScene:
                 self._prism_of[gid] = i
         plant.Finalize()
 
-        #: Which moving body each robot collision geometry belongs to.
-        self._body_of: dict[Any, str] = {}
-        for name in MOVING_BODIES:
-            for gid in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name)):
-                self._body_of[gid] = name
-        robot_ids = list(self._body_of)
+        #: Each moving body's collision geometries, and which body (its index) owns each.
+        self._geometries: list[frozenset[Any]] = []
+        self._body_index: dict[Any, int] = {}
+        for j, name in enumerate(MOVING_BODIES):
+            ids = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))
+            self._geometries.append(frozenset(ids))
+            self._body_index.update(dict.fromkeys(ids, j))
+        robot_ids = list(self._body_index)
         base_ids = list(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("base_link")))
         robot_set = GeometrySet(robot_ids + base_ids)
         obstacle_set = GeometrySet(list(self._prism_of))
@@ -180,26 +268,107 @@ class DrakeScene:
             single ``q``) [m]: per body and prism, the smallest signed distance over the body's
             collision geometries and the prism's pieces.
         """
+        single = np.ndim(q) == 1
+        out = self.refined_distances(q, pairs={}).pairwise
+        return {name: d[0] if single else d for name, d in out.items()}
+
+    def refined_distances(
+        self,
+        q: ArrayLike,
+        pairs: Mapping[str, ArrayLike] | None = None,
+        reference: Mapping[str, ArrayLike] | None = None,
+        atol: float = 1e-6,
+        tol: float = 1e-12,
+        max_iter: int = 100_000,
+    ) -> Refinement:
+        """Return the pairwise distances and their refinement by alternating projections.
+
+        Parameters
+        ----------
+        q : (N, 3) or (3,) array_like
+            ``[theta1, theta2, d3]`` [rad, rad, m].
+        pairs : mapping or None
+            Boolean ``(N, M)`` masks by body name: the (configuration, prism) pairs to refine
+            (a missing body: none). Default: every pair. Only positive pairs are refined.
+        reference : mapping or None
+            ``(N, M)`` distances by body name (say a closed form to cross-check): refine only
+            the selected pairs whose pairwise value is more than ``atol`` above the reference's,
+            which saves the work where they already agree (a missing body: none).
+        atol : float
+            See ``reference`` [m].
+        tol : float
+            Stop once an iteration lowers the distance by ``tol`` or less [m].
+        max_iter : int
+            Iterations allowed per prism piece.
+
+        Returns
+        -------
+        Refinement
+            Arrays of shape ``(N, M)`` (``(1, M)`` for a single ``q``); see the module's
+            "Accuracy" paragraph for the method.
+        """
         arr = np.asarray(q, dtype=float)
-        single = arr.ndim == 1
         q2 = np.atleast_2d(arr)
         if q2.ndim != 2 or q2.shape[1] != 3:
             raise ValueError(f"q must have shape (3,) or (N, 3), got {arr.shape}")
         n, m = q2.shape[0], len(self.prisms)
-        index = {name: j for j, name in enumerate(MOVING_BODIES)}
-        out = np.full((len(MOVING_BODIES), n, m), np.inf)
+        shape = (len(MOVING_BODIES), n, m)
+        # Refine where the pairwise distance exceeds limit (+inf: not selected).
+        limit = np.zeros(shape)
+        if pairs is not None:
+            limit[:] = np.inf
+            for j, name in enumerate(MOVING_BODIES):
+                if name in pairs:
+                    chosen = np.broadcast_to(np.asarray(pairs[name], dtype=bool), (n, m))
+                    limit[j][chosen] = 0.0
+        if reference is not None:
+            for j, name in enumerate(MOVING_BODIES):
+                ref = np.asarray(reference.get(name, np.inf), dtype=float)
+                limit[j] = np.maximum(limit[j], np.broadcast_to(ref, (n, m)) + atol)
+        out = np.full(shape, np.inf)
+        refined = out.copy()
+        iterations = np.zeros(shape, dtype=np.int64)
+        converged = np.ones(shape, dtype=bool)
         port = self.scene_graph.get_query_output_port()
-        body_of, prism_of = self._body_of, self._prism_of
+        body_index, prism_of = self._body_index, self._prism_of
         for k in range(n):
             self.plant.SetPositions(self._plant_context, q2[k])
             query = port.Eval(self._sg_context)
+            # Per (body, piece), the pair of smallest distance and whether the piece is its A.
+            best: dict[tuple[int, Any], tuple[float, Any, bool]] = {}
             for pair in query.ComputeSignedDistancePairwiseClosestPoints(np.inf):
-                a, b = pair.id_A, pair.id_B
-                if a in prism_of:
-                    a, b = b, a
-                j, i = index[body_of[a]], prism_of[b]
-                out[j, k, i] = min(out[j, k, i], pair.distance)
-        return {name: out[j, 0] if single else out[j] for name, j in index.items()}
+                a, b, dist = pair.id_A, pair.id_B, pair.distance
+                body = body_index.get(a)
+                flip = body is None
+                key = (body_index[b], a) if body is None else (body, b)
+                old = best.get(key)
+                if old is None or dist < old[0]:
+                    best[key] = (dist, pair, flip)
+            row = out[:, k]
+            for (j, b), (dist, _, _) in best.items():
+                i = prism_of[b]
+                row[j, i] = min(row[j, i], dist)
+            refined[:, k] = row
+            for (j, b), (_, pair, flip) in best.items():
+                i = prism_of[b]
+                if row[j, i] <= limit[j, k, i]:
+                    continue
+                x = query.GetPoseInWorld(pair.id_A).multiply(pair.p_ACa)
+                y = query.GetPoseInWorld(pair.id_B).multiply(pair.p_BCb)
+                if flip:
+                    x, y = y, x
+                ids = self._geometries[j]
+                d, it, ok = _alternate(query, x, y, ids, frozenset([b]), tol, max_iter)
+                refined[j, k, i] = min(refined[j, k, i], d)  # each d is below its piece's pair
+                iterations[j, k, i] = max(iterations[j, k, i], it)
+                converged[j, k, i] &= ok
+        index = {name: j for j, name in enumerate(MOVING_BODIES)}
+        return Refinement(
+            pairwise={name: out[j] for name, j in index.items()},
+            refined={name: refined[j] for name, j in index.items()},
+            iterations={name: iterations[j] for name, j in index.items()},
+            converged={name: converged[j] for name, j in index.items()},
+        )
 
     def clearance(self, q: ArrayLike) -> dict[str, NDArray[np.float64]]:
         """Return each moving body's signed distance to the nearest prism (``+inf``: none)."""

@@ -1,12 +1,15 @@
 """The version-2 URDF in Drake (and pinocchio), and the closed-form distances against Drake.
 
-Drake's ``SceneGraph`` computes distances to cylinders with an iterative GJK (FCL/libccd) that
-stops early on these shapes (vertical extrusions: parallel faces everywhere): on the seeded
+Drake's ``SceneGraph`` computes pairwise distances to cylinders with an iterative GJK (FCL/libccd)
+that stops early on these shapes (vertical extrusions: parallel faces everywhere): on the seeded
 scenes here 5-10 % of the non-negative pairs come out more than 1e-6 m too large, by up to
-0.12 m; never too small; box-box pairs are exact. So the cross-check is in two
-layers: the scene graph's value is never below the closed form, and wherever the two differ by
-more than 1e-6 m, Drake's convex-programming route (``MathematicalProgram`` + Clarabel on the same
-solids, written from the definition of the distance) agrees with the closed form to 1e-6 m.
+0.12 m; never too small; box-box pairs are exact. So the cross-check is in two independent
+layers: wherever the pairwise value is more than 1e-6 m above the closed form,
+:meth:`DrakeScene.refined_distances` refines it with SceneGraph's exact point queries
+(alternating projections), and every non-negative closed-form distance must match SceneGraph's
+refined value to 1e-6 m; and there, Drake's convex-programming route (``MathematicalProgram`` +
+Clarabel on the same solids, written from the definition of the distance) agrees with the closed
+form to 1e-6 m as well.
 """
 
 from __future__ import annotations
@@ -221,29 +224,43 @@ def body_geometry(
     return tip, tip, body.radius_m, (0.22 - q[2], body.z_range_m[1])
 
 
-def compare_with_drake(scene_prisms: list[Prism], q: np.ndarray) -> dict[str, float]:
-    """Run every check against Drake on one scene; return figures for the report."""
+def compare_with_drake(
+    scene_prisms: list[Prism], q: np.ndarray, programs: int | None = None
+) -> dict[str, float]:
+    """Run every check against Drake on one scene; return figures for the report.
+
+    ``programs``: at most this many convex programs, on a seeded sample of the pairs where the
+    pairwise query disagrees (default: all of them).
+    """
     ours = body_distances(ROBOT, q, scene_prisms)
-    drake = DrakeScene(scene_prisms).distances(q)
-    figures = {"max_gap_scene_graph": 0.0, "max_gap_program": 0.0, "programs": 0.0}
+    result = DrakeScene(scene_prisms).refined_distances(q, reference=ours, atol=1e-6)
+    keys = "max_gap_pairwise max_gap max_gap_refined refined max_iterations"
+    figures = dict.fromkeys(f"{keys} max_gap_program programs disagreeing".split(), 0.0)
+    disagreeing = []
     for name in MOVING_BODIES:
-        d, g = ours[name], drake[name]
+        d, g, r = ours[name], result.pairwise[name], result.refined[name]
         apart = d >= 0
         # The scene graph never finds the solids closer than the closed form says ...
         assert np.all(g[apart] >= d[apart] - 1e-9), name
-        figures["max_gap_scene_graph"] = max(
-            figures["max_gap_scene_graph"], float(np.max(g[apart] - d[apart], initial=0))
+        figures["max_gap_pairwise"] = max(
+            figures["max_gap_pairwise"], float(np.max(g[apart] - d[apart], initial=0))
         )
-        # ... and where it is farther by more than 1e-6 m, Drake's convex program settles it.
-        for k, i in zip(*np.nonzero(apart & (np.abs(g - d) > 1e-6)), strict=True):
-            a, b, r, z = body_geometry(q[k], name)
-            p = scene_prisms[i]
-            pieces = p.convex_pieces or (None,)
-            exact = min(socp_distance(a, b, r, z, p, piece) for piece in pieces)
-            gap = abs(exact - d[k, i])
-            assert gap <= 1e-6, f"{name}, q = {q[k].tolist()}, prism {i}: {exact} vs {d[k, i]}"
-            figures["max_gap_program"] = max(figures["max_gap_program"], gap)
-            figures["programs"] += 1
+        # ... and refined by point queries it is the closed form to 1e-6 m: every refinement
+        # converged, never raised a distance, never went below the closed form (upper bounds).
+        iterations = result.iterations[name]
+        assert np.all(result.converged[name]), f"{name}: {np.argwhere(~result.converged[name])}"
+        assert np.all(r <= g), name
+        assert np.all(r[apart] >= d[apart] - 1e-9), name
+        gap = np.where(apart, np.abs(r - d), 0.0)
+        k, i = np.unravel_index(np.argmax(gap), gap.shape)
+        assert gap[k, i] <= 1e-6, f"{name}, q = {q[k].tolist()}, prism {i}: {r[k, i]} vs {d[k, i]}"
+        figures["max_gap"] = max(figures["max_gap"], float(gap[k, i]))
+        figures["max_gap_refined"] = max(
+            figures["max_gap_refined"], float(np.max(gap[iterations > 0], initial=0))
+        )
+        figures["refined"] += float(np.count_nonzero(iterations))
+        figures["max_iterations"] = max(figures["max_iterations"], float(np.max(iterations)))
+        disagreeing += [(name, k, i) for k, i in np.argwhere(apart & (np.abs(g - d) > 1e-6))]
         # Penetration: the signs agree.
         assert np.all(g[~apart] <= 1e-9), name
         assert np.all(d[g < -1e-9] < 0), name
@@ -256,12 +273,28 @@ def compare_with_drake(scene_prisms: list[Prism], q: np.ndarray) -> dict[str, fl
             # A box and two cylinders: Drake reports the deepest penetration of one of them,
             # never deeper than the stadium's.
             assert np.all(g[~apart] >= d[~apart] - 1e-9), name
+    # Independently, where the pairwise query disagrees, Drake's convex program settles it.
+    figures["disagreeing"] = len(disagreeing)
+    if programs is not None and programs < len(disagreeing):
+        pick = np.random.default_rng(0).choice(len(disagreeing), programs, replace=False)
+        disagreeing = [disagreeing[j] for j in np.sort(pick)]
+    for name, k, i in disagreeing:
+        a, b, rad, z = body_geometry(q[k], name)
+        p = scene_prisms[i]
+        exact = min(socp_distance(a, b, rad, z, p, piece) for piece in p.convex_pieces or (None,))
+        gap = abs(exact - ours[name][k, i])
+        assert gap <= 1e-6, f"{name}, q = {q[k].tolist()}, prism {i}: {exact} vs {ours[name][k, i]}"
+        figures["max_gap_program"] = max(figures["max_gap_program"], gap)
+        figures["programs"] += 1
     return figures
 
 
 def test_closed_form_agrees_with_drake_on_a_random_scene() -> None:
     rng = np.random.default_rng(2024)
     figures = compare_with_drake(random_scene(rng), random_q(rng, 400))
+    assert figures["refined"] == figures["disagreeing"] == figures["programs"] > 100
+    assert figures["max_gap_pairwise"] > 1e-4  # the pairwise query's error is there to fix
+    assert figures["max_gap"] <= 1e-6 and figures["max_gap_refined"] <= 1e-9
     assert figures["max_gap_program"] <= 1e-6
 
 
@@ -271,7 +304,56 @@ def test_closed_form_agrees_with_drake_on_10000_configurations(seed: int) -> Non
     rng = np.random.default_rng(seed)
     scene = random_scene(rng)
     figures = compare_with_drake(scene, random_q(rng, 10_000))
+    print(f"seed {seed}, 10000 configurations:", {k: f"{v:.3g}" for k, v in figures.items()})
+    assert figures["refined"] == figures["disagreeing"] > 1000
+    assert figures["max_gap"] <= 1e-6
     assert figures["max_gap_program"] <= 1e-6
+
+
+def test_refinement_corrects_a_pair_the_pairwise_query_gets_wrong() -> None:
+    # Seed 13, configuration 864: the pairwise query puts link 2 2.4 mm too far from prism 3.
+    rng = np.random.default_rng(13)
+    prisms = random_scene(rng)
+    q = random_q(rng, 1000)[864]
+    scene = DrakeScene(prisms)
+    result = scene.refined_distances(q)  # every positive pair of this configuration
+    ours = body_distances(ROBOT, q[None], prisms)
+    assert result.pairwise["link2"][0, 3] - ours["link2"][0, 3] > 2e-3
+    assert result.refined["link2"][0, 3] == pytest.approx(ours["link2"][0, 3], abs=1e-9)
+    assert result.iterations["link2"][0, 3] >= 2
+    for name in MOVING_BODIES:
+        d, g, r = ours[name], result.pairwise[name], result.refined[name]
+        assert np.all(result.converged[name])
+        assert np.all(r <= g)  # never raised ...
+        assert np.all(r[d >= 0] >= d[d >= 0] - 1e-9)  # ... and an upper bound
+        np.testing.assert_allclose(r[d >= 0], d[d >= 0], rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(r[g <= 0], g[g <= 0])  # penetration: left as reported
+    # Cut short, the refinement says so (and is still an upper bound).
+    short = scene.refined_distances(q, pairs={"link2": np.eye(1, 8, 3)}, max_iter=1)
+    assert not short.converged["link2"][0, 3]
+    assert short.converged["link2"].sum() == 7 and short.iterations["link2"].sum() == 1
+    assert (
+        ours["link2"][0, 3] - 1e-9 <= short.refined["link2"][0, 3] < result.pairwise["link2"][0, 3]
+    )
+
+
+def test_refining_every_pair_keeps_the_exact_ones_and_fixes_the_rest() -> None:
+    rng = np.random.default_rng(7)
+    prisms = random_scene(rng)
+    q = random_q(rng, 40)
+    result = DrakeScene(prisms).refined_distances(q)
+    ours = body_distances(ROBOT, q, prisms)
+    for name in MOVING_BODIES:
+        d, g, r = ours[name], result.pairwise[name], result.refined[name]
+        apart = g > 0
+        assert np.all(result.converged[name]) and np.all(result.iterations[name][apart] >= 1)
+        assert np.all(r <= g) and np.all(r[apart] >= d[apart] - 1e-9)
+        np.testing.assert_allclose(r[apart], d[apart], rtol=0, atol=1e-6)
+        exact = np.abs(g - d) <= 1e-12  # a pairwise witness pair that is exact stays put
+        np.testing.assert_allclose(r[exact & apart], g[exact & apart], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(
+        DrakeScene(prisms).distances(q)["quill"], result.pairwise["quill"]
+    )
 
 
 def test_scene_excludes_robot_pairs_and_the_base_column() -> None:
