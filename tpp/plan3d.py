@@ -13,9 +13,13 @@ rooms do not prove free are dropped rather than checked (conservative; a proof c
 here than in the plane), and are proven one by one only when no grid finds a path without them;
 and the path is not tightened (that cuts corners into more vertices, and the polyline route of
 the trajectory stage stops at each: on 30 generated scenarios leaving it out shortens the
-certified motions by 16 % on average). Bridge cells (necks narrower than a cell) are not made
-in configuration space; where the grid finds no path, grids of half the cell are tried, down to
-1 degree.
+certified motions by 16 % on average). Necks narrower than a cell get bridge cells
+(:mod:`tpp.arm_bridges`: a free point found in a non-free cell between free cells that are apart
+is its node); their edges are proven or dropped as any moved node's, and the rooms near a neck
+rarely prove them, so bridges are made on the maps whose edges are checked exactly (the retries
+below; they add 20 to 30 % to such a map's time, and on 30 generated scenarios change one plan,
+found on the 2-degree grid instead of the 1-degree one). Where the grid finds no path, grids of
+half the cell are tried, down to 1 degree, then with the edges checked exactly.
 Path lengths are joint-space lengths [rad]; the start and goal configurations are the inverse
 kinematics of the tool-tip points on each elbow branch the scenario allows, and a path may change
 branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
@@ -55,6 +59,7 @@ from numpy.typing import NDArray
 from scara import Scara, UnreachableError, ik
 from scara.kinematics import fk
 from tpp.arm import ArmChecker, d3_of_tip_z, grid_angles, tip_z_of_d3
+from tpp.arm_bridges import arm_bridges
 from tpp.errors import NoPathError
 from tpp.freespace import FreeSpace
 from tpp.graph import RoadmapGraph, connections, stride_mask
@@ -168,10 +173,11 @@ def arm_space(
     resolution_rad: float = DEFAULT_RESOLUTION_RAD,
     checker: ArmChecker | None = None,
     links: dict[str, NDArray[np.float64]] | None = None,
+    make_bridges: bool = True,
 ) -> FreeSpace:
     """The configuration-space map of one layer (module docstring). ``links``: the links'
     rooms at the grid's cells from another layer (they do not depend on d3); filled in when
-    empty."""
+    empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.arm_bridges`)."""
     checker = (checker or ArmChecker.from_scenario(scenario, robot, d3_m)).at(d3_m)
     shape, origin, res = grid_angles(robot, resolution_rad)
     grid = Grid(shape=shape, resolution_m=res, origin=origin)
@@ -180,18 +186,24 @@ def arm_space(
     if links is not None and not links:
         links.update(link1=rooms[:, 0], link2=rooms[:, 1])
     free = np.all(rooms >= 0.0, axis=1).reshape(shape)
+    room = checker.room_rad(rooms).reshape(shape)
+    bridges, node_xy = np.zeros(shape, dtype=bool), centers.copy()
+    if make_bridges:
+        found = arm_bridges(free, room, centers, checker, res)
+        at = (found.cells[:, 0], found.cells[:, 1])
+        bridges[at], node_xy[at], room[at] = True, found.nodes, found.room_rad
+    free = free | bridges
     cap = math.sqrt(2.0) * res
-    spare = np.where(free, np.minimum(checker.room_rad(rooms).reshape(shape), cap), 0.0)
-    none = np.zeros(shape, dtype=bool)
+    spare = np.where(free, np.minimum(room, cap), 0.0)
     return FreeSpace(
         free=free,
         grid=grid,
         checker=checker,
         spare_m=np.asarray(spare, dtype=float),
-        sector_tight=none,
-        node_xy=centers,
-        bridges=none,
-        moved=none,
+        sector_tight=np.zeros(shape, dtype=bool),
+        node_xy=node_xy,
+        bridges=bridges,
+        moved=bridges.copy(),
     )
 
 
@@ -321,7 +333,13 @@ def plan_arm_path(
             continue
         if z not in maps:
             space = arm_space(
-                scenario, robot, d3, resolution_rad=resolution_rad, checker=base, links=links
+                scenario,
+                robot,
+                d3,
+                resolution_rad=resolution_rad,
+                checker=base,
+                links=links,
+                make_bridges=exact_edges,  # unproven edges dropped: bridges would be cut off
             )
             maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges)
         traverse = maps[z]

@@ -1,5 +1,6 @@
 """The whole arm in configuration space: the free predicate, its segment proofs, the planner."""
 
+import dataclasses
 import itertools
 import math
 
@@ -84,9 +85,20 @@ def test_a_segment_through_an_obstacle_is_refused():
 def test_the_grid_is_conservative(scenes):
     s = scenes[0]
     space = arm_space(s, ROBOT, 0.1)
-    centers = space.grid.centers()[space.free]
+    nodes = space.node_xy[space.free]  # the cell centres, or a bridge cell's free point
     checker = ArmChecker.from_scenario(s, ROBOT, 0.1)
-    assert np.all(checker.rooms(centers) >= 0.0)
+    assert np.all(checker.rooms(nodes) >= 0.0)
+
+
+def test_a_fixed_elbow_holds_at_every_quill_position():
+    s = dataclasses.replace(column_under_link2(), start_elbow=-1, goal_elbow=-1)
+    q = np.array([[0.75, 1.2], [0.75, -1.2]])  # both free when the elbow is not fixed
+    free = ArmChecker.from_scenario(column_under_link2(), ROBOT, 0.12)
+    for d3 in (0.0, 0.1, 0.2):
+        assert free.at(d3).points_free(q).all()
+        checker = ArmChecker.from_scenario(s, ROBOT, 0.12).at(d3)
+        assert checker.elbow == -1
+        assert list(checker.points_free(q)) == [False, True]
 
 
 def test_layers_are_the_ends_height_the_tops_that_can_be_cleared_and_the_top():

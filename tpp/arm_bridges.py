@@ -1,0 +1,257 @@
+"""Bridge cells of the configuration-space grid (:mod:`tpp.plan3d`): necks narrower than a cell.
+
+A cell of the grid over ``(theta1, theta2)`` is free when the arm at its centre is free; a neck of
+the arm's free space narrower than a cell can hold no free centre although the true geometry leaves
+it open. The plane's :mod:`tpp.bridges` finds such cells from the two shapes that make a neck; in
+configuration space the obstacles' images have no closed form, so the cells are found from the
+grid's rooms (:meth:`tpp.arm.ArmChecker.room_rad`, 1-Lipschitz in joint space) and probed exactly:
+
+- **candidates**: cells whose centre is not free and whose room there is at least minus the
+  half-diagonal (else no point of the cell is free), and that lie between free cells that are
+  apart: either their eight neighbours hold free cells in two or more runs that do not touch
+  (neighbours next to each other, corners included, make one run), or they belong to a chain of
+  at most ``_CHAIN`` *ridge* cells (the room falls from the cell to both neighbours across some
+  direction, and its peak there, estimated as a tent, is at least -0.1 cells) that touches free
+  cells in two or more pieces (the free cells next to the chains, 8-connected);
+- **search**: each candidate is probed at the centres of 4 x 4 squares; in a cell with no free
+  probe, the two best squares that may still hold a free point (Lipschitz bound) are split 4 x 4
+  once more (2-degree cells: probes 0.5, then 0.125 degrees apart). The node is the probe of most
+  room; the cell is found when it is free (every body, the tip over the map, the joint box, with
+  the planner's buffer, as for any cell);
+- **kept**: groups of found cells (8-connected) that touch free cells in two or more pieces: a
+  neck, not the rim of a free region.
+
+The kept cells become free, their node is the found point and their room to spare the room there
+(capped as any cell's); no other cell changes. The graph treats their links as it treats any
+moved node's (:func:`tpp.roadmap.grid_edges`): proven by the rooms at the true node positions, or
+checked exactly, or dropped. Deterministic: fixed patterns, no randomness. Not found: necks more
+than ``_CHAIN`` cells long, and necks whose free part in a cell is missed by both probe levels.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from tpp.arm import ArmChecker
+
+__all__ = ["ArmBridges", "arm_bridges", "neck_candidates"]
+
+#: Probes per cell side at the first level of the search (2-degree cells: 0.5 degrees apart).
+_PROBES = 4
+#: The refinement of cells with no free probe: squares kept per cell and level, each split
+#: ``_SPLIT x _SPLIT``, for ``_LEVELS`` levels (0.125 degrees apart).
+_KEEP = 2
+_SPLIT = 4
+_LEVELS = 1
+#: The eight neighbours in cyclic order around a cell (row, column offsets).
+_RING = np.array([(-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1)])
+_CORNER = np.all(_RING != 0, axis=1)
+_NEXT = (np.arange(8) + 1) % 8
+_PREV = (np.arange(8) - 1) % 8
+#: Ridge cells count when the room's estimated peak across them is at least minus this many cells,
+#: and chains of them up to this many cells long are searched.
+_TENT_TOL = 0.1
+_CHAIN = 6
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+@dataclass(frozen=True)
+class ArmBridges:
+    """The bridge cells of one map.
+
+    Attributes
+    ----------
+    cells : (k, 2) ndarray of int
+        ``[row, col]`` of each bridge cell.
+    nodes : (k, 2) ndarray of float
+        Its node, a free point inside it ``(theta1, theta2)`` [rad].
+    room_rad : (k,) ndarray of float
+        The room in joint space at the node, ``>= 0`` [rad].
+    candidates : int
+        How many cells were searched.
+    """
+
+    cells: NDArray[np.intp]
+    nodes: NDArray[np.float64]
+    room_rad: NDArray[np.float64]
+    candidates: int
+
+
+def neck_candidates(
+    free: NDArray[np.bool_], room: NDArray[np.float64], res: float
+) -> NDArray[np.intp]:
+    """The cells to search, ``(n, 2)`` ``[row, col]`` (module docstring).
+
+    Parameters
+    ----------
+    free : (rows, cols) ndarray of bool
+        The cells whose centre is free.
+    room : (rows, cols) ndarray of float
+        The room in joint space at each centre [rad] (negative where not free).
+    res : float
+        The cell [rad].
+    """
+    cells = np.argwhere(~free & (room >= -res / math.sqrt(2.0)))
+    if cells.size == 0:
+        return cells
+    ring = _ring_indices(cells, free.shape)
+    near = np.pad(free, 1, constant_values=False).ravel().take(ring)
+    # A corner between two free edge neighbours joins them (8-connectivity).
+    near |= _CORNER & near[:, _PREV] & near[:, _NEXT]
+    runs = np.count_nonzero(~near & near[:, _NEXT], axis=1)
+    # Ridge cells: the room peaks there across some direction (it falls to both neighbours).
+    # With slopes equal on both sides (a tent) the peak between the neighbours is the centre's
+    # room plus half their difference.
+    around = np.pad(room, 1, constant_values=-np.inf).ravel().take(ring)
+    here = room[cells[:, 0], cells[:, 1]][:, None]
+    a, b = around[:, :4], around[:, 4:]  # opposite neighbours: _RING[k] = -_RING[k + 4]
+    top = (here >= a) & (here >= b) & ((here > a) | (here > b))
+    gap = np.abs(np.subtract(a, b, out=np.zeros_like(a), where=np.isfinite(a) & np.isfinite(b)))
+    ridge = np.any(top & (here + gap / 2.0 >= -_TENT_TOL * res), axis=1)
+    chains = np.zeros(cells.shape[0], dtype=bool)
+    if ridge.any():
+        # Short chains of ridge cells between free cells that are apart.
+        mask = np.zeros(free.shape, dtype=bool)
+        mask[cells[ridge, 0], cells[ridge, 1]] = True
+        groups, _ = ndimage.label(mask, structure=_EIGHT)
+        short = np.bincount(groups.ravel()) <= _CHAIN
+        short[0] = False
+        mask &= short[groups]
+        if mask.any():
+            chains = _in_necks(mask, free, np.where(mask, groups, 0))[cells[:, 0], cells[:, 1]]
+    return np.asarray(cells[(runs >= 2) | chains])
+
+
+def _ring_indices(cells: NDArray[np.intp], shape: tuple[int, ...]) -> NDArray[np.intp]:
+    """Flat indices ``(n, 8)`` of the eight neighbours of ``cells`` in the grid padded by one."""
+    cols = shape[1] + 2
+    flat = (cells[:, 0] + 1) * cols + cells[:, 1] + 1
+    return np.asarray(flat[:, None] + (_RING[:, 0] * cols + _RING[:, 1])[None, :])
+
+
+def _room(points: NDArray[np.float64], checker: ArmChecker) -> NDArray[np.float64]:
+    """The room in joint space at configurations ``(..., 2)`` [rad] (``>= 0``: free)."""
+    flat = points.reshape(-1, 2)
+    return checker.room_rad(checker.rooms(flat)).reshape(points.shape[:-1])
+
+
+def _pattern(side: float, n: int) -> NDArray[np.float64]:
+    """The centres of the ``n x n`` squares of a square of ``side`` about 0, ``(n * n, 2)``."""
+    offsets = ((np.arange(n) + 0.5) / n - 0.5) * side
+    ox, oy = np.meshgrid(offsets, offsets)
+    return np.stack([ox.ravel(), oy.ravel()], axis=1)
+
+
+def _search(
+    centres: NDArray[np.float64], res: float, checker: ArmChecker
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The point of most room found in each cell about ``centres`` ``(n, 2)``, and its room.
+
+    The cell is probed at the centres of ``_PROBES x _PROBES`` squares. The room is 1-Lipschitz:
+    a square with room ``s`` at its centre and half-diagonal ``h`` holds no free point if
+    ``s + h < 0``. In a cell with no free probe, the ``_KEEP`` best squares that may hold one are
+    split ``_SPLIT x _SPLIT`` and probed, for up to ``_LEVELS`` levels.
+    """
+    n = centres.shape[0]
+    side = res / _PROBES
+    owner = np.repeat(np.arange(n), _PROBES * _PROBES)
+    probes = (centres[:, None, :] + _pattern(res, _PROBES)[None, :, :]).reshape(-1, 2)
+    children = _pattern(1.0, _SPLIT)
+    score = _room(probes, checker)
+    best = np.full(n, -np.inf)
+    where = centres.copy()
+    for level in range(_LEVELS + 1):
+        # Each cell's best probe so far (the probes of a cell are consecutive).
+        order = np.lexsort((-score, owner))
+        head = np.r_[True, owner[order][1:] != owner[order][:-1]]
+        first = order[head]
+        better = score[first] > best[owner[first]]
+        best[owner[first[better]]] = score[first[better]]
+        where[owner[first[better]]] = probes[first[better]]
+        if level == _LEVELS:
+            break
+        # Only cells with no free probe yet are refined.
+        promising = (score + side / math.sqrt(2.0) >= 0.0) & (best[owner] < 0.0)
+        starts = np.flatnonzero(head)
+        rank = np.empty(order.size, dtype=np.intp)
+        rank[order] = np.arange(order.size) - np.repeat(starts, np.diff(np.r_[starts, order.size]))
+        split = np.flatnonzero(promising & (rank < _KEEP))
+        if split.size == 0:
+            break
+        owner = np.repeat(owner[split], children.shape[0])
+        probes = (probes[split][:, None, :] + side * children[None, :, :]).reshape(-1, 2)
+        side /= _SPLIT
+        score = _room(probes, checker)
+    return where, best
+
+
+def _in_necks(
+    found: NDArray[np.bool_], free: NDArray[np.bool_], groups: NDArray[np.int32] | None = None
+) -> NDArray[np.bool_]:
+    """The groups of ``found`` cells (8-connected) next to free cells in two or more pieces (the
+    free cells next to any found cell, 8-connected): a neck, not the rim of a free region.
+    ``groups``: the groups' labels (0 off them), if known."""
+    if groups is None:
+        groups, _ = ndimage.label(found, structure=_EIGHT)
+    count = int(groups.max())
+    cells = np.argwhere(found)
+    ring = _ring_indices(cells, found.shape)
+    padded = np.pad(free, 1, constant_values=False)
+    touching = np.zeros(padded.size, dtype=bool)
+    touching[ring.ravel()] = True
+    touching &= padded.ravel()
+    pieces, n_pieces = ndimage.label(touching.reshape(padded.shape), structure=_EIGHT)
+    piece = pieces.ravel().take(ring)
+    group = np.broadcast_to(groups[cells[:, 0], cells[:, 1]][:, None], piece.shape)
+    pairs = np.unique((group * (n_pieces + 1) + piece)[piece > 0])
+    neck = np.bincount(pairs // (n_pieces + 1), minlength=count + 1) >= 2
+    neck[0] = False
+    return np.asarray(neck[groups])
+
+
+def arm_bridges(
+    free: NDArray[np.bool_],
+    room: NDArray[np.float64],
+    centers: NDArray[np.float64],
+    checker: ArmChecker,
+    res: float,
+) -> ArmBridges:
+    """Find the bridge cells of a configuration-space map (module docstring).
+
+    Parameters
+    ----------
+    free : (rows, cols) ndarray of bool
+        The cells whose centre is free.
+    room : (rows, cols) ndarray of float
+        The room in joint space at each centre [rad], uncapped.
+    centers : (rows, cols, 2) ndarray of float
+        Cell centres ``(theta1, theta2)`` [rad].
+    checker : ArmChecker
+        The map's exact tests (its layer's ``d3``).
+    res : float
+        The cell [rad].
+    """
+    none = ArmBridges(np.zeros((0, 2), np.intp), np.zeros((0, 2)), np.zeros(0), 0)
+    cells = neck_candidates(free, room, res)
+    if cells.size == 0:
+        return none
+    nodes, best = _search(centers[cells[:, 0], cells[:, 1]], res, checker)
+    hit = best >= 0.0
+    cells, nodes, best = cells[hit], nodes[hit], best[hit]
+    if cells.size == 0:
+        return dataclasses.replace(none, candidates=hit.size)
+    found = np.zeros(free.shape, dtype=bool)
+    found[cells[:, 0], cells[:, 1]] = True
+    keep = _in_necks(found, free)[cells[:, 0], cells[:, 1]]
+    return ArmBridges(
+        cells=np.asarray(cells[keep]),
+        nodes=np.asarray(nodes[keep]),
+        room_rad=np.asarray(best[keep]),
+        candidates=hit.size,
+    )
