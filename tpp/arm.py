@@ -187,7 +187,13 @@ class ArmChecker:
     def at(self, d3_m: float) -> ArmChecker:
         """The same tests at another quill position."""
         return ArmChecker(
-            self.robot, self.prisms, self.margin_m, float(d3_m), self.map_lo, self.map_hi
+            self.robot,
+            self.prisms,
+            self.margin_m,
+            float(d3_m),
+            self.map_lo,
+            self.map_hi,
+            elbow=self.elbow,
         )
 
     # Bounds --------------------------------------------------------------------------------
