@@ -16,10 +16,11 @@ the trajectory stage stops at each: on 30 generated scenarios leaving it out sho
 certified motions by 16 % on average). Necks narrower than a cell get bridge cells
 (:mod:`tpp.arm_bridges`: a free point found in a non-free cell between free cells that are apart
 is its node); their edges are proven or dropped as any moved node's, and the rooms near a neck
-rarely prove them, so bridges are made on the maps whose edges are checked exactly (the retries
-below; they add 20 to 30 % to such a map's time, and on 30 generated scenarios change one plan,
-found on the 2-degree grid instead of the 1-degree one). Where the grid finds no path, grids of
-half the cell are tried, down to 1 degree, then with the edges checked exactly.
+rarely prove them. Where the grid finds no path, grids of half the cell are tried, down to 1
+degree, then the same with the edges checked exactly; bridges are made on the last of these
+only, so they open necks that no grid opens and never change a path found without them (made on
+the 2-degree exact grid as well, they changed one plan of 40 generated scenarios: found there
+rather than on the 1-degree grid, but 25 % slower; they add 20 to 30 % to a map's time).
 Path lengths are joint-space lengths [rad]; the start and goal configurations are the inverse
 kinematics of the tool-tip points on each elbow branch the scenario allows, and a path may change
 branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
@@ -326,6 +327,8 @@ def plan_arm_path(
                 straight = _waypoints(np.vstack([qs, qg]), d3_s, d3, d3_g)
                 todo.append((estimated_time_s(robot, straight), z, d3, qs, qg))
     todo.sort(key=lambda item: (item[0], item[1]))
+    # Bridge cells on the last grid tried only (docstring): they never change a path found without.
+    last = exact_edges and resolution_rad / 2.0 < finest_rad * (1 - 1e-9)
     for bound, z, d3, qs, qg in todo:
         elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
         if best is not None and bound >= best[0]:
@@ -339,7 +342,7 @@ def plan_arm_path(
                 resolution_rad=resolution_rad,
                 checker=base,
                 links=links,
-                make_bridges=exact_edges,  # unproven edges dropped: bridges would be cut off
+                make_bridges=last,
             )
             maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges)
         traverse = maps[z]

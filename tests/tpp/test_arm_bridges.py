@@ -110,7 +110,7 @@ def slot() -> Scenario3D:
     return slot_wall()
 
 
-def test_a_slot_narrower_than_a_cell_is_crossed_on_the_2_degree_grid(slot, monkeypatch):
+def test_a_slot_narrower_than_a_cell_is_crossed_through_bridge_cells(slot, monkeypatch):
     d3 = float(d3_of_tip_z(ROBOT, slot.start[2]))
     for res in (RES, ONE_DEGREE):  # no cell centre of either grid lies in the slot
         plain = arm_space(slot, ROBOT, d3, resolution_rad=res, make_bridges=False)
@@ -121,7 +121,7 @@ def test_a_slot_narrower_than_a_cell_is_crossed_on_the_2_degree_grid(slot, monke
 
     result = plan_arm_path(slot)
     assert result.status is Status3D.OK
-    assert result.resolution_rad == RES  # the 2-degree grid, not a finer retry
+    assert result.resolution_rad == ONE_DEGREE  # the last grid tried, the one with bridges
     assert _free_dense(slot, result.q) >= 0.0
     # The tool tip crosses the wall's ray inside the slot.
     tip = fk(ROBOT, result.q[:, :2])
