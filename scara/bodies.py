@@ -222,7 +222,8 @@ def clearance_bounds(
 
     Each prism is first bounded by a disk that holds its footprint (the distance to the disk
     is a lower bound on the distance to the prism); the exact distance (:func:`body_distances`)
-    is computed only for the configurations where that bound is below ``exact_below_m``.
+    is computed only for the configurations where that bound is below ``exact_below_m`` (a
+    circle's disk is its footprint: there the bound is the exact distance already).
     ``which`` limits each body to some prisms (indices; default all; ``+inf`` with none) and
     leaves out the bodies it does not name.
     """
@@ -238,8 +239,9 @@ def clearance_bounds(
             center, radius = disks[k]
             low_xy = _point_segment(center, a, b) - radius - r
             low = _solid_distance(low_xy, zb, prism.height_m)
+            # A circle's disk is its footprint: the bound is already its exact distance.
             near = np.nonzero(low < exact_below_m)[0]
-            if near.size:
+            if near.size and prism.kind is not PrismKind.CIRCLE:
                 sd = _segment_prism_xy(a[near], b[near], prism) - r
                 low[near] = _solid_distance(sd, zb[near], prism.height_m)
             np.minimum(best, low, out=best)

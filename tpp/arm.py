@@ -241,9 +241,17 @@ class ArmChecker:
         }
         full = np.column_stack([q2, np.full(q2.shape[0], self.d3_m)])
         reach = self.margin_m + PLAN_BUFFER_M
-        bounds = clearance_bounds(
-            self.robot, full, self.prisms, exact_below_m=reach + EXACT_WITHIN_M, which=which
-        )
+        exact = reach + EXACT_WITHIN_M
+        link1 = which.pop("link1", None)
+        bounds = clearance_bounds(self.robot, full, self.prisms, exact_below_m=exact, which=which)
+        if link1 is not None:
+            # Link 1 depends on theta1 alone: a grid's rows share few values (same arithmetic).
+            theta1, back = np.unique(q2[:, 0], return_inverse=True)
+            rows = np.column_stack([theta1, np.zeros((theta1.size, 2))])
+            one = clearance_bounds(
+                self.robot, rows, self.prisms, exact_below_m=exact, which={"link1": link1}
+            )
+            bounds["link1"] = one["link1"][back.reshape(-1)]
         cols = [known[n] if n in known else bounds[n] - reach for n in MOVING_BODIES]
         tip = fk(self.robot, q2)
         inside = np.minimum(tip - self.map_lo, self.map_hi - tip).min(axis=1) + HARD_TOL_M

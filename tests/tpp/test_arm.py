@@ -39,11 +39,16 @@ def _free_dense(scenario, q, step=2e-4):
     return clear
 
 
-def test_rooms_are_the_exact_clearances_near_the_margin(scenes):
+@pytest.mark.parametrize("points", ["random", "grid"])
+def test_rooms_are_the_exact_clearances_near_the_margin(scenes, points):
     rng = np.random.default_rng(0)
+    grid = arm_space(scenes[0], ROBOT, 0.1).grid.centers().reshape(-1, 2)
     for s in scenes[:4]:
         checker = ArmChecker.from_scenario(s, ROBOT, 0.1)
-        q = rng.uniform(ROBOT.q_lower(), ROBOT.q_upper(), size=(2000, 2))
+        if points == "grid":  # rows share theta1 (link 1 is computed once per value)
+            q = grid[rng.choice(grid.shape[0], 4000, replace=False)]
+        else:
+            q = rng.uniform(ROBOT.q_lower(), ROBOT.q_upper(), size=(2000, 2))
         rooms = checker.rooms(q)
         full = np.column_stack([q, np.full(q.shape[0], 0.1)])
         exact = body_distances(ROBOT, full, list(checker.prisms))
