@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from tpp.arm import ArmChecker
+from tpp.bridges import in_necks
 
 __all__ = ["ArmBridges", "arm_bridges", "neck_candidates"]
 
@@ -124,7 +125,7 @@ def neck_candidates(
         short[0] = False
         mask &= short[groups]
         if mask.any():
-            chains = _in_necks(mask, free, np.where(mask, groups, 0))[cells[:, 0], cells[:, 1]]
+            chains = in_necks(mask, free)[cells[:, 0], cells[:, 1]]
     return np.asarray(cells[(runs >= 2) | chains])
 
 
@@ -191,30 +192,6 @@ def _search(
     return where, best
 
 
-def _in_necks(
-    found: NDArray[np.bool_], free: NDArray[np.bool_], groups: NDArray[np.int32] | None = None
-) -> NDArray[np.bool_]:
-    """The groups of ``found`` cells (8-connected) next to free cells in two or more pieces (the
-    free cells next to any found cell, 8-connected): a neck, not the rim of a free region.
-    ``groups``: the groups' labels (0 off them), if known."""
-    if groups is None:
-        groups, _ = ndimage.label(found, structure=_EIGHT)
-    count = int(groups.max())
-    cells = np.argwhere(found)
-    ring = _ring_indices(cells, found.shape)
-    padded = np.pad(free, 1, constant_values=False)
-    touching = np.zeros(padded.size, dtype=bool)
-    touching[ring.ravel()] = True
-    touching &= padded.ravel()
-    pieces, n_pieces = ndimage.label(touching.reshape(padded.shape), structure=_EIGHT)
-    piece = pieces.ravel().take(ring)
-    group = np.broadcast_to(groups[cells[:, 0], cells[:, 1]][:, None], piece.shape)
-    pairs = np.unique((group * (n_pieces + 1) + piece)[piece > 0])
-    neck = np.bincount(pairs // (n_pieces + 1), minlength=count + 1) >= 2
-    neck[0] = False
-    return np.asarray(neck[groups])
-
-
 def arm_bridges(
     free: NDArray[np.bool_],
     room: NDArray[np.float64],
@@ -248,7 +225,7 @@ def arm_bridges(
         return dataclasses.replace(none, candidates=hit.size)
     found = np.zeros(free.shape, dtype=bool)
     found[cells[:, 0], cells[:, 1]] = True
-    keep = _in_necks(found, free)[cells[:, 0], cells[:, 1]]
+    keep = in_necks(found, free)[cells[:, 0], cells[:, 1]]
     return ArmBridges(
         cells=np.asarray(cells[keep]),
         nodes=np.asarray(nodes[keep]),

@@ -29,7 +29,7 @@ from scipy import ndimage
 
 from tpp.free import FreeChecker
 
-__all__ = ["bridge_cells", "spare_at"]
+__all__ = ["bridge_cells", "in_necks", "spare_at"]
 
 
 def spare_at(
@@ -178,7 +178,7 @@ def bridge_cells(
         # (the test below, on the cells found free, then keeps the open ones).
         candidate = np.zeros(free.shape, dtype=bool)
         candidate[cells[two, 0], cells[two, 1]] = True
-        necky = _in_necks(candidate, free)
+        necky = in_necks(candidate, free)
         two = two[necky[cells[two, 0], cells[two, 1]]]
     nodes = np.zeros_like(c)
     found = np.zeros(cells.shape[0], dtype=bool)
@@ -202,7 +202,7 @@ def bridge_cells(
         return bridges
     bridges[cells[found, 0], cells[found, 1]] = True
     if not (found[two].all() and np.count_nonzero(found) == two.size):
-        bridges = _in_necks(bridges, free)  # else these are the groups kept above
+        bridges = in_necks(bridges, free)  # else these are the groups kept above
     keep = bridges[cells[:, 0], cells[:, 1]]
     node_xy[cells[keep, 0], cells[keep, 1]] = nodes[keep]
     # The free cells at the neck's mouths move onto its ridge too, where that gives them more
@@ -221,7 +221,7 @@ def bridge_cells(
 _EIGHT = np.ones((3, 3), dtype=bool)
 
 
-def _in_necks(found: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
+def in_necks(found: NDArray[np.bool_], free: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """The groups of ``found`` cells (8-connected) that join separate runs of ``free`` cells.
 
     A group in a neck touches the free cells in two or more places that are apart around it (two

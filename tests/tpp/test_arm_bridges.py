@@ -15,7 +15,8 @@ from scara.bodies import body_distances
 from scara.kinematics import fk
 from tests.arm_scenes import MAP, column_under_link2, low_block, tall_under_link1
 from tpp.arm import ArmChecker, d3_of_tip_z, grid_angles, prisms_of
-from tpp.arm_bridges import _in_necks, neck_candidates
+from tpp.arm_bridges import neck_candidates
+from tpp.bridges import in_necks as _in_necks
 from tpp.free import HARD_TOL_M
 from tpp.generate3d import random_scenarios3d
 from tpp.graph import connected_in_free_space
