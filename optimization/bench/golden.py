@@ -1,25 +1,38 @@
 """Regression check: the result files of ``scara-tpp plan`` on generated scenarios, timings aside.
 
-``scara-tpp bench golden --count 100 --seed 2023 --out DIR`` writes the generator's scenarios to
-``DIR/scenarios/``, runs ``scara-tpp plan`` on each of them and on the built-in default scenario
-in six configurations (TPP, TPP* and PRM without optimisation, TPP with the paper's waypoints, TPP
-and TPP* with optimisation), and stores every result file with ``timing`` and ``compute_time_s``
-removed in ``DIR/golden.json``. With ``--against OLD_DIR`` it then compares the two and exits 1
-when any result or scenario file differs: run it before and after a change that must not change
-behaviour.
+``scara-tpp bench golden --count 100 --seed 2023 --out DIR`` records three parts:
+
+- **plane** (version 1): the generator's scenarios (``DIR/scenarios/``) and the built-in default
+  scenario in six configurations (TPP, TPP* and PRM without optimisation, TPP with the paper's
+  waypoints, TPP and TPP* with optimisation);
+- **arm** (version 2): ``count // 5`` generated version-2 scenarios (``DIR/scenarios3d/``) and
+  the example scenes ``examples/scenarios/arm_*.json``, with TPP, TPP* and PRM without
+  optimisation and TPP with it;
+- **cycle**: ``count // 20`` generated pick-and-place cycles (``DIR/cycles/``) and the example
+  cycles ``examples/scenarios/cycle_*.json``, with TPP (the examples also with ``--thermal
+  enforce``);
+
+and, in a checkout, the set-point CSV of ``examples/export_setpoints.py`` for the default
+scenario and the example cycles (as a SHA-256 of the file). Every result file is stored with
+``timing`` and ``compute_time_s`` removed in ``DIR/golden.json``. With ``--against OLD_DIR`` it
+then compares the two and exits 1 when any result, set-point file or scenario file differs: run
+it before and after a change that must not change behaviour.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import subprocess
+import sys
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["RUNS", "compare", "main", "record"]
+__all__ = ["ARM_RUNS", "CYCLE_RUNS", "PARTS", "RUNS", "compare", "main", "record"]
 
-#: ``(method, extra options)`` of each run per scenario.
+#: ``(method, extra options)`` of each run per version-1 scenario.
 RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("tpp", ("--no-optimize",)),
     ("tpp-star", ("--no-optimize",)),
@@ -28,7 +41,22 @@ RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("tpp", ()),
     ("tpp-star", ()),
 )
+#: The same for each version-2 scenario (the whole arm).
+ARM_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("tpp", ("--no-optimize",)),
+    ("tpp-star", ("--no-optimize",)),
+    ("prm", ("--no-optimize",)),
+    ("tpp", ()),
+)
+#: The same for each cycle; the example cycles also run with the thermal check enforced.
+CYCLE_RUNS: tuple[tuple[str, tuple[str, ...]], ...] = (("tpp", ()),)
+_EXAMPLE_CYCLE_RUNS = (*CYCLE_RUNS, ("tpp", ("--thermal", "enforce")))
+#: The parts :func:`record` can run.
+PARTS = ("plane", "arm", "cycle")
+#: Scenario directories below the output directory, per part.
+_DIRS = {"plane": "scenarios", "arm": "scenarios3d", "cycle": "cycles"}
 _VOLATILE = frozenset({"timing", "compute_time_s"})
+_EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: The command line's entry point, ``argv -> exit status`` (``optimization.cli.main``).
 Cli = Callable[[Sequence[str]], int]
@@ -42,26 +70,101 @@ def _strip(value: Any) -> Any:
     return value
 
 
-def record(cli: Cli, out: Path, *, count: int, seed: int, default_scenario: Path) -> dict[str, Any]:
-    """Run every configuration on every scenario through ``cli``; write and return
-    ``out/golden.json``. (The command line passes itself, so this module never imports it.)"""
-    scenarios = out / "scenarios"
-    args = ["scenarios", "--count", str(count), "--seed", str(seed), "--out", str(scenarios)]
-    if cli([*args, "--quiet"]) != 0:
-        raise RuntimeError("scara-tpp scenarios failed")
-    files = sorted(scenarios.glob("*.json"))
-    if default_scenario.is_file():  # in a checkout (examples/ is not installed)
-        files.append(default_scenario)
+def _generated(part: str, directory: Path, cli: Cli, count: int, seed: int) -> list[Path]:
+    """Write the part's generated scenarios into ``directory`` and return their files."""
+    if part == "plane":
+        args = ["scenarios", "--count", str(count), "--seed", str(seed), "--out", str(directory)]
+        if cli([*args, "--quiet"]) != 0:
+            raise RuntimeError("scara-tpp scenarios failed")
+        return sorted(directory.glob("*.json"))
+    from tpp import dump_scenario
+    from tpp.generate3d import random_scenarios3d
+    from tpp.generate_cycle import random_cycle_scenarios
+
+    directory.mkdir(parents=True, exist_ok=True)
+    if part == "arm":
+        scenes = random_scenarios3d(max(1, count // 5), seed)
+    else:
+        scenes = random_cycle_scenarios(max(1, count // 20), seed)
+    for scene in scenes:
+        dump_scenario(scene, directory / f"{scene.name}.json")
+    return sorted(directory.glob("*.json"))
+
+
+def _examples(part: str) -> list[Path]:
+    """The example scenarios of a part (in a checkout: ``examples/`` is not installed)."""
+    folder = _EXAMPLES / "scenarios"
+    pattern = {"plane": "default.json", "arm": "arm_*.json", "cycle": "cycle_*.json"}[part]
+    return sorted(folder.glob(pattern)) if folder.is_dir() else []
+
+
+def _runs(
+    cli: Cli, files: Iterable[Path], runs: Sequence[tuple[str, tuple[str, ...]]], prefix: str
+) -> dict[str, Any]:
     results: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         target = Path(tmp) / "result.json"
         for file in files:
-            for method, options in RUNS:
+            for method, options in runs:
                 plan = ["plan", str(file), "--method", method, "--out", str(target), "--quiet"]
                 status = cli([*plan, *options])
                 doc = _strip(json.loads(target.read_text())) if status == 0 else None
-                results[f"{file.stem} {method} {' '.join(options)}"] = {"rc": status, "doc": doc}
+                key = f"{prefix}{file.stem} {method} {' '.join(options)}"
+                results[key] = {"rc": status, "doc": doc}
                 target.unlink(missing_ok=True)
+    return results
+
+
+def _setpoints() -> dict[str, Any]:
+    """The example script's set-point files (a checkout only), by their SHA-256."""
+    script = _EXAMPLES / "export_setpoints.py"
+    if not script.is_file():
+        return {}
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        target = Path(tmp) / "setpoints.csv"
+        for scenario in [*_examples("plane"), *_examples("cycle")]:
+            run = subprocess.run(
+                [sys.executable, str(script), str(scenario), "--out", str(target)],
+                capture_output=True,
+                text=True,
+                check=False,
+            )
+            ok = run.returncode == 0
+            digest = hashlib.sha256(target.read_bytes()).hexdigest() if ok else None
+            out[f"setpoints:{scenario.stem}"] = {"rc": run.returncode, "sha256": digest}
+            target.unlink(missing_ok=True)
+    return out
+
+
+def record(
+    cli: Cli,
+    out: Path,
+    *,
+    count: int,
+    seed: int,
+    parts: Sequence[str] = PARTS,
+    setpoints: bool = True,
+) -> dict[str, Any]:
+    """Run every configuration of ``parts`` on their scenarios through ``cli``; write and
+    return ``out/golden.json``. (The command line passes itself, so this module never imports
+    it.) Version-1 keys are ``"<scenario> <method> <options>"``, the others carry their part
+    (``"arm:..."``, ``"cycle:..."``, ``"setpoints:..."``)."""
+    results: dict[str, Any] = {}
+    for part in parts:
+        if part not in PARTS:
+            raise ValueError(f"unknown golden part {part!r} (expected one of {', '.join(PARTS)})")
+        files = _generated(part, out / _DIRS[part], cli, count, seed)
+        examples = _examples(part)
+        if part == "plane":
+            results.update(_runs(cli, [*files, *examples], RUNS, ""))
+        elif part == "arm":
+            results.update(_runs(cli, [*files, *examples], ARM_RUNS, "arm:"))
+        else:
+            results.update(_runs(cli, files, CYCLE_RUNS, "cycle:"))
+            results.update(_runs(cli, examples, _EXAMPLE_CYCLE_RUNS, "cycle:"))
+    if setpoints:
+        results.update(_setpoints())
     (out / "golden.json").write_text(json.dumps(results, sort_keys=True, indent=0))
     return results
 
@@ -71,22 +174,31 @@ def compare(new: Path, old: Path) -> list[str]:
     a = json.loads((old / "golden.json").read_text())
     b = json.loads((new / "golden.json").read_text())
     differ = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
-    old_files = {p.name: p for p in (old / "scenarios").glob("*.json")}
-    new_files = {p.name: p for p in (new / "scenarios").glob("*.json")}
-    for name in sorted(set(old_files) | set(new_files)):
-        if name not in old_files or name not in new_files:
-            differ.append(f"scenario file {name} (only in one)")
-        elif old_files[name].read_bytes() != new_files[name].read_bytes():
-            differ.append(f"scenario file {name}")
+    for folder in _DIRS.values():
+        old_files = {p.name: p for p in (old / folder).glob("*.json")}
+        new_files = {p.name: p for p in (new / folder).glob("*.json")}
+        for name in sorted(set(old_files) | set(new_files)):
+            if name not in old_files or name not in new_files:
+                differ.append(f"scenario file {folder}/{name} (only in one)")
+            elif old_files[name].read_bytes() != new_files[name].read_bytes():
+                differ.append(f"scenario file {folder}/{name}")
     return differ
 
 
-def main(cli: Cli, *, out: Path, count: int, seed: int, against: Path | None = None) -> int:
+def main(
+    cli: Cli,
+    *,
+    out: Path,
+    count: int,
+    seed: int,
+    against: Path | None = None,
+    parts: Sequence[str] = PARTS,
+    setpoints: bool = True,
+) -> int:
     """Record into ``out`` by running ``cli``; with ``against``, compare and return 1 on any
     difference."""
-    default = Path(__file__).resolve().parents[2] / "examples" / "scenarios" / "default.json"
     out.mkdir(parents=True, exist_ok=True)
-    results = record(cli, out, count=count, seed=seed, default_scenario=default)
+    results = record(cli, out, count=count, seed=seed, parts=parts, setpoints=setpoints)
     failed = sum(r["rc"] != 0 for r in results.values())
     print(f"recorded {len(results)} runs in {out / 'golden.json'} ({failed} with exit status != 0)")
     if against is None:

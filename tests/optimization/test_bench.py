@@ -28,8 +28,9 @@ def test_golden_records_every_run_and_finds_a_changed_result(tmp_path, capsys):
     from optimization.bench.golden import RUNS, compare, main
     from optimization.cli import main as cli
 
-    assert main(cli, out=tmp_path / "a", count=2, seed=5) == 0
-    assert main(cli, out=tmp_path / "b", count=2, seed=5, against=tmp_path / "a") == 0
+    plane = {"parts": ("plane",), "setpoints": False}
+    assert main(cli, out=tmp_path / "a", count=2, seed=5, **plane) == 0
+    assert main(cli, out=tmp_path / "b", count=2, seed=5, against=tmp_path / "a", **plane) == 0
     recorded = json.loads((tmp_path / "a" / "golden.json").read_text())
     assert len(recorded) == 3 * len(RUNS)  # two generated scenarios and the default one
     assert all(r["rc"] == 0 and "timing" not in r["doc"] for r in recorded.values())
@@ -37,6 +38,37 @@ def test_golden_records_every_run_and_finds_a_changed_result(tmp_path, capsys):
     recorded[key]["doc"]["path"]["length"] += 1e-12
     (tmp_path / "a" / "golden.json").write_text(json.dumps(recorded))
     assert compare(tmp_path / "b", tmp_path / "a") == [key]
+    capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_golden_records_the_arm_cycles_and_set_points(tmp_path, capsys):
+    from optimization.bench.golden import ARM_RUNS, CYCLE_RUNS, main
+    from optimization.cli import main as cli
+
+    assert main(cli, out=tmp_path, count=5, seed=3, parts=("arm", "cycle")) == 0
+    recorded = json.loads((tmp_path / "golden.json").read_text())
+    arm = [k for k in recorded if k.startswith("arm:")]
+    cycles = [k for k in recorded if k.startswith("cycle:")]
+    # One generated version-2 scenario and the four example scenes; one generated cycle and the
+    # two example cycles (those also with the thermal check enforced).
+    assert len(arm) == 5 * len(ARM_RUNS)
+    assert len(cycles) == 3 * len(CYCLE_RUNS) + 2
+    examples = [recorded[k] for k in arm if "arm_" in k] + [
+        recorded[k] for k in cycles if "cycle_" in k
+    ]
+    assert all(r["rc"] == 0 and r["doc"]["version"] == 2 for r in examples)
+    assert all("timing" not in (r["doc"] or {}) for r in recorded.values() if "doc" in r)
+    setpoints = {k: v for k, v in recorded.items() if k.startswith("setpoints:")}
+    assert set(setpoints) == {
+        "setpoints:default",
+        "setpoints:cycle_low_block",
+        "setpoints:cycle_standard",
+    }
+    assert all(v["rc"] == 0 and len(v["sha256"]) == 64 for v in setpoints.values())
+    assert sorted(p.name for p in (tmp_path / "scenarios3d").glob("*.json")) == [
+        "arm3d-seed3-000.json"
+    ]
     capsys.readouterr()
 
 
