@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from tpp import PlanStatus, load_scenario, path_metrics, plan_path
-from tpp.visibility import shortest_path
+from tpp.plane.visibility import shortest_path
 
 HERE = Path(__file__).resolve().parent
 

@@ -16,9 +16,9 @@ import io
 import math
 from pathlib import Path
 
-from optimization.pipeline import optimize
+from optimization.plane.pipeline import optimize
 from tpp import load_scenario, plan
-from tpp.files import write_atomic
+from tpp.problem.files import write_atomic
 
 HERE = Path(__file__).resolve().parent
 HEADER = [

@@ -6,9 +6,9 @@ python examples/plan_and_optimize.py [SCENARIO.json] [--out-dir out]
 import argparse
 from pathlib import Path
 
-from optimization.pipeline import optimize
-from optimization.report import ReportData, write_report
-from optimization.result import result_document, write_result
+from optimization.app.report import ReportData, write_report
+from optimization.plane.pipeline import optimize
+from optimization.result.plane import result_document, write_result
 from tpp import load_scenario, plan
 
 HERE = Path(__file__).resolve().parent

@@ -9,24 +9,24 @@ The stage's public API::
 Importing the package loads numpy, scipy and shapely but neither Drake nor toppra: those are
 imported by the functions that need them, on first use.
 
-Modules, in the order data flows: :mod:`~optimization.corridor` (free disks around the path),
-:mod:`~optimization.joint_paths` (joint paths through the corridor and along the polyline),
-:mod:`~optimization.motion` (continuous motions), :mod:`~optimization.timing` (toppra,
-rescaling), :mod:`~optimization.refine` (Drake KTO) with :mod:`~optimization.effort` (vectorised
-torque bounds), :mod:`~optimization.certify`, :mod:`~optimization.samples` (the sampled
-trajectory and its metrics), :mod:`~optimization.pipeline` (``optimize``),
-:mod:`~optimization.outcome` (what it returns), :mod:`~optimization.result` (the result file),
-:mod:`~optimization.report` (HTML), :mod:`~optimization.bench` and :mod:`~optimization.cli`.
+Modules, in the order data flows: :mod:`~optimization.plane.corridor` (free disks around the path),
+:mod:`~optimization.plane.joint_paths` (joint paths through the corridor and along the polyline),
+:mod:`~optimization.core.motion` (continuous motions), :mod:`~optimization.core.timing` (toppra,
+rescaling), :mod:`~optimization.plane.refine` (Drake KTO) with :mod:`~optimization.core.effort` (vectorised
+torque bounds), :mod:`~optimization.plane.certify`, :mod:`~optimization.core.samples` (the sampled
+trajectory and its metrics), :mod:`~optimization.plane.pipeline` (``optimize``),
+:mod:`~optimization.plane.outcome` (what it returns), :mod:`~optimization.result.plane` (the result file),
+:mod:`~optimization.app.report` (HTML), :mod:`~optimization.app.bench` and :mod:`~optimization.app.cli`.
 """
 
-from optimization.certify import Certificate, certify
-from optimization.corridor import Corridor, CorridorStatus, build_corridor
+from optimization.core.samples import SampledTrajectory, trajectory_metrics
 from optimization.errors import CertificationError
-from optimization.outcome import Optimized, OptimizeStatus, Route
-from optimization.pipeline import optimize
-from optimization.refine import Effort
-from optimization.result import result_document, write_result
-from optimization.samples import SampledTrajectory, trajectory_metrics
+from optimization.plane.certify import Certificate, certify
+from optimization.plane.corridor import Corridor, CorridorStatus, build_corridor
+from optimization.plane.outcome import Optimized, OptimizeStatus, Route
+from optimization.plane.pipeline import optimize
+from optimization.plane.refine import Effort
+from optimization.result.plane import result_document, write_result
 
 __all__ = [
     "Certificate",

@@ -106,7 +106,7 @@ class Prism:
 
         A rectangle's corners are ``(-w/2, -h/2), (w/2, -h/2), (w/2, h/2), (-w/2, h/2)``
         turned by ``angle_rad`` about the centre, then moved to it (counter-clockwise, as
-        ``tpp.scenario.Rectangle.vertices``). A polygon's are its vertices as given.
+        ``tpp.problem.scenario.Rectangle.vertices``). A polygon's are its vertices as given.
         """
         if self.kind is PrismKind.CIRCLE:
             raise ScaraError("a circle prism has no vertices")

@@ -315,4 +315,8 @@ class Scara:
 
     def z_tip(self, d3_m: ArrayLike) -> NDArray[np.float64]:
         """Return the tool tip's height ``bodies.tip_height_m - d3`` for ``d3`` [m], same shape."""
-        return self.bodies.tip_height_m - np.asarray(d3_m, dtype=float)
+        return np.asarray(self.bodies.tip_height_m - np.asarray(d3_m, dtype=float), dtype=float)
+
+    def d3_of_z_tip(self, z_m: ArrayLike) -> NDArray[np.float64]:
+        """Return the quill position ``d3`` that puts the tool tip at height ``z`` [m]."""
+        return np.asarray(self.bodies.tip_height_m - np.asarray(z_m, dtype=float), dtype=float)

@@ -2,8 +2,8 @@
 
 import math
 
-from tpp.scenario import Circle, MapSpec, Rectangle
-from tpp.scenario3d import Scenario3D
+from tpp.problem.scenario import Circle, MapSpec, Rectangle
+from tpp.problem.scenario3d import Scenario3D
 
 MAP = MapSpec(size=(0.7, 0.7), resolution_m=0.01)
 

@@ -1,9 +1,9 @@
 """Scenarios and independent geometry shared by the test packages."""
 
 import shapely
+from optimization.app.report.synthetic import synthetic_scenario
 
-from optimization.report.synthetic import synthetic_scenario
-from tpp.scenario import Circle, Polygon, Rectangle, Scenario
+from tpp.problem.scenario import Circle, Polygon, Rectangle, Scenario
 
 
 def spec_example() -> Scenario:
@@ -12,7 +12,7 @@ def spec_example() -> Scenario:
 
 
 def true_shapes(scenario: Scenario):
-    """The obstacles as shapely shapes, written independently of tpp.geometry."""
+    """The obstacles as shapely shapes, written independently of tpp.plane.geometry."""
     shapes = []
     for o in scenario.obstacles:
         if isinstance(o, Circle):

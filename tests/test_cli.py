@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from optimization.cli import main
+from optimization.app.cli import main
 from tests.tpp.bad_scenarios import BAD_CASES, IMAGE_CASES, write_image_case
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import shapely
 
-from optimization.cli import main
+from optimization.app.cli import main
 from scara import Scara, fk
 from scara.drake_model import DrakeInverseDynamics
 from tests.scenarios import true_shapes

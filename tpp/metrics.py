@@ -3,7 +3,7 @@
 :func:`motion_metrics` is the one core: it reduces joint samples to the result file's
 ``metrics`` keys. :func:`path_metrics` applies it to a path's points under the timing convention
 below; the optimisation stage applies it to a certified trajectory's samples
-(``optimization.samples.trajectory_metrics``).
+(``optimization.core.samples.trajectory_metrics``).
 
 Definitions (the paper leaves them open):
 

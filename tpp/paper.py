@@ -1,7 +1,7 @@
 """The paper's constants in one place: Batista et al. (2023), tables 3, 4 and 5.
 
 Everything the toolkit takes from the paper to reproduce its experiment lives here: the scenario
-parameters of table 3 (used by :mod:`tpp.generate`), the published results of tables 4 and 5
+parameters of table 3 (used by :mod:`tpp.generate.plane`), the published results of tables 4 and 5
 (printed beside ours by the benchmarks), and the timing convention under which the paper-style
 joint metrics are computed (:mod:`tpp.metrics`).
 
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from tpp.scenario import MapSpec
+from tpp.problem.scenario import MapSpec
 
 __all__ = [
     "SECONDS_PER_POINT",

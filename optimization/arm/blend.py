@@ -24,11 +24,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
 from optimization.arm.boxes import rectangle_free
-from optimization.arm.timing import ArmLimits, efforts
-from optimization.motion import Motion, PathMotion, clamped_uniform_knots
-from optimization.timing import smoothed_law, time_optimal
+from optimization.core.limits import JointLimits, efforts
+from optimization.core.motion import Motion, PathMotion, clamped_uniform_knots
+from optimization.core.timing import smoothed_law, time_optimal
 from scara import Scara
-from tpp.arm import ArmChecker
+from tpp.cspace.checker import ArmChecker
 
 __all__ = ["blended_seed"]
 
@@ -121,7 +121,7 @@ def _control_polygon(
 def blended_seed(
     checker: ArmChecker,
     robot: Scara,
-    limits: ArmLimits,
+    limits: JointLimits,
     q: Array,
     *,
     num_grid: int = 400,
@@ -145,13 +145,7 @@ def blended_seed(
     # toppra's interpolated discretisation sometimes finds a tight corner uncontrollable on one
     # grid and not on another; the seed only needs one of them.
     for grid in (num_grid, 150, 100):
-        profile = time_optimal(
-            path,
-            robot,
-            inverse_dynamics_fn=idyn,
-            num_grid=grid,
-            limits=(limits.velocity, limits.acceleration, limits.effort),
-        )
+        profile = time_optimal(path, robot, inverse_dynamics_fn=idyn, num_grid=grid, limits=limits)
         if profile.ok:
             break
     else:

@@ -11,7 +11,7 @@ an interval ``[t_k, t_k + h]`` between samples:
   joint by joint (a function whose slope is bounded by ``S`` exceeds its larger end value by at
   most ``S h / 2``);
 - the efforts: ``|tau| <= max(|tau_k|, |tau_k+1|) + R h / 2`` with ``R`` a bound on ``|d tau /
-  dt|`` from ``V``, ``A``, ``J`` (:func:`optimization.between.effort_rate_bound`);
+  dt|`` from ``V``, ``A``, ``J`` (:func:`optimization.core.bounds.effort_rate_bound`);
 - clearance: no point of body ``b`` moves faster than ``L_b . V`` (its speed bounds,
   :func:`scara.bodies.lipschitz_bounds`), so its clearance on the interval is at least
   ``(c_k + c_k+1 - L_b . V h) / 2``; the tool tip's distance inside the map likewise.
@@ -38,9 +38,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from optimization.arm.timing import ArmLimits, efforts
-from optimization.between import effort_rate_bound
-from optimization.motion import Motion, sample_times
+from optimization.core.bounds import effort_rate_bound
+from optimization.core.limits import JointLimits, efforts
+from optimization.core.motion import Motion, sample_times
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances, lipschitz_bounds
 from scara.kinematics import fk
@@ -153,7 +153,7 @@ class _Checker:
         self,
         motion: Motion,
         robot: Scara,
-        limits: ArmLimits,
+        limits: JointLimits,
         prisms: list[Prism],
         margin_m: float,
         map_lo: Array,
@@ -252,7 +252,7 @@ def _join(parts: list[_Samples]) -> _Samples:
 def certify_arm(
     motion: Motion,
     robot: Scara,
-    limits: ArmLimits,
+    limits: JointLimits,
     prisms: tuple[Prism, ...] | list[Prism],
     margin_m: float,
     map_lo: Array,

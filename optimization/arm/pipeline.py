@@ -44,13 +44,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from optimization.arm.certify import ArmCertificate, certify_arm
-from optimization.arm.timing import ArmLimits, polyline_motion, rescale_arm
+from optimization.core.limits import JointLimits
+from optimization.core.motion import Motion
+from optimization.core.timing import polyline_motion, rescale
 from optimization.errors import CertificationError
-from optimization.motion import Motion
 from scara import Scara
-from tpp.arm import ArmChecker, prisms_of
-from tpp.plan3d import Plan3D
-from tpp.scenario3d import Scenario3D
+from tpp.cspace.checker import ArmChecker, prisms_of
+from tpp.cspace.planner import ArmPlan
+from tpp.problem.scenario3d import Scenario3D
 
 __all__ = ["ArmOptimized", "ArmRoute", "ArmStatus", "optimize_arm", "split_seed"]
 
@@ -79,7 +80,7 @@ class ArmOptimized:
     status: ArmStatus
     route: ArmRoute
     motion: Motion
-    limits: ArmLimits
+    limits: JointLimits
     certificate: ArmCertificate
     timing_s: dict[str, float] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
@@ -92,7 +93,7 @@ class ArmOptimized:
 
 def optimize_arm(
     scenario: Scenario3D,
-    plan: Plan3D,
+    plan: ArmPlan,
     *,
     robot: Scara | None = None,
     certify_dt_s: float = 1e-3,
@@ -108,7 +109,7 @@ def optimize_arm(
         When no route gives a motion that passes its certificate.
     """
     robot = robot or Scara()
-    limits = ArmLimits.of(robot, scenario.payload_kg)
+    limits = JointLimits.arm(robot, scenario.payload_kg)
     prisms = prisms_of(scenario)
     lo = np.asarray(scenario.map.origin, dtype=float)
     hi = lo + np.asarray(scenario.map.size, dtype=float)
@@ -183,7 +184,7 @@ def optimize_arm(
                 continue
             # KTO bounds the rates everywhere but the torques only at samples: rescale to the
             # binding limit (either way), then certify.
-            fast = rescale_arm(refined.motion, robot, limits)[0]
+            fast = rescale(refined.motion, robot, limits)[0]
             cert = check(fast)
             bar = (
                 best.duration_s
@@ -217,13 +218,13 @@ def optimize_arm(
 
 
 def split_seed(
-    checker: ArmChecker, robot: Scara, limits: ArmLimits, q: Array, keep_m: tuple[float, float]
+    checker: ArmChecker, robot: Scara, limits: JointLimits, q: Array, keep_m: tuple[float, float]
 ) -> Motion | None:
     """The blended seed of a leg whose first or last corner has no room for a blend beyond the
     kept vertical length: a stop there, the straight segment timed alone, the rest blended."""
     from optimization.arm.blend import blended_seed
-    from optimization.arm.timing import time_line
-    from optimization.motion import ChainMotion
+    from optimization.core.motion import ChainMotion
+    from optimization.core.timing import time_line
 
     lo, hi = 0, q.shape[0] - 1
     head: list[Motion] = []

@@ -12,7 +12,7 @@ The decision variables are the control points of a clamped uniform B-spline of o
   so they hold everywhere); joint 3's force ``(m3 + payload)(d3_dd - g)`` is linear in its
   acceleration, so its bound narrows joint 3's acceleration bounds (exact, everywhere);
 - torques of joints 1-2 at 40 normalised times (the analytic model with the payload,
-  :class:`optimization.effort.TorqueSamples`; between samples the certificate bounds them);
+  :class:`optimization.core.effort.TorqueSamples`; between samples the certificate bounds them);
 - rest to rest at the planned start and goal; joint limits.
 
 Cost: the duration plus a small path-energy term. Seed: the corridor's guide polyline (free,
@@ -35,14 +35,15 @@ from numpy.typing import NDArray
 from scipy.interpolate import BSpline
 
 from optimization.arm.boxes import Box, box_chain
-from optimization.arm.timing import ArmLimits, polyline_motion
-from optimization.effort import TorqueSamples
-from optimization.motion import Motion, SplineMotion, clamped_uniform_knots
+from optimization.core.effort import TorqueSamples
+from optimization.core.limits import JointLimits
+from optimization.core.motion import Motion, SplineMotion, clamped_uniform_knots
+from optimization.core.timing import polyline_motion
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
-from tpp.arm import ArmChecker
-from tpp.plan3d import Plan3D
-from tpp.scenario3d import Scenario3D
+from tpp.cspace.checker import ArmChecker
+from tpp.cspace.planner import ArmPlan
+from tpp.problem.scenario3d import Scenario3D
 
 __all__ = ["ArmRefined", "refine_in_boxes", "refine_sampled"]
 
@@ -123,10 +124,10 @@ def _point_boxes(boxes: list[Box], span_box: list[int], n: int) -> list[Box] | N
 
 def refine_in_boxes(
     scenario: Scenario3D,
-    plan: Plan3D,
+    plan: ArmPlan,
     *,
     robot: Scara,
-    limits: ArmLimits,
+    limits: JointLimits,
     max_iterations: int = 60,
     num_effort_samples: int = 40,
     energy_weight: float = 1e-3,
@@ -174,7 +175,7 @@ def refine_sampled(
     seed: Motion,
     *,
     robot: Scara,
-    limits: ArmLimits,
+    limits: JointLimits,
     samples: int = SAMPLES,
     max_iterations: int = 60,
     num_effort_samples: int = 40,
@@ -229,7 +230,7 @@ def _solve(
     n: int,
     constrain: Callable[[Any, Any], None],
     robot: Scara,
-    limits: ArmLimits,
+    limits: JointLimits,
     max_iterations: int,
     num_effort_samples: int,
     energy_weight: float,

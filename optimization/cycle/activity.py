@@ -2,13 +2,13 @@
 
 For a commissioning engineer who wants to know what to relax first (a stronger motor, a faster
 axis, more room around an obstacle). The motion is sampled at ``t = k dt`` while ``t <
-duration``, plus ``t = duration`` (:func:`optimization.motion.sample_times`), and at each sample:
+duration``, plus ``t = duration`` (:func:`optimization.core.motion.sample_times`), and at each sample:
 
 - a **joint kind** (velocity, acceleration, jerk, torque) is *active on joint i* when
   ``|value_i| >= ratio * bound_i``, with ``value`` the analytic ``qd``, ``qdd``, ``qddd`` of the
   motion, or the efforts ``[tau1, tau2, f3]`` of :func:`optimization.arm.timing.efforts` (with
   the limits' payload; joint 3's force includes gravity, ``f3 = (m3 + payload) (d3_dd - g)``)
-  for ``"torque"``, and ``bound`` the matching field of :class:`~optimization.arm.timing.ArmLimits`
+  for ``"torque"``, and ``bound`` the matching field of :class:`~optimization.arm.timing.JointLimits`
   (``effort`` for ``"torque"``);
 - ``"clearance"`` is *active on body b* (``link1``, ``link2``, ``quill``) when ``b``'s clearance,
   its signed distance to the nearest obstacle solid (:func:`scara.bodies.clearance`) minus
@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from optimization.arm.timing import ArmLimits, efforts
-from optimization.motion import Motion, sample_times
+from optimization.core.limits import JointLimits, efforts
+from optimization.core.motion import Motion, sample_times
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, clearance
 
@@ -187,7 +187,7 @@ def _weights(t: Array) -> Array:
 def active_limits(
     motion: Motion,
     robot: Scara,
-    limits: ArmLimits,
+    limits: JointLimits,
     prisms: Sequence[Prism],
     margin_m: float,
     *,
@@ -202,10 +202,10 @@ def active_limits(
     motion : Motion
         ``q = [theta1, theta2, d3]`` [rad, rad, m] on ``[0, duration_s]``.
     robot : Scara
-    limits : ArmLimits
+    limits : JointLimits
         The bounds compared with, and the payload of the efforts.
     prisms : sequence of Prism
-        The obstacle solids (:func:`tpp.arm.prisms_of`); empty: clearance is never active.
+        The obstacle solids (:func:`tpp.cspace.checker.prisms_of`); empty: clearance is never active.
     margin_m : float
         Safety margin subtracted from the distances [m], finite and ``>= 0``.
     dt_s : float, keyword-only
@@ -223,7 +223,7 @@ def active_limits(
     ------
     ValueError
         For a non-finite or out-of-range option (its name and value), and from
-        :func:`~optimization.motion.sample_times` for a bad ``dt_s``.
+        :func:`~optimization.core.motion.sample_times` for a bad ``dt_s``.
     """
     if not (math.isfinite(ratio) and 0.0 < ratio <= 1.0):
         raise ValueError(f"ratio: must be in (0, 1], got {ratio!r}")

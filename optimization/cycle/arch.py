@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optimization.motion import Motion
+from optimization.core.motion import Motion
 
 __all__ = ["ArchMotion", "arch_motion", "arch_timing"]
 

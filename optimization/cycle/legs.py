@@ -1,12 +1,12 @@
 """One leg of a pick-and-place cycle: the traverse height and the blend chosen by trajectory time,
 the vertical ends kept exactly.
 
-A leg (:class:`tpp.cycle.Leg`) runs from rest at one station to rest at the next. It leaves
+A leg (:class:`tpp.problem.cycle.Leg`) runs from rest at one station to rest at the next. It leaves
 straight up for ``depart_m``, arrives straight down over the last ``approach_m``, and rises at
 least ``lift_m`` above the higher station. For each traverse height it allows
 (:func:`leg_heights`: the lowest, each obstacle top plus the margin above that, the top of the
 stroke), the planner of the whole arm finds the path between the stations' plan-view positions
-with the quill at that height (:func:`tpp.plan3d.plan_arm_path` on that layer alone); heights a
+with the quill at that height (:func:`tpp.cspace.planner.plan_arm_path` on that layer alone); heights a
 little above each layer (:data:`EXTRA_HEIGHTS_M`, below the next layer) share its path, since a
 longer rise reaches the depart height sooner. Each is estimated as an arch (the traverse rest to
 rest per segment, the exact rise and descent), and for the best the whole-arm pipeline times
@@ -34,26 +34,25 @@ from numpy.typing import NDArray
 
 from optimization.arm.certify import ArmCertificate, certify_arm
 from optimization.arm.pipeline import ArmOptimized, ArmRoute, optimize_arm
-from optimization.arm.timing import ArmLimits
+from optimization.core.limits import JointLimits
 from optimization.cycle.arch import ArchMotion, arch_motion, arch_timing
 from optimization.cycle.scurve import vertical_move
 from optimization.errors import CertificationError
 from scara import Scara
-from tpp.arm import d3_of_tip_z, prisms_of, tip_z_of_d3
-from tpp.cycle import Leg
-from tpp.plan3d import (
+from tpp.core.plan import Candidate, Method, PlanStatus
+from tpp.cspace.checker import prisms_of
+from tpp.cspace.planner import (
     DEFAULT_ALPHA_3D,
-    Plan3D,
-    Status3D,
+    ArmPlan,
     estimated_time_s,
     layers_of,
     plan_arm_path,
     tip_points,
 )
-from tpp.planner import Method
-from tpp.scenario3d import Scenario3D
+from tpp.problem.cycle import CycleScenario, Leg
+from tpp.problem.scenario3d import Scenario3D
 
-__all__ = ["BLENDS", "LegCandidate", "LegMotion", "leg_heights", "plan_leg"]
+__all__ = ["BLENDS", "LegMotion", "leg_heights", "plan_leg"]
 
 Array = NDArray[np.float64]
 #: Shares of the rise and descent overlapped with the traverse, tried in order.
@@ -70,35 +69,15 @@ _SAME_M = 1e-6
 
 
 @dataclass(frozen=True)
-class LegCandidate:
-    """One traverse height of a leg: what planning and timing gave."""
-
-    tip_z_m: float
-    planned: bool  # a path was found at this height
-    estimated_s: float  # the planner's estimate (rest to rest per segment; inf: no path)
-    certified_s: float | None = None  # the certified motion's time, when timed
-    blend: float | None = None  # the blend that certified
-
-    def to_json(self) -> dict[str, object]:
-        return {
-            "tip_z": self.tip_z_m,
-            "planned": self.planned,
-            "estimated_time": self.estimated_s if math.isfinite(self.estimated_s) else None,
-            "certified_time": self.certified_s,
-            "blend": self.blend,
-        }
-
-
-@dataclass(frozen=True)
 class LegMotion:
     """A leg's certified motion: ``plan.q`` is the whole leg's joint polyline, stations
     included; ``optimized`` its trajectory (certified with the kept vertical ends); ``blend``
     the arch's overlap (None: the fallback through the pipeline)."""
 
     leg: Leg
-    plan: Plan3D
+    plan: ArmPlan
     optimized: ArmOptimized
-    candidates: tuple[LegCandidate, ...]
+    candidates: tuple[Candidate, ...]
     blend: float | None
 
     @property
@@ -117,7 +96,7 @@ class LegMotion:
 def leg_heights(scenario: Scenario3D, leg: Leg, robot: Scara) -> list[float]:
     """The traverse heights of the tool tip to try for ``leg``, lowest first (module
     docstring) [m]; ``scenario`` is the leg's (:meth:`Scenario3D.leg_scenario`)."""
-    top = float(tip_z_of_d3(robot, 0.0))
+    top = float(robot.z_tip(0.0))
     floor = min(leg.floor_m, top)
     heights = [z for z in layers_of(scenario, robot) if z >= floor - _SAME_M] + [floor]
     out: list[float] = []
@@ -130,8 +109,8 @@ def leg_heights(scenario: Scenario3D, leg: Leg, robot: Scara) -> list[float]:
 def _leg_polyline(robot: Scara, leg: Leg, q: Array) -> Array:
     """Joint waypoints of the traverse (at its height) with the stations' configurations at
     both ends; repeated ones dropped."""
-    d3_a = float(d3_of_tip_z(robot, leg.start.point[2]))
-    d3_b = float(d3_of_tip_z(robot, leg.end.point[2]))
+    d3_a = float(robot.d3_of_z_tip(leg.start.point[2]))
+    d3_b = float(robot.d3_of_z_tip(leg.end.point[2]))
     full = np.vstack([np.append(q[0, :2], d3_a), q, np.append(q[-1, :2], d3_b)])
     moved = np.ones(full.shape[0], dtype=bool)
     moved[1:] = np.any(np.abs(np.diff(full, axis=0)) > 1e-12, axis=1)
@@ -145,7 +124,7 @@ class _Leg:
         self.problem = scenario
         self.leg = leg
         self.robot = robot
-        self.limits = ArmLimits.of(robot, leg.payload_kg)
+        self.limits = JointLimits.arm(robot, leg.payload_kg)
         self.keep = (leg.depart_m, leg.approach_m)
         self.prisms = prisms_of(scenario)
         self.lo = np.asarray(scenario.map.origin, dtype=float)
@@ -208,7 +187,7 @@ class _Leg:
 
 
 def plan_leg(
-    scenario: Scenario3D,
+    scenario: CycleScenario,
     leg: Leg,
     *,
     start_elbow: int | None,
@@ -232,10 +211,10 @@ def plan_leg(
     problem = scenario.leg_scenario(leg, start_elbow, goal_elbow)
     timer = _Leg(problem, leg, robot, certify_dt_s)
     (xa, ya, _), (xb, yb, _) = leg.start.point, leg.end.point
-    planned: list[tuple[float, float, Scenario3D, Plan3D, Array]] = []
-    candidates: dict[float, LegCandidate] = {}
+    planned: list[tuple[float, float, Scenario3D, ArmPlan, Array]] = []
+    candidates: dict[float, Candidate] = {}
     structural = heights if heights is not None else leg_heights(problem, leg, robot)
-    top = float(tip_z_of_d3(robot, 0.0))
+    top = float(robot.z_tip(0.0))
     for k, z in enumerate(structural):
         layer = dataclasses.replace(problem, start=(xa, ya, z), goal=(xb, yb, z))
         plan = plan_arm_path(
@@ -246,26 +225,26 @@ def plan_leg(
             robot=robot,
             layers=[z],
         )
-        if plan.status is not Status3D.OK:
-            candidates[z] = LegCandidate(z, False, math.inf)
+        if plan.status is not PlanStatus.OK:
+            candidates[z] = Candidate(math.inf, tip_z_m=z)
             continue
         # A longer rise reaches the depart height sooner (its S-curve keeps full jerk longer):
         # heights between this layer and the next share its path (raising only frees the arm).
         above = structural[k + 1] if k + 1 < len(structural) else top + _SAME_M
         extra = [] if heights is not None else [z + e for e in EXTRA_HEIGHTS_M]
         for zz in [z, *[h for h in extra if h < above - _SAME_M and h <= top]]:
-            d3 = float(d3_of_tip_z(robot, zz))
+            d3 = float(robot.d3_of_z_tip(zz))
             at = dataclasses.replace(problem, start=(xa, ya, zz), goal=(xb, yb, zz))
             moved = dataclasses.replace(plan, q=plan.q.copy(), tip_z_m=zz)
             moved.q[:, 2] = d3
             q = _leg_polyline(robot, leg, moved.q)
             estimate = timer.estimate(q, moved.q)
-            candidates[zz] = LegCandidate(zz, True, estimate)
+            candidates[zz] = Candidate(estimate, elbows=moved.elbows, tip_z_m=zz)
             planned.append((estimate, zz, at, moved, q))
     if not planned:
         return None
     planned.sort(key=lambda item: (item[0], item[1]))
-    best: tuple[ArmOptimized, float, Plan3D, Array] | None = None
+    best: tuple[ArmOptimized, float, ArmPlan, Array] | None = None
     failures = []
     for _, z, layer, plan, q in planned[:HEIGHTS_TIMED]:
         try:
@@ -310,7 +289,7 @@ def plan_leg(
     raise CertificationError(f"{leg.label}: " + "; ".join(failures))
 
 
-def _full_plan(robot: Scara, plan: Plan3D, q: Array) -> Plan3D:
+def _full_plan(robot: Scara, plan: ArmPlan, q: Array) -> ArmPlan:
     """``plan`` with the whole leg's waypoints (stations included)."""
     points = tip_points(robot, q)
     length = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))

@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from optimization.arm.certify import certify_arm
-from optimization.arm.timing import efforts
+from optimization.core.limits import efforts
+from optimization.core.motion import ScaledMotion, sample_times
 from optimization.cycle.legs import LegMotion, plan_leg
 from optimization.cycle.thermal import (
     ThermalFix,
@@ -35,12 +36,12 @@ from optimization.cycle.thermal import (
     thermal_check,
 )
 from optimization.errors import CertificationError
-from optimization.motion import ScaledMotion, sample_times
 from scara import Scara
-from tpp.arm import prisms_of
+from tpp.core.plan import Method
+from tpp.cspace.checker import prisms_of
 from tpp.errors import NoPathError
-from tpp.planner import Method
-from tpp.scenario3d import Scenario3D
+from tpp.problem.cycle import CycleScenario
+from tpp.problem.scenario3d import Scenario3D
 
 __all__ = ["CycleResult", "Thermal", "plan_cycle", "thermal_legs"]
 
@@ -54,7 +55,7 @@ class Thermal(enum.StrEnum):
 class CycleResult:
     """The certified legs of a cycle, in order, and what the thermal check found."""
 
-    scenario: Scenario3D
+    scenario: CycleScenario
     legs: tuple[LegMotion, ...]
     thermal: ThermalReport
     fix: ThermalFix | None
@@ -66,7 +67,6 @@ class CycleResult:
 
     @property
     def cycle_time_s(self) -> float:
-        assert self.scenario.cycle is not None
         moving = sum(leg.duration_s for leg in self.legs)
         return moving + self.scenario.cycle.dwell_s() + self.extra_dwell_s
 
@@ -121,7 +121,7 @@ def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) ->
 
 
 def plan_cycle(
-    scenario: Scenario3D,
+    scenario: CycleScenario,
     *,
     robot: Scara | None = None,
     method: Method | str = Method.TPP,
@@ -142,7 +142,7 @@ def plan_cycle(
     ValueError
         When ``thermal="enforce"`` and no slowing down can make the RMS efforts hold.
     """
-    if scenario.cycle is None:
+    if not isinstance(scenario, CycleScenario):
         raise ValueError("plan_cycle needs a scenario with a cycle")
     t0 = time.perf_counter()
     robot = robot or Scara()

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optimization.arm.timing import ArmLimits
+from optimization.core.limits import JointLimits
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
 
@@ -35,7 +35,7 @@ __all__ = ["FILL", "SCurveMotion", "s_curve_phases", "vertical_move"]
 Array = NDArray[np.float64]
 #: The share of each bound the S-curve uses: the certificate's bounds between samples exceed a
 #: limit that is reached exactly by up to half a sample interval's rate (as in
-#: :func:`optimization.arm.timing.rescale_arm`).
+#: :func:`optimization.arm.timing.rescale`).
 FILL = 1.0 - 1e-4
 
 
@@ -128,7 +128,7 @@ class SCurveMotion:
 
 
 def vertical_move(
-    robot: Scara, limits: ArmLimits, start: ArrayLike, end: ArrayLike
+    robot: Scara, limits: JointLimits, start: ArrayLike, end: ArrayLike
 ) -> SCurveMotion:
     """The time-optimal motion of joint 3 alone from ``start`` to ``end`` (module docstring),
     with ``limits``' payload.

@@ -17,7 +17,7 @@ end)``, the last one closed); a dwell of zero length has no rows of its own.
 During a **move** row the values are the leg's motion at the leg's own time ``t - t_leg``
 (analytic derivatives), the efforts ``[tau1, tau2, f3]`` of
 :func:`optimization.arm.timing.efforts` with the leg's payload, and the tool tip
-:func:`tpp.plan3d.tip_points`. During a **dwell** the arm rests at the leg's end: velocities and
+:func:`tpp.cspace.planner.tip_points`. During a **dwell** the arm rests at the leg's end: velocities and
 accelerations are 0, ``tau1 = tau2 = 0`` (no gravity in the plane) and joint 3 holds the quill
 and what it carries, ``f3 = -(m3 + payload) g``, where the payload is the one the *next* leg
 carries (the station's pick or place has happened: it holds what it picked). After the last
@@ -44,11 +44,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from optimization.arm.timing import ArmLimits, efforts
-from optimization.motion import Motion
+from optimization.core.limits import JointLimits, efforts
+from optimization.core.motion import Motion
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
-from tpp.plan3d import tip_points
+from tpp.cspace.planner import tip_points
 
 __all__ = [
     "BOUNDARY_TOL_S",
@@ -105,7 +105,7 @@ class SetpointLeg:
         Station ids, written in the ``from`` and ``to`` columns.
     motion : Motion
         ``q = [theta1, theta2, d3]`` on ``[0, duration_s]``, from rest to rest.
-    limits : ArmLimits
+    limits : JointLimits
         Its limits; ``payload_kg`` is what the leg carries (the efforts of its rows).
     dwell_s : float
         Time at rest at ``end_id`` after the motion [s], ``>= 0``.
@@ -114,7 +114,7 @@ class SetpointLeg:
     start_id: str
     end_id: str
     motion: Motion
-    limits: ArmLimits
+    limits: JointLimits
     dwell_s: float
 
 

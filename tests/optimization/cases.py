@@ -10,8 +10,8 @@ import numpy as np
 
 from scara import Scara, reachable
 from tests.scenarios import spec_example
-from tpp.geometry import ObstacleField
-from tpp.scenario import Circle, MapSpec, Rectangle, Scenario
+from tpp.plane.geometry import ObstacleField
+from tpp.problem.scenario import Circle, MapSpec, Rectangle, Scenario
 
 ROBOT = Scara()
 

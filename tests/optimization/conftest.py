@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tests.optimization.cases import named_case
-from tpp.scenario import Scenario
+from tpp.problem.scenario import Scenario
 
 
 @pytest.fixture(autouse=True, scope="session")

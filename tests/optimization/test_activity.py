@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from optimization.arm.timing import ArmLimits, polyline_motion
+from optimization.core.limits import JointLimits
+from optimization.core.motion import ScaledMotion
+from optimization.core.timing import polyline_motion
 from optimization.cycle.activity import JOINT_KINDS, LimitKind, active_limits
-from optimization.motion import ScaledMotion
 from scara import Scara
 from scara.bodies import circle_prism
 
 ROBOT = Scara()
-LIMITS = ArmLimits.of(ROBOT)
+LIMITS = JointLimits.arm(ROBOT)
 #: Joints 1-2 ten times stronger: acceleration and jerk bind instead of torque.
 STRONG = dataclasses.replace(LIMITS, effort=LIMITS.effort * np.array([10.0, 10.0, 1.0]))
 THETA2 = 1.5  # rad: joint 2's torque stays well below its bound while joint 1 turns

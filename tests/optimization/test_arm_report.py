@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from optimization.cli import main
+from optimization.app.cli import main
 from tpp import load_scenario
-from tpp.arm import prisms_of
+from tpp.cspace.checker import prisms_of
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "examples" / "scenarios" / "arm_low_block.json"

@@ -9,20 +9,21 @@ import pytest
 
 from optimization.arm.certify import certify_arm, effort_rate_bound
 from optimization.arm.pipeline import ArmRoute, optimize_arm
-from optimization.arm.timing import ArmLimits, polyline_motion, time_line
-from optimization.motion import ScaledMotion, SplineMotion
+from optimization.core.limits import JointLimits
+from optimization.core.motion import ScaledMotion, SplineMotion
+from optimization.core.timing import polyline_motion, time_line
 from scara import Scara, ik
 from scara.bodies import body_distances
 from scara.dynamics import STANDARD_GRAVITY_M_S2, inverse_dynamics_v2
 from tests.arm_scenes import column_under_link2, low_block
-from tpp.arm import ArmChecker, prisms_of
-from tpp.plan3d import plan_arm_path
+from tpp.cspace.checker import ArmChecker, prisms_of
+from tpp.cspace.planner import plan_arm_path
 
 ROBOT = Scara()
 
 
 def _certify(scenario, motion, payload=0.0):
-    limits = ArmLimits.of(ROBOT, payload)
+    limits = JointLimits.arm(ROBOT, payload)
     lo = np.asarray(scenario.map.origin, dtype=float)
     q0 = motion.evaluate(np.zeros(1))[0][0]
     q1 = motion.evaluate(np.array([motion.duration_s]))[0][0]
@@ -58,7 +59,7 @@ def test_the_effort_rate_bound_holds_on_random_motions():
 
 
 def test_a_timed_segment_keeps_every_limit_and_holds_the_quill_against_gravity():
-    limits = ArmLimits.of(ROBOT, 1.5)
+    limits = JointLimits.arm(ROBOT, 1.5)
     motion = time_line(ROBOT, limits, [0.1, 1.0, 0.15], [0.1, 1.0, 0.0])
     t = np.linspace(0.0, motion.duration_s, 5001)
     q, qd, qdd, qddd = motion.evaluate(t)
@@ -73,7 +74,7 @@ def test_a_timed_segment_keeps_every_limit_and_holds_the_quill_against_gravity()
 
 def test_the_certificate_refuses_a_motion_through_an_obstacle():
     s = column_under_link2()
-    limits = ArmLimits.of(ROBOT)
+    limits = JointLimits.arm(ROBOT)
     qs, qg = (np.r_[ik(ROBOT, p[:2], elbow=1), 0.12] for p in (s.start, s.goal))
     cert = _certify(s, time_line(ROBOT, limits, qs, qg))
     assert not cert.ok
@@ -84,7 +85,7 @@ def test_the_certificate_refuses_a_motion_through_an_obstacle():
 def test_the_certificate_refuses_a_motion_run_too_fast():
     s = low_block(0.04)
     plan = plan_arm_path(s)
-    motion = polyline_motion(ROBOT, ArmLimits.of(ROBOT), plan.q)
+    motion = polyline_motion(ROBOT, JointLimits.arm(ROBOT), plan.q)
     assert _certify(s, motion).ok
     fast = _certify(s, ScaledMotion(motion, 0.8))
     assert not fast.ok
@@ -149,7 +150,7 @@ def test_the_box_corridor_is_free_and_kto_keeps_its_control_points_in_it():
     guide = corridor.guide  # each guide segment lies in one box
     for a, b in itertools.pairwise(guide):
         assert any(box.contains(np.vstack([a, b])).all() for box in corridor.boxes)
-    refined = refine_in_boxes(s, plan, robot=ROBOT, limits=ArmLimits.of(ROBOT))
+    refined = refine_in_boxes(s, plan, robot=ROBOT, limits=JointLimits.arm(ROBOT))
     assert refined.motion is not None
     cp = refined.motion.control_points
     inside = [any(box.contains(c[None], tol=1e-6)[0] for box in corridor.boxes) for c in cp]
@@ -157,7 +158,7 @@ def test_the_box_corridor_is_free_and_kto_keeps_its_control_points_in_it():
 
 
 def test_the_cli_writes_a_version_2_result(tmp_path, capsys):
-    from optimization.cli import main
+    from optimization.app.cli import main
 
     scen = tmp_path / "arm.json"
     scen.write_text(json.dumps(low_block(0.04).to_json()))
@@ -205,7 +206,7 @@ def test_the_cli_writes_a_version_2_result(tmp_path, capsys):
     ],
 )
 def test_bad_version_2_input_is_one_line_naming_the_field(tmp_path, capsys, change, field):
-    from optimization.cli import main
+    from optimization.app.cli import main
 
     doc = low_block(0.1).to_json()
     change(doc)
@@ -219,7 +220,7 @@ def test_bad_version_2_input_is_one_line_naming_the_field(tmp_path, capsys, chan
 
 
 def test_no_path_for_the_arm_is_exit_3(tmp_path, capsys):
-    from optimization.cli import main
+    from optimization.app.cli import main
 
     doc = low_block(0.1).to_json()
     # A wall across the workspace, too tall to pass over and beyond the links' reach to pass.
@@ -241,7 +242,7 @@ def test_no_path_for_the_arm_is_exit_3(tmp_path, capsys):
 def test_a_motion_that_rests_with_the_quill_fully_up_is_certified():
     """d3 = 0 is joint 3's limit: the bound between samples must not call it a breach (it did
     for this generated scenario, whose traverse runs with the quill fully up)."""
-    from tpp.generate3d import random_scenarios3d
+    from tpp.generate.arm import random_scenarios3d
 
     s = random_scenarios3d(145, 2023)[144]
     plan = plan_arm_path(s)

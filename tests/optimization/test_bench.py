@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from optimization.bench.optimize import report, run, summarise
+from optimization.app.bench.optimize import report, run, summarise
 from tests.optimization.cases import EXAMPLE_PATHS, example_scenario, gap_scenario
 
 
@@ -25,8 +25,8 @@ def test_bench_rows_and_summary():
 
 
 def test_golden_records_every_run_and_finds_a_changed_result(tmp_path, capsys):
-    from optimization.bench.golden import RUNS, compare, main
-    from optimization.cli import main as cli
+    from optimization.app.bench.golden import RUNS, compare, main
+    from optimization.app.cli import main as cli
 
     plane = {"parts": ("plane",), "setpoints": False}
     assert main(cli, out=tmp_path / "a", count=2, seed=5, **plane) == 0
@@ -43,8 +43,8 @@ def test_golden_records_every_run_and_finds_a_changed_result(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_golden_records_the_arm_cycles_and_set_points(tmp_path, capsys):
-    from optimization.bench.golden import ARM_RUNS, CYCLE_RUNS, main
-    from optimization.cli import main as cli
+    from optimization.app.bench.golden import ARM_RUNS, CYCLE_RUNS, main
+    from optimization.app.cli import main as cli
 
     assert main(cli, out=tmp_path, count=5, seed=3, parts=("arm", "cycle")) == 0
     recorded = json.loads((tmp_path / "golden.json").read_text())
@@ -74,7 +74,7 @@ def test_golden_records_the_arm_cycles_and_set_points(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_report_bench_prints_time_and_size(capsys):
-    from optimization.bench.report import main
+    from optimization.app.bench.report import main
 
     assert main(runs=1, duration_s=1.0) == 0
     out = capsys.readouterr().out

@@ -7,9 +7,9 @@ import sys
 
 import pytest
 
-from optimization.bench.config import BenchConfig
-from optimization.bench.execute import SchedulerError, dask_client
-from optimization.cli import main
+from optimization.app.bench.config import BenchConfig
+from optimization.app.bench.execute import SchedulerError, dask_client
+from optimization.app.cli import main
 
 
 def _usage_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:

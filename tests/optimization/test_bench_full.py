@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from optimization.bench.config import BenchConfig
-from optimization.bench.figures import FIGURES
-from optimization.bench.full import OUTPUTS, run_bench
-from optimization.bench.results import TIMING_COLUMNS, read_rows
-from optimization.bench.summary import METHOD_ORDER
-from optimization.bench.tables import FORMATS
+from optimization.app.bench.config import BenchConfig
+from optimization.app.bench.figures import FIGURES
+from optimization.app.bench.full import OUTPUTS, run_bench
+from optimization.app.bench.results import TIMING_COLUMNS, read_rows
+from optimization.app.bench.summary import METHOD_ORDER
+from optimization.app.bench.tables import FORMATS
 
 pytestmark = pytest.mark.slow
 

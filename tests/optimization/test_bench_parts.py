@@ -9,15 +9,17 @@ import sys
 import numpy as np
 import pytest
 
-from optimization.bench.config import BenchConfig, TaskKind, plan_tasks
-from optimization.bench.peers import OmplStatus, rest_to_rest_bound, solve_ompl
-from optimization.bench.results import COLUMNS, derive, dumps_rows, read_rows, row
+from optimization.app.bench.config import BenchConfig, TaskKind, plan_tasks
+from optimization.app.bench.peers import OmplStatus, rest_to_rest_bound, solve_ompl
+from optimization.app.bench.results import COLUMNS, derive, dumps_rows, read_rows, row
+from optimization.result.plane import plan_parameters
 from scara import Scara
 from tests.optimization.cases import example_scenario
-from tpp.free import FreeChecker
-from tpp.generate import random_scenarios
-from tpp.planner import PRM_SAMPLES, Method, plan_path
-from tpp.visibility import shortest_path
+from tpp.core.plan import Method
+from tpp.generate.plane import random_scenarios
+from tpp.plane.free import FreeChecker
+from tpp.plane.planner import PRM_SAMPLES, plan_path
+from tpp.plane.visibility import shortest_path
 
 ROBOT = Scara()
 
@@ -80,8 +82,8 @@ def test_prm_samples_and_radius_are_parameters_of_the_planner():
     scenario = random_scenarios(1, 11)[0]
     few = plan_path(scenario, Method.PRM, seed=3, prm_samples=30, prm_radius_m=0.05)
     default = plan_path(scenario, Method.PRM, seed=3)
-    assert default.parameters()["samples"] == PRM_SAMPLES
-    assert few.parameters()["samples"] == 30 and few.parameters()["radius_m"] == 0.05
+    assert plan_parameters(default)["samples"] == PRM_SAMPLES
+    assert plan_parameters(few)["samples"] == 30 and plan_parameters(few)["radius_m"] == 0.05
     assert few.prm_nodes.shape[0] < default.prm_nodes.shape[0]
     with pytest.raises(ValueError, match="prm_samples"):
         plan_path(scenario, Method.PRM, prm_samples=1)
@@ -141,7 +143,7 @@ def test_tasks_have_unique_keys_and_the_peers_can_be_left_out():
 
 
 def test_a_missing_peer_is_named_with_what_to_install(monkeypatch):
-    from optimization.bench.peers import PEERS_EXTRA, missing_peers
+    from optimization.app.bench.peers import PEERS_EXTRA, missing_peers
 
     assert missing_peers() == {}  # the test extra installs them
     monkeypatch.setitem(sys.modules, "ruckig", None)  # as if it were not installed

@@ -1,4 +1,4 @@
-"""Version 1's rates and torques bounded between samples (optimization.between, in certify)."""
+"""Version 1's rates and torques bounded between samples (optimization.core.bounds, in certify)."""
 
 import dataclasses
 
@@ -8,10 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from optimization import certify
-from optimization.between import rate_bounds
-from optimization.motion import ScaledMotion, SplineMotion
+from optimization.core.bounds import rate_bounds
+from optimization.core.motion import ScaledMotion, SplineMotion
 from scara import Scara, fk, inverse_dynamics
-from tpp.scenario import MapSpec, Scenario
+from tpp.problem.scenario import MapSpec, Scenario
 
 ROBOT = Scara()
 LIMITS = {

@@ -3,14 +3,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from optimization.certify import RELATIVE_TOLERANCE, certify
-from optimization.corridor import Corridor
-from optimization.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
-from optimization.timing import rescale_to_limits, smoothed_law, time_optimal
+from optimization.core.limits import JointLimits
+from optimization.core.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
+from optimization.core.timing import rescale, smoothed_law, time_optimal
+from optimization.plane.certify import RELATIVE_TOLERANCE, certify
+from optimization.plane.corridor import Corridor
 from scara import Scara, fk, inverse_dynamics
 from scara.drake_model import cached_drake_model
-from tpp.geometry import ObstacleField
-from tpp.scenario import MapSpec, Rectangle, Scenario
+from tpp.plane.geometry import ObstacleField
+from tpp.problem.scenario import MapSpec, Rectangle, Scenario
 
 ROBOT = Scara()
 START, GOAL = (0.15, 0.15), (0.42, 0.33)
@@ -31,7 +32,7 @@ def line_motion():
     """The straight line start -> goal, smoothed toppra, rescaled to the binding limit."""
     path = LinePath(robot=ROBOT, a=START, b=GOAL, elbow=1)
     opt = time_optimal(path, ROBOT, inverse_dynamics_fn=cached_drake_model(ROBOT).inverse_dynamics)
-    motion, _ = rescale_to_limits(PathMotion(path, smoothed_law(opt)), ROBOT)
+    motion, _ = rescale(PathMotion(path, smoothed_law(opt)), ROBOT, JointLimits.plane(ROBOT))
     return motion
 
 

@@ -3,7 +3,7 @@ import itertools
 import numpy as np
 import pytest
 
-from optimization.corridor import CorridorStatus, build_corridor
+from optimization.plane.corridor import CorridorStatus, build_corridor
 from scara import Scara
 from tests.optimization.cases import (
     EXAMPLE_PATHS,
@@ -12,7 +12,7 @@ from tests.optimization.cases import (
     gap_scenario,
 )
 from tpp import plan
-from tpp.geometry import ObstacleField
+from tpp.plane.geometry import ObstacleField
 
 ROBOT = Scara()
 
@@ -151,7 +151,7 @@ def test_the_input_path_is_not_modified():
 
 
 def test_a_corridor_can_be_made_from_centres_and_radii_alone():
-    from optimization.corridor import Corridor
+    from optimization.plane.corridor import Corridor
 
     cor = Corridor(np.array([[0.3, 0.3], [0.32, 0.3]]), np.array([0.02, 0.015]))
     assert cor.ok and cor.epsilon_m == 0.0

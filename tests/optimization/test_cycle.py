@@ -17,16 +17,14 @@ import pytest
 from optimization.cycle.arch import ArchMotion, arch_motion
 from optimization.cycle.legs import HIGHER_GAIN, plan_leg
 from optimization.cycle.plan import plan_cycle
-from optimization.cycle.result import cycle_result_document
+from optimization.result.cycle import cycle_result_document
 from scara import Scara
 from scara.bodies import MOVING_BODIES, body_distances, rectangle_prism
-from tpp.cycle import Cycle, Station
 from tpp.errors import NoPathError
-from tpp.generate_cycle import random_cycle_scenarios
-from tpp.scenario import MapSpec, Rectangle
-from tpp.scenario3d import Scenario3D
-from tpp.scenario3d_file import parse_scenario3d
-from tpp.scenario_file import load_scenario
+from tpp.generate.cycle import random_cycle_scenarios
+from tpp.load import load_scenario, parse_scenario
+from tpp.problem.cycle import Cycle, CycleScenario, Station
+from tpp.problem.scenario import MapSpec, Rectangle
 
 ROBOT = Scara()
 G = 9.81  # [m/s^2]
@@ -162,7 +160,7 @@ def payload_cycle():
     """The standard cycle picking PAYLOAD_KG at "pick" and dropping it at "place"."""
     doc = scene_doc("cycle_standard")
     doc["cycle"]["stations"][0]["payload_after_kg"] = PAYLOAD_KG
-    scenario = parse_scenario3d(doc, robot=ROBOT)
+    scenario = parse_scenario(doc, robot=ROBOT)
     result = plan_cycle(scenario, robot=ROBOT)
     return result, result_doc(result)
 
@@ -279,7 +277,7 @@ def close_stations(height):
         stations=(Station("a", a), Station("b", b)), depart_m=0.01, approach_m=0.01, closed=False
     )
     block = Rectangle((0.30, 0.40), (0.30, 0.03), 0.0, height_m=height, id="block")
-    scenario = Scenario3D(
+    scenario = CycleScenario(
         map=MapSpec(size=(0.7, 0.7), resolution_m=0.01),
         safety_margin_m=0.02,
         start=a,
@@ -288,7 +286,7 @@ def close_stations(height):
         cycle=cycle,
         name=f"block {height} m",
     )
-    return parse_scenario3d(scenario.to_json(), robot=ROBOT)  # the file format accepts it
+    return parse_scenario(scenario.to_json(), robot=ROBOT)  # the file format accepts it
 
 
 @pytest.fixture(scope="module")
@@ -413,13 +411,13 @@ def walled_doc():
 
 
 def test_a_leg_with_no_path_is_named():
-    scenario = parse_scenario3d(walled_doc(), robot=ROBOT)  # every station is free
+    scenario = parse_scenario(walled_doc(), robot=ROBOT)  # every station is free
     with pytest.raises(NoPathError, match=r"^from pick to place$"):
         plan_cycle(scenario, robot=ROBOT)
 
 
 def test_the_cli_exits_3_naming_the_leg_with_no_path(tmp_path, capsys):
-    from optimization.cli import main
+    from optimization.app.cli import main
 
     scen = tmp_path / "walled.json"
     scen.write_text(json.dumps(walled_doc()))

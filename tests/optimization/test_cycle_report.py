@@ -26,18 +26,18 @@ from typing import Any
 import numpy as np
 import pytest
 
-from optimization.cli import main
+from optimization.app.cli import main
+from optimization.app.report.cycle import cycle_dwells_s, cycle_motion, write_cycle_report
+from optimization.app.report.cycle_figures import cycle_tables, vertical_ends
+from optimization.core.motion import sample_times
 from optimization.cycle.arch import ArchMotion
 from optimization.cycle.plan import CycleResult, plan_cycle
-from optimization.cycle.report import cycle_dwells_s, cycle_motion, write_cycle_report
-from optimization.cycle.report_figures import cycle_tables, vertical_ends
-from optimization.cycle.result import cycle_result_document
 from optimization.cycle.thermal import FixKind, ThermalFix
-from optimization.motion import sample_times
+from optimization.result.cycle import cycle_result_document
 from scara import Scara
 from tpp import load_scenario
-from tpp.arm import prisms_of
-from tpp.plan3d import tip_points
+from tpp.cspace.checker import prisms_of
+from tpp.cspace.planner import tip_points
 
 ROOT = Path(__file__).resolve().parents[2]
 STANDARD = ROOT / "examples" / "scenarios" / "cycle_standard.json"

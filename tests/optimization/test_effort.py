@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from optimization.effort import TorqueSamples
-from optimization.motion import SplineMotion
+from optimization.core.effort import TorqueSamples
+from optimization.core.motion import SplineMotion
 from scara import Scara, inverse_dynamics
 from scara.drake_model import cached_drake_model
 

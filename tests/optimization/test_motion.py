@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from optimization.motion import (
+from optimization.core.motion import (
     ChainMotion,
     LinePath,
     PathMotion,

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from optimization import optimize
-from optimization.cli import main
-from optimization.objective import MAX_LENGTH_RATIO, fastest_motion
+from optimization.app.cli import main
+from optimization.plane.objective import MAX_LENGTH_RATIO, fastest_motion
 from scara import Scara
 from tests.scenarios import spec_example
 from tpp import load_scenario, plan, random_scenarios
-from tpp.homotopy import holes_of
+from tpp.plane.holes import holes_of
 
 ROBOT = Scara()
 DEFAULT = "examples/scenarios/default.json"
@@ -38,7 +38,7 @@ def test_the_fastest_motion_is_never_slower_than_the_length_objective(default_fa
     alts = plan(scenario, alternatives=5).alternatives
     short = [a for a in alts if a.length <= MAX_LENGTH_RATIO * alts[0].length]
     assert len(short) < len(alts)  # the example has long classes that are left out
-    assert {(str(c.path.signature), c.elbow) for c in fastest.candidates} == {
+    assert {(str(c.path.signature), c.elbows[0]) for c in fastest.candidates} == {
         (str(a.signature), e) for a in short for e in (1, -1)
     }
 
@@ -47,7 +47,7 @@ def test_the_chosen_motion_runs_on_its_branch_and_in_its_class(default_fastest):
     scenario, fastest = default_fastest
     chosen = fastest.chosen
     q2 = fastest.optimized.trajectory.q[:, 1]
-    assert np.all(np.sign(q2) == chosen.elbow)
+    assert np.all(np.sign(q2) == chosen.elbows[0])
     executed = holes_of(scenario).signature(fastest.optimized.trajectory.ee)
     assert executed == chosen.path.signature
     assert fastest.planned.signature == chosen.path.signature
@@ -65,7 +65,7 @@ def test_an_elbow_is_kept_and_a_contradiction_refused():
     with pytest.raises(ValueError, match="contradicts"):
         optimize(fixed, path, elbow=1)
     fastest = fastest_motion(fixed, plan(fixed, alternatives=3))
-    assert {c.elbow for c in fastest.candidates} == {-1}
+    assert {c.elbows[0] for c in fastest.candidates} == {-1}
 
 
 @pytest.mark.slow

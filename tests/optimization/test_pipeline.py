@@ -5,14 +5,14 @@ import math
 import numpy as np
 import pytest
 
-import optimization.pipeline as pipeline
-import optimization.run_state as run_state
+import optimization.plane.pipeline as pipeline
+import optimization.plane.run_state as run_state
 from optimization import OptimizeStatus, optimize
-from optimization.certify import certify
+from optimization.core.motion import sample_times
+from optimization.core.samples import sample_trajectory, trajectory_metrics
 from optimization.errors import CertificationError
-from optimization.motion import sample_times
-from optimization.refine import RefineResult, RefineStatus
-from optimization.samples import sample_trajectory, trajectory_metrics
+from optimization.plane.certify import certify
+from optimization.plane.refine import RefineResult, RefineStatus
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from scara.drake_model import cached_drake_model
 from tests.optimization.cases import (
@@ -22,8 +22,8 @@ from tests.optimization.cases import (
 )
 from tpp import plan
 from tpp.errors import TppError
-from tpp.generate import random_scenarios
-from tpp.geometry import ObstacleField
+from tpp.generate.plane import random_scenarios
+from tpp.plane.geometry import ObstacleField
 
 ROBOT = Scara()
 TOL_REL = 1e-9  # on rate limits

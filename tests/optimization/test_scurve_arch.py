@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from optimization.arm.timing import ArmLimits, time_line
+from optimization.core.limits import JointLimits
+from optimization.core.timing import time_line
 from optimization.cycle.arch import arch_motion
 from optimization.cycle.scurve import FILL, s_curve_phases, vertical_move
 from scara import Scara, ik
@@ -132,7 +133,7 @@ def dense(motion, dt_s=1e-4):
 @pytest.mark.parametrize("payload_kg", [0.0, 2.0, 4.5, 5.0])
 @pytest.mark.parametrize("lifting", [True, False])
 def test_a_vertical_move_keeps_joint_3_within_its_force_with_the_payload(payload_kg, lifting):
-    limits = ArmLimits.of(ROBOT, payload_kg)
+    limits = JointLimits.arm(ROBOT, payload_kg)
     low, high = np.array([0.4, 0.9, 0.18]), np.array([0.4, 0.9, 0.01])  # d3 grows downwards
     start, end = (low, high) if lifting else (high, low)
     move = vertical_move(ROBOT, limits, start, end)
@@ -162,7 +163,7 @@ def test_a_vertical_move_keeps_joint_3_within_its_force_with_the_payload(payload
 
 
 def test_a_vertical_move_refuses_to_turn_the_arm():
-    limits = ArmLimits.of(ROBOT)
+    limits = JointLimits.arm(ROBOT)
     with pytest.raises(ValueError, match="joints 1-2"):
         vertical_move(ROBOT, limits, [0.4, 0.9, 0.18], [0.41, 0.9, 0.01])
 
@@ -174,7 +175,7 @@ DEPART_M, APPROACH_M = 0.01, 0.015
 def parts(payload_kg=1.0):
     """A traverse (one straight joint segment at d3 = 0.05) between two stations at d3 = 0.16
     and 0.15, and the S-curves up and down to it."""
-    limits = ArmLimits.of(ROBOT, payload_kg)
+    limits = JointLimits.arm(ROBOT, payload_kg)
     qa = np.append(ik(ROBOT, (0.30, 0.25), elbow=1), 0.16)
     qb = np.append(ik(ROBOT, (0.10, 0.50), elbow=1), 0.15)
     top_a, top_b = np.append(qa[:2], 0.05), np.append(qb[:2], 0.05)

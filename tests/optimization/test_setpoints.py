@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from optimization.arm.timing import ArmLimits, polyline_motion
+from optimization.core.limits import JointLimits
+from optimization.core.timing import polyline_motion
 from optimization.cycle.setpoints import COLUMNS, SetpointLeg, cycle_setpoints_csv
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2, inverse_dynamics_v2
@@ -26,7 +27,7 @@ TIP = ("x [m]", "y [m]", "z [m]")
 
 
 def _leg(start_id, end_id, q, payload, dwell):
-    limits = ArmLimits.of(ROBOT, payload)
+    limits = JointLimits.arm(ROBOT, payload)
     return SetpointLeg(start_id, end_id, polyline_motion(ROBOT, limits, np.array(q)), limits, dwell)
 
 
@@ -118,7 +119,7 @@ def test_positions_are_continuous_across_the_boundaries(legs, table):
     t = num["t [s]"]
     q = np.column_stack([num[c] for c in JOINTS])
     # Between rows no joint moves faster than its velocity bound allows.
-    bound = ArmLimits.of(ROBOT).velocity
+    bound = JointLimits.arm(ROBOT).velocity
     assert np.all(np.abs(np.diff(q, axis=0)) <= bound * np.diff(t)[:, None] * (1 + 1e-6) + 1e-12)
     starts, _ = _starts(legs)
     for k, (t_leg, _) in enumerate(starts):

@@ -11,7 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from optimization.arm.timing import ArmLimits, efforts, polyline_motion
+from optimization.core.limits import JointLimits, efforts
+from optimization.core.motion import ScaledMotion, sample_times
+from optimization.core.timing import polyline_motion
 from optimization.cycle.thermal import (
     FixKind,
     ThermalError,
@@ -21,7 +23,6 @@ from optimization.cycle.thermal import (
     rms_efforts,
     thermal_check,
 )
-from optimization.motion import ScaledMotion, sample_times
 from scara import Scara, ScaraError
 from scara.dynamics import STANDARD_GRAVITY_M_S2 as G
 
@@ -412,7 +413,7 @@ WAYPOINTS = np.array([[0.0, 0.0, 0.0], [0.6, -0.5, 0.0], [0.6, -0.5, 0.12], [0.0
 @pytest.fixture(scope="module")
 def real_motion():
     robot = Scara()
-    limits = ArmLimits.of(robot, PAYLOAD_KG)
+    limits = JointLimits.arm(robot, PAYLOAD_KG)
     return robot, limits, polyline_motion(robot, limits, WAYPOINTS)
 
 

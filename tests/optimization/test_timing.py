@@ -4,12 +4,12 @@ import math
 import numpy as np
 import pytest
 
-from optimization.motion import LinePath, PathMotion, SplinePath
-from optimization.timing import (
-    LimitRatios,
+from optimization.core.limits import JointLimits
+from optimization.core.motion import LinePath, PathMotion, SplinePath
+from optimization.core.timing import (
     TimingStatus,
-    limit_ratios,
-    rescale_to_limits,
+    rescale,
+    slow_down_factor,
     smoothed_law,
     time_optimal,
 )
@@ -79,32 +79,39 @@ def test_rescale_brings_the_binding_limit_to_its_bound():
     opt = time_optimal(path, ROBOT, inverse_dynamics_fn=cached_drake_model(ROBOT).inverse_dynamics)
     motion = PathMotion(path, smoothed_law(opt))
     for fill in (1.0 - 1e-4, 0.9):
-        scaled, k = rescale_to_limits(motion, ROBOT, fill=fill)
+        scaled, k = rescale(motion, ROBOT, JointLimits.plane(ROBOT), fill=fill)
         assert scaled.duration_s == pytest.approx(k * motion.duration_s)
         t = np.linspace(0.0, scaled.duration_s, 20001)
         q, qd, qdd, qddd = scaled.evaluate(t)
-        ratios = limit_ratios(ROBOT, qd, qdd, qddd, inverse_dynamics(ROBOT, q, qd, qdd))
-        assert ratios.slow_down_factor() == pytest.approx(fill, rel=1e-4)
-        assert ratios.slow_down_factor() <= fill * (1 + 1e-9)
+        k = slow_down_factor(ROBOT, JointLimits.plane(ROBOT), qd, qdd, qddd, q)
+        assert k == pytest.approx(fill, rel=1e-4)
+        assert k <= fill * (1 + 1e-9)
     assert scaled.duration_s > opt.duration_s  # jerk-bounded is slower than time-optimal
 
 
-def test_limit_ratio_scaling_laws():
-    r = LimitRatios(velocity=0.5, acceleration=4.0, jerk=1.0, torque=1.0)
-    assert r.slow_down_factor() == pytest.approx(2.0)
-    assert r.binding() == "acceleration"
-    r = LimitRatios(velocity=0.5, acceleration=1.0, jerk=27.0, torque=1.0)
-    assert r.slow_down_factor() == pytest.approx(3.0)
-    assert r.binding() == "jerk"
+def test_the_slow_down_factor_follows_each_limits_scaling_law():
+    limits = JointLimits.plane(ROBOT)
+    q = np.zeros((1, 2))  # theta2 = 0: the torques of a resting arm are zero
+    zero = np.zeros((1, 2))
+    # Half the velocity limit: k = 0.5 (v ~ 1/k); four times the acceleration limit: k = 2
+    # (a ~ 1/k^2); 27 times the jerk limit: k = 3 (j ~ 1/k^3).
+    half_speed = np.array([[0.5 * limits.velocity[0], 0.0]])
+    assert slow_down_factor(ROBOT, limits, half_speed, zero, zero, q) == pytest.approx(0.5)
+    fast = np.array([[0.0, 4.0 * limits.acceleration[1]]])
+    k = slow_down_factor(ROBOT, limits, zero, fast, zero, q)
+    tau = inverse_dynamics(ROBOT, q, zero, fast)
+    assert k == pytest.approx(max(2.0, math.sqrt(float(np.max(np.abs(tau) / limits.effort)))))
+    jerky = np.array([[27.0 * limits.jerk[0], 0.0]])
+    assert slow_down_factor(ROBOT, limits, zero, zero, jerky, q) == pytest.approx(3.0)
 
 
 def test_the_path_of_a_timed_motion_times_like_the_original_path():
-    from optimization.timing import path_of_motion
+    from optimization.core.timing import path_of_motion
 
     path = LinePath(robot=ROBOT, a=(0.15, 0.15), b=(0.42, 0.33), elbow=1)
     idyn = cached_drake_model(ROBOT).inverse_dynamics
     opt = time_optimal(path, ROBOT, inverse_dynamics_fn=idyn)
-    motion, _ = rescale_to_limits(PathMotion(path, smoothed_law(opt)), ROBOT)
+    motion, _ = rescale(PathMotion(path, smoothed_law(opt)), ROBOT, JointLimits.plane(ROBOT))
     again = time_optimal(path_of_motion(motion), ROBOT, inverse_dynamics_fn=idyn)
     assert again.ok
     assert again.duration_s == pytest.approx(opt.duration_s, rel=1e-2)

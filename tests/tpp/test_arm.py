@@ -13,9 +13,10 @@ from scara import Scara, ik_path
 from scara.bodies import MOVING_BODIES, body_distances
 from tests.arm_scenes import column_under_link2, low_block, tall_under_link1
 from tpp import plan
-from tpp.arm import ArmChecker, prisms_of
-from tpp.generate3d import random_scenarios3d
-from tpp.plan3d import Status3D, arm_space, estimated_time_s, layers_of, plan_arm_path
+from tpp.core.plan import PlanStatus
+from tpp.cspace.checker import ArmChecker, prisms_of
+from tpp.cspace.planner import arm_space, estimated_time_s, layers_of, plan_arm_path
+from tpp.generate.arm import random_scenarios3d
 
 ROBOT = Scara()
 
@@ -129,7 +130,7 @@ def test_the_tool_point_answer_hits_link_2_and_the_arm_answer_does_not():
         q3 = np.column_stack([q, np.full(q.shape[0], 0.12)])
         assert _free_dense(s, q3)["link2"] < 0.0
     arm = plan_arm_path(s)
-    assert arm.status is Status3D.OK
+    assert arm.status is PlanStatus.OK
     clear = _free_dense(s, arm.q)
     assert clear["link2"] >= 0.0 and min(clear.values()) >= 0.0
 
@@ -144,14 +145,14 @@ def test_a_post_under_link_1_forces_the_other_elbow():
     q3 = np.column_stack([q, np.full(2, 0.12)])
     assert _free_dense(s, q3)["link1"] < 0.0
     free = plan_arm_path(tall_under_link1(with_post=False))
-    assert free.status is Status3D.OK
+    assert free.status is PlanStatus.OK
 
 
 def test_plans_are_free_deterministic_and_join_the_ends(scenes):
     for s in scenes:
         a, b = plan_arm_path(s), plan_arm_path(s)
         assert a.status is b.status
-        if a.status is not Status3D.OK:
+        if a.status is not PlanStatus.OK:
             continue
         np.testing.assert_array_equal(a.q, b.q)
         np.testing.assert_allclose(a.points[0], s.start, atol=1e-9)
@@ -173,11 +174,11 @@ def test_the_version_2_example_scenarios_load_and_plan(name):
     from pathlib import Path
 
     from tpp import load_scenario
-    from tpp.scenario3d import Scenario3D
+    from tpp.problem.scenario3d import Scenario3D
 
     path = Path(__file__).parents[2] / "examples" / "scenarios" / f"{name}.json"
     scenario = load_scenario(path)
     assert isinstance(scenario, Scenario3D)
     result = plan_arm_path(scenario)
-    assert result.status is Status3D.OK
+    assert result.status is PlanStatus.OK
     assert min(_free_dense(scenario, result.q).values()) >= 0.0

@@ -1,4 +1,4 @@
-"""Bridge cells in configuration space (:mod:`tpp.arm_bridges`): necks narrower than a cell of the
+"""Bridge cells in configuration space (:mod:`tpp.cspace.bridges`): necks narrower than a cell of the
 arm's grid are opened where the true geometry leaves them open, and nothing else changes."""
 
 from __future__ import annotations
@@ -9,21 +9,22 @@ import math
 import numpy as np
 import pytest
 
-import tpp.plan3d as plan3d
+import tpp.cspace.planner as plan3d
 from scara import Scara, ik
 from scara.bodies import body_distances
 from scara.kinematics import fk
 from tests.arm_scenes import MAP, column_under_link2, low_block, tall_under_link1
-from tpp.arm import ArmChecker, d3_of_tip_z, grid_angles, prisms_of
-from tpp.arm_bridges import neck_candidates
-from tpp.bridges import in_necks as _in_necks
-from tpp.free import HARD_TOL_M
-from tpp.generate3d import random_scenarios3d
-from tpp.graph import connected_in_free_space
-from tpp.plan3d import DEFAULT_RESOLUTION_RAD, Status3D, arm_space, layers_of, plan_arm_path
-from tpp.roadmap import grid_edges
-from tpp.scenario import Rectangle
-from tpp.scenario3d import Scenario3D
+from tpp.core.bridges import in_necks as _in_necks
+from tpp.core.graph import connected_in_free_space
+from tpp.core.plan import PlanStatus
+from tpp.core.roadmap import grid_edges
+from tpp.cspace.bridges import neck_candidates
+from tpp.cspace.checker import ArmChecker, grid_angles, prisms_of
+from tpp.cspace.planner import DEFAULT_RESOLUTION_RAD, arm_space, layers_of, plan_arm_path
+from tpp.generate.arm import random_scenarios3d
+from tpp.problem.scenario import Rectangle
+from tpp.problem.scenario3d import Scenario3D
+from tpp.tolerances import HARD_TOL_M
 
 ROBOT = Scara()
 RES = DEFAULT_RESOLUTION_RAD
@@ -112,7 +113,7 @@ def slot() -> Scenario3D:
 
 
 def test_a_slot_narrower_than_a_cell_is_crossed_through_bridge_cells(slot, monkeypatch):
-    d3 = float(d3_of_tip_z(ROBOT, slot.start[2]))
+    d3 = float(ROBOT.d3_of_z_tip(slot.start[2]))
     for res in (RES, ONE_DEGREE):  # no cell centre of either grid lies in the slot
         plain = arm_space(slot, ROBOT, d3, resolution_rad=res, make_bridges=False)
         assert not any(connected_in_free_space(plain, a, b) for a, b in _ends(slot))
@@ -121,7 +122,7 @@ def test_a_slot_narrower_than_a_cell_is_crossed_through_bridge_cells(slot, monke
     assert all(connected_in_free_space(space, a, b) for a, b in _ends(slot))
 
     result = plan_arm_path(slot)
-    assert result.status is Status3D.OK
+    assert result.status is PlanStatus.OK
     assert result.resolution_rad == ONE_DEGREE  # the last grid tried, the one with bridges
     assert _free_dense(slot, result.q) >= 0.0
     # The tool tip crosses the wall's ray inside the slot.
@@ -138,14 +139,14 @@ def test_a_slot_narrower_than_a_cell_is_crossed_through_bridge_cells(slot, monke
     monkeypatch.setattr(
         plan3d, "arm_space", lambda *a, **k: original(*a, **{**k, "make_bridges": False})
     )
-    assert plan_arm_path(slot).status is Status3D.NO_PATH
+    assert plan_arm_path(slot).status is PlanStatus.NO_PATH
 
 
 def _maps() -> list[tuple[Scenario3D, float]]:
     """The slot's first layer and the first layers of generated scenarios that have necks."""
-    out = [(slot_wall(), float(d3_of_tip_z(ROBOT, 0.1)))]
+    out = [(slot_wall(), float(ROBOT.d3_of_z_tip(0.1)))]
     for s in random_scenarios3d(6, 2023):
-        out.append((s, float(d3_of_tip_z(ROBOT, layers_of(s, ROBOT)[0]))))
+        out.append((s, float(ROBOT.d3_of_z_tip(layers_of(s, ROBOT)[0]))))
     return out
 
 
@@ -219,14 +220,14 @@ def test_every_graph_edge_at_a_bridge_node_is_free():
 )
 def test_without_necks_no_bridge_is_made_and_the_plan_is_unchanged(scene, monkeypatch):
     for z in layers_of(scene, ROBOT):
-        assert not arm_space(scene, ROBOT, float(d3_of_tip_z(ROBOT, z))).bridges.any()
+        assert not arm_space(scene, ROBOT, float(ROBOT.d3_of_z_tip(z))).bridges.any()
     with_bridges = plan_arm_path(scene)
     original = plan3d.arm_space
     monkeypatch.setattr(
         plan3d, "arm_space", lambda *a, **k: original(*a, **{**k, "make_bridges": False})
     )
     without = plan_arm_path(scene)
-    assert with_bridges.status is without.status is Status3D.OK
+    assert with_bridges.status is without.status is PlanStatus.OK
     np.testing.assert_array_equal(with_bridges.q, without.q)
 
 

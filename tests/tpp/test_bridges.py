@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from tpp import plan_path
-from tpp.freespace import free_space
-from tpp.geometry import ObstacleField
-from tpp.scenario import Circle, MapSpec, Polygon, Scenario
-from tpp.visibility import shortest_path
+from tpp.plane.geometry import ObstacleField
+from tpp.plane.space import free_space
+from tpp.plane.visibility import shortest_path
+from tpp.problem.scenario import Circle, MapSpec, Polygon, Scenario
 
 MARGIN = 0.04
 RADIUS = 0.03

@@ -12,17 +12,16 @@ from typing import Any
 import numpy as np
 import pytest
 
-from tpp.cycle import Cycle, Station
 from tpp.errors import ScenarioError
-from tpp.generate_cycle import (
+from tpp.generate.cycle import (
     LOW_HEIGHT_RANGE_M,
     MIN_STATION_DISTANCE_M,
     random_cycle_scenario,
     random_cycle_scenarios,
 )
-from tpp.scenario3d import Scenario3D
-from tpp.scenario3d_file import parse_scenario3d
-from tpp.scenario_file import dump_scenario, load_scenario, parse_scenario
+from tpp.load import dump_scenario, load_scenario, parse_scenario
+from tpp.problem.cycle import Cycle, CycleScenario, Station
+from tpp.problem.scenario3d import Scenario3D
 
 #: A valid cycle: pick with 1 kg, an inspection that keeps it, place that puts it down.
 GOOD: dict[str, Any] = {
@@ -109,7 +108,7 @@ def post_cell(start_elbow: int | None = None, first: int = 0) -> dict[str, Any]:
 
 # A good file ------------------------------------------------------------------------------------
 def test_a_good_cycle_file_parses_to_its_values():
-    s = parse_scenario3d(doc())
+    s = parse_scenario(doc())
     assert isinstance(s, Scenario3D)
     assert s.cycle == Cycle(
         stations=(
@@ -131,7 +130,7 @@ def test_a_good_cycle_file_parses_to_its_values():
 
 
 def test_each_leg_carries_the_payload_of_its_start_station():
-    legs = parse_scenario3d(doc()).cycle.legs()
+    legs = parse_scenario(doc()).cycle.legs()
     assert [(leg.start.id, leg.end.id) for leg in legs] == [
         ("pick", "inspect"),
         ("inspect", "place"),
@@ -144,9 +143,9 @@ def test_each_leg_carries_the_payload_of_its_start_station():
 
 
 def test_a_closed_cycle_dwells_at_every_station_once_an_open_one_not_at_its_first():
-    closed = parse_scenario3d(doc()).cycle
+    closed = parse_scenario(doc()).cycle
     np.testing.assert_allclose(closed.dwell_s(), 0.1 + 0.05 + 0.2, rtol=0, atol=1e-12)
-    opened = parse_scenario3d(doc({("cycle", "closed"): False})).cycle
+    opened = parse_scenario(doc({("cycle", "closed"): False})).cycle
     assert not opened.closed
     assert [(leg.start.id, leg.end.id) for leg in opened.legs()] == [
         ("pick", "inspect"),
@@ -160,7 +159,7 @@ def test_the_optional_keys_have_their_defaults():
     obj["cycle"] = {
         "stations": [{"id": "p", "point": [0.3, 0.25, 0.05]}, {"id": "q", "point": [0.5, 0.2, 0.1]}]
     }
-    cycle = parse_scenario3d(obj).cycle
+    cycle = parse_scenario(obj).cycle
     assert (cycle.depart_m, cycle.approach_m, cycle.lift_m, cycle.closed) == (0.0, 0.0, 0.0, True)
     assert all(st.dwell_s == 0.0 and st.payload_after_kg is None for st in cycle.stations)
     assert [leg.payload_kg for leg in cycle.legs()] == [0.0, 0.0]  # nothing was ever picked
@@ -169,23 +168,23 @@ def test_the_optional_keys_have_their_defaults():
 def test_the_input_is_not_modified():
     obj = doc()
     before = copy.deepcopy(obj)
-    parse_scenario3d(obj)
+    parse_scenario(obj)
     assert obj == before
 
 
 def test_the_first_station_keeps_start_elbow_the_others_may_use_either_branch():
-    assert parse_scenario3d(post_cell()).start_elbow is None
-    assert parse_scenario3d(post_cell(start_elbow=1)).start_elbow == 1
+    assert parse_scenario(post_cell()).start_elbow is None
+    assert parse_scenario(post_cell(start_elbow=1)).start_elbow == 1
     message = error_of(post_cell(start_elbow=-1))
     assert message.startswith('cycle.stations[0].point: station "a": ')
     assert "elbow -1: link1 collides with post" in message
     # The same station second: elbow +1 holds it, whatever start_elbow says of the first.
-    assert parse_scenario3d(post_cell(start_elbow=-1, first=1)).cycle.stations[1].id == "a"
+    assert parse_scenario(post_cell(start_elbow=-1, first=1)).cycle.stations[1].id == "a"
 
 
 def test_an_open_cycle_may_end_where_it_started():
     obj = doc({("cycle", "closed"): False, ("cycle", "stations", 2, "point"): [0.30, 0.25, 0.05]})
-    cycle = parse_scenario3d(obj).cycle
+    cycle = parse_scenario(obj).cycle
     assert cycle.stations[0].point == cycle.stations[-1].point
 
 
@@ -193,12 +192,12 @@ def test_a_station_at_the_top_of_the_stroke_without_rises_is_good():
     obj = doc({("cycle", "stations", 1, "point", 2): 0.22})
     for key in ("depart_m", "approach_m", "lift_m"):
         del obj["cycle"][key]
-    assert parse_scenario3d(obj).cycle.stations[1].point[2] == 0.22
+    assert parse_scenario(obj).cycle.stations[1].point[2] == 0.22
 
 
 # Writing and reading back -------------------------------------------------------------------------
 def test_to_json_writes_the_cycle_instead_of_start_goal_and_payload():
-    out = parse_scenario3d(doc()).to_json()
+    out = parse_scenario(doc()).to_json()
     assert "cycle" in out
     assert not {"start", "goal", "payload_kg", "goal_elbow"} & out.keys()
 
@@ -209,8 +208,8 @@ def test_to_json_writes_the_cycle_instead_of_start_goal_and_payload():
     ids=["closed", "open", "start_elbow", "no_lift"],
 )
 def test_a_cycle_scenario_round_trips_through_its_json(changes):
-    s = parse_scenario3d(doc(changes))
-    again = parse_scenario3d(json.loads(json.dumps(s.to_json())))
+    s = parse_scenario(doc(changes))
+    again = parse_scenario(json.loads(json.dumps(s.to_json())))
     assert again == s
 
 
@@ -218,7 +217,7 @@ def test_load_and_dump_scenario_keep_a_cycle(tmp_path):
     path = tmp_path / "cell.json"
     path.write_text(json.dumps(doc()), encoding="utf-8")
     s = load_scenario(path)
-    assert isinstance(s, Scenario3D) and s.cycle is not None
+    assert isinstance(s, CycleScenario)
     dump_scenario(s, tmp_path / "again.json")
     assert load_scenario(tmp_path / "again.json") == s
 
@@ -229,7 +228,7 @@ def test_a_version_2_file_without_a_cycle_still_needs_start_and_goal():
     plain["goal"] = [0.3, 0.555, 0.05]
     assert error_of(plain).startswith("start: required key is missing")
     plain["start"] = [0.3, 0.25, 0.05]
-    assert parse_scenario3d(plain).cycle is None
+    assert not isinstance(parse_scenario(plain), CycleScenario)
 
 
 # Bad input --------------------------------------------------------------------------------------
@@ -357,7 +356,7 @@ def test_a_bad_cycle_is_refused_with_one_line_naming_the_field(case_id, changes,
 def test_a_raised_point_that_is_not_free_names_the_station_and_the_rise(monkeypatch):
     # No body of today's arm can fail this (raising the tip only shortens the quill), so a
     # checker that refuses every point above 6 cm stands in for one that could.
-    import tpp.cycle_file as cycle_file
+    import tpp.cspace.validate as cycle_file
 
     real = cycle_file.end_reason
 
@@ -367,7 +366,7 @@ def test_a_raised_point_that_is_not_free_names_the_station_and_the_rise(monkeypa
     monkeypatch.setattr(cycle_file, "end_reason", refuses_high)
     obj = doc({(*_S, 1, "point", 2): 0.05})
     with pytest.raises(ScenarioError, match=r'^cycle\.depart_m: station "pick": the quill rises'):
-        parse_scenario3d(obj)
+        parse_scenario(obj)
 
 
 # The command line ---------------------------------------------------------------------------------
@@ -405,8 +404,8 @@ def generated() -> list[Scenario3D]:
 
 def test_generated_cycles_pass_the_file_format_and_round_trip(generated):
     for s in generated:
-        assert s.cycle is not None, s.name
-        assert parse_scenario3d(json.loads(json.dumps(s.to_json()))) == s, s.name
+        assert isinstance(s, CycleScenario), s.name
+        assert parse_scenario(json.loads(json.dumps(s.to_json()))) == s, s.name
 
 
 def test_generated_cycles_follow_the_recipe(generated):

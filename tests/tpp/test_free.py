@@ -11,9 +11,10 @@ import pytest
 from scipy.optimize import minimize
 
 from scara import Scara, fk, jacobian, reachable
-from tpp.free import HARD_TOL_M, FreeChecker, annulus_decides, why_not_free
-from tpp.grid import Grid
-from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tpp.core.grid import Grid
+from tpp.plane.free import FreeChecker, annulus_decides, why_not_free
+from tpp.problem.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tpp.tolerances import HARD_TOL_M
 
 ROBOT = Scara()
 PAPER_MAP = MapSpec(size=(0.6, 0.6), resolution_m=0.01)

@@ -9,10 +9,10 @@ import pytest
 import shapely
 
 from scara import Scara
-from tpp.freespace import free_space
-from tpp.generate import random_scenarios
-from tpp.geometry import ObstacleField, point_segment_distance
-from tpp.scenario import Circle, MapSpec, Polygon, Scenario
+from tpp.generate.plane import random_scenarios
+from tpp.plane.geometry import ObstacleField, point_segment_distance
+from tpp.plane.space import free_space
+from tpp.problem.scenario import Circle, MapSpec, Polygon, Scenario
 
 ROBOT = Scara()
 

@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 from tests.scenarios import true_shapes
 from tpp import NoPathError, free_space, plan
-from tpp.homotopy import holes_of
-from tpp.scenario import Circle, MapSpec, Rectangle, Scenario
-from tpp.visibility import _convex_vertices, free_region
+from tpp.plane.holes import holes_of
+from tpp.plane.visibility import _convex_vertices, free_region
+from tpp.problem.scenario import Circle, MapSpec, Rectangle, Scenario
 
 MAP = MapSpec(size=(0.6, 0.6), resolution_m=0.01)
 
@@ -26,7 +26,7 @@ def scenario(obstacles, start=(0.1, 0.3), goal=(0.5, 0.3), margin=0.02):
 
 def exact_class_lengths(scen):
     """Shortest length per class, exactly: Dijkstra on the visibility graph of the polygonal free
-    region, augmented with ray crossings counted here (independently of tpp.homotopy)."""
+    region, augmented with ray crossings counted here (independently of tpp.core.homotopy)."""
     poly = free_region(scen, _robot())
     holes = holes_of(scen)
     rings = [np.asarray(poly.exterior.coords)[:-1]] + [

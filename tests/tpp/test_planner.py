@@ -23,8 +23,8 @@ from tpp import (
     skeleton_roadmap,
     tpp_roadmap,
 )
-from tpp.scenario import Circle, MapSpec, Rectangle, Scenario
-from tpp.visibility import shortest_path
+from tpp.plane.visibility import shortest_path
+from tpp.problem.scenario import Circle, MapSpec, Rectangle, Scenario
 
 ROBOT = Scara()
 METHODS = [Method.TPP, Method.TPP_STAR, Method.PRM]
@@ -173,7 +173,7 @@ def test_graph_path_length_never_grows_with_alpha(generated):
 def test_our_dijkstra_matches_networkx_on_the_roadmap(generated):
     from scipy.sparse.csgraph import dijkstra
 
-    from tpp.roadmap import grid_graph
+    from tpp.core.roadmap import grid_graph
 
     for scenario in generated[:5]:
         space = free_space(scenario, ROBOT)

@@ -15,10 +15,11 @@ from PIL import Image
 from scara import Scara
 from tests.tpp.bad_scenarios import BAD_CASES, BASE, IMAGE_CASES, scenario_text, write_image_case
 from tpp.errors import ScenarioError, TppError
-from tpp.free import why_not_free
-from tpp.geometry import ObstacleField
-from tpp.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
-from tpp.scenario_file import dump_scenario, load_scenario, parse_scenario, read_occupancy
+from tpp.load import dump_scenario, load_scenario, parse_scenario
+from tpp.plane.free import why_not_free
+from tpp.plane.geometry import ObstacleField
+from tpp.problem.scenario import Circle, MapSpec, Polygon, Rectangle, Scenario
+from tpp.problem.scenario_file import read_occupancy
 
 
 def write(tmp_path: Path, text: str, name: str = "scenario.json") -> Path:

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 import shapely
 
-import optimization.report
-from optimization.report import (
+import optimization.app.report
+from optimization.app.report import (
     ReportData,
     ReportError,
     ReportTrajectory,
@@ -27,12 +27,12 @@ from optimization.report import (
     workspace_region,
     write_report,
 )
-from optimization.report import page as page_module
-from optimization.report import scene as scene_module
-from optimization.report import shapes as shapes_module
-from optimization.report.synthetic import synthetic_scenario, synthetic_trajectory
+from optimization.app.report import page as page_module
+from optimization.app.report import scene as scene_module
+from optimization.app.report import shapes as shapes_module
+from optimization.app.report.synthetic import synthetic_scenario, synthetic_trajectory
 from scara import Scara
-from tpp import files as files_module
+from tpp.problem import files as files_module
 
 ROBOT = Scara()
 
@@ -388,7 +388,7 @@ def test_an_empty_path_is_rejected(data):
 
 
 def test_the_package_exports_its_public_names():
-    assert set(optimization.report.__all__) == {
+    assert set(optimization.app.report.__all__) == {
         "ANIMATION_FPS",
         "ARM_OPACITY",
         "OBSTACLE_HEIGHT_M",
@@ -402,12 +402,12 @@ def test_the_package_exports_its_public_names():
         "workspace_region",
         "write_report",
     }
-    for name in optimization.report.__all__:
-        assert getattr(optimization.report, name) is not None
+    for name in optimization.app.report.__all__:
+        assert getattr(optimization.app.report, name) is not None
 
 
 def test_the_page_embeds_the_static_css_and_script_verbatim(page):
-    static = resources.files("optimization.report") / "static"
+    static = resources.files("optimization.app.report") / "static"
     css = (static / "report.css").read_text(encoding="utf-8")
     script = (static / "controls.js").read_text(encoding="utf-8")
     assert css.startswith("body {") and "viewer.animator" in script

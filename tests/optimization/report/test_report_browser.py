@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from optimization.report import synthetic_report_data, write_report
+from optimization.app.report import synthetic_report_data, write_report
 from scara import Scara, fk
 
 pytestmark = pytest.mark.browser

@@ -1,0 +1,495 @@
+"""The ``scara-tpp`` command: plan, generate scenarios, run the benchmarks.
+
+Exit status: 0 success; 1 the pipeline could not produce a certified trajectory; 2 bad input or
+usage (one ``error:`` line on stderr, no traceback); 3 no collision-free path. Nothing is written
+to ``--out`` or ``--html`` unless the whole run succeeds, and files are replaced atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NO_PATH = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """A user mistake on the command line (exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a mistake as one ``error:`` line and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(message)
+
+
+_PLAN_EXAMPLES = """examples:
+  scara-tpp plan examples/scenarios/default.json --method tpp --out result.json
+  scara-tpp plan scen.json --alternatives 5 --no-optimize
+  scara-tpp plan scen.json --class '#0:L,#1:R' --out result.json
+  scara-tpp plan scen.json --pass column:left --objective time --out result.json
+  scara-tpp plan scen.json --method prm --seed 7 --no-optimize --out path.json
+  scara-tpp plan scen.json --method tpp --alpha 2 --html report.html
+"""
+_SCEN_EXAMPLES = """examples:
+  scara-tpp scenarios --count 100 --seed 2023 --out scenarios/
+"""
+_BENCH_EXAMPLES = """examples:
+  scara-tpp bench --count 100 --seed 2023 --out bench/ --workers 2
+  scara-tpp bench --count 100 --seed 2023 --out bench/ --resume
+  scara-tpp bench --count 1000 --out sweep/ --scheduler tcp://scheduler:8786
+  scara-tpp bench plan --count 100 --seed 2023
+  scara-tpp bench optimize --count 100 --seed 2023
+  scara-tpp bench report --runs 7
+  scara-tpp bench golden --count 100 --seed 2023 --out new/ --against old/
+  scara-tpp bench classes --count 100 --seed 2023
+"""
+
+
+def _finite(kind: type, *, low: float | None = None, strict: bool = False) -> Any:
+    def convert(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
+        if isinstance(value, float) and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if low is not None and (value <= low if strict else value < low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low}, got {text}")
+        return value
+
+    return convert
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command-line parser (exposed for documentation and tests)."""
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = _Parser(
+        prog="scara-tpp",
+        description="Plan collision-free, smooth, torque-feasible SCARA motions (TPP, TPP*, PRM).",
+        formatter_class=fmt,
+        epilog=_PLAN_EXAMPLES + _SCEN_EXAMPLES + _BENCH_EXAMPLES,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="{plan,scenarios,bench}")
+    sub.required = True
+
+    p = sub.add_parser(
+        "plan",
+        help="plan (and by default optimise) one scenario",
+        description="Plan a path for one scenario file and, unless --no-optimize, turn it into a "
+        "certified joint trajectory.",
+        formatter_class=fmt,
+        epilog=_PLAN_EXAMPLES,
+    )
+    p.add_argument("scenario", metavar="SCENARIO.json", help="scenario file (JSON, version 1)")
+    p.add_argument("--method", choices=["tpp", "tpp-star", "prm"], default="tpp")
+    p.add_argument(
+        "--alpha", type=_finite(float, low=0.0), default=None, help="TPP relaxation (>= 0)"
+    )
+    p.add_argument("--seed", type=_finite(int, low=0), default=0, help="PRM seed (default 0)")
+    p.add_argument(
+        "--waypoints",
+        choices=["shortcut", "paper", "raw"],
+        default="shortcut",
+        help="what path.points holds (default shortcut)",
+    )
+    p.add_argument(
+        "--alternatives",
+        type=_finite(int, low=1),
+        default=None,
+        metavar="K",
+        help="up to K paths in distinct homotopy classes, listed in the result (default 1; "
+        "5 with --objective time)",
+    )
+    p.add_argument(
+        "--class",
+        dest="klass",
+        metavar="SIGNATURE",
+        help="only a path of this homotopy class, as --alternatives prints it (e.g. '#0:L,#1:R')",
+    )
+    p.add_argument(
+        "--pass",
+        dest="passes",
+        action="append",
+        default=[],
+        metavar="ID:SIDE",
+        help="pass the obstacle ID (its id, or #index) on the tool's left or right; repeatable",
+    )
+    p.add_argument(
+        "--objective",
+        choices=["length", "time"],
+        default="length",
+        help="length: the shortest path's certified trajectory (default); time: the fastest "
+        "certified trajectory over the best classes and both elbow branches",
+    )
+    p.add_argument("--no-optimize", action="store_true", help="plan the path only")
+    p.add_argument(
+        "--thermal",
+        choices=["report", "enforce"],
+        default="report",
+        help="cycles: report the RMS efforts against the rated ones (default), or slow the "
+        "cycle down until they hold",
+    )
+    p.add_argument(
+        "--dt",
+        type=_finite(float, low=0.0, strict=True),
+        default=0.01,
+        metavar="SECONDS",
+        help="trajectory sample period in the result (default 0.01; certified at 0.001)",
+    )
+    p.add_argument("--out", metavar="RESULT.json", help="write the result file here")
+    p.add_argument("--html", metavar="REPORT.html", help="write a self-contained HTML report")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+    s = sub.add_parser(
+        "scenarios",
+        help="write random scenarios per the paper's table 3",
+        description="Write random scenarios per the paper's table 3 (60 x 60 cm, 1 cm cells, "
+        "six obstacles, start (0.15, 0.15) m, goal connected to the start).",
+        formatter_class=fmt,
+        epilog=_SCEN_EXAMPLES,
+    )
+    s.add_argument("--count", type=_finite(int, low=0), required=True)
+    s.add_argument("--seed", type=_finite(int, low=0), required=True)
+    s.add_argument("--out", metavar="DIR", required=True, help="directory (created if missing)")
+    s.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+
+    b = sub.add_parser(
+        "bench",
+        help="reproduce the paper's tables 4 and 5, and more",
+        description="Benchmarks. Without a subcommand (or with all): the full experiment, "
+        "PRM, TPP*, TPP, the optimisation stage and the peers (OMPL, the ruckig lower bound, "
+        "the naive polyline; when installed: pip install 'scara-tpp[peers]'), written to --out "
+        "as results.csv, table4.md, table5.md, summary.json, figures and index.html "
+        "(docs/benchmarks.md). plan: planners against the exact optimum; optimize: the whole "
+        "pipeline; report: the HTML report's size and writing time; golden records the "
+        "result files of many runs and compares them with an earlier recording; classes: plan "
+        "time with alternatives and what --objective time gains; arm: the whole arm (version 2) "
+        "over generated scenarios, with independent checks; cycle: the standard pick-and-place "
+        "cycle against three references. Times are "
+        "medians over runs in one process.",
+        formatter_class=fmt,
+        epilog=_BENCH_EXAMPLES,
+    )
+    b.add_argument(
+        "which",
+        nargs="?",
+        default="all",
+        choices=["all", "plan", "optimize", "report", "golden", "classes", "arm", "cycle"],
+        help="which benchmark (default all: the full experiment)",
+    )
+    b.add_argument(
+        "--count", type=_finite(int, low=1), default=100, help="scenarios (all, plan, optimize)"
+    )
+    b.add_argument("--seed", type=_finite(int, low=0), default=2023, help="generator seed")
+    b.add_argument("--runs", type=_finite(int, low=1), default=7, help="repeats (report)")
+    b.add_argument(
+        "--out", metavar="DIR", help="output directory (all: default bench-out; golden: required)"
+    )
+    b.add_argument(
+        "--against", metavar="DIR", help="compare with a directory recorded before (golden)"
+    )
+    b.add_argument(
+        "--workers",
+        type=_finite(int, low=1),
+        metavar="N",
+        help="all: run the tasks in a pool of N processes (default 1: in this process)",
+    )
+    b.add_argument(
+        "--resume", action="store_true", help="all: skip the tasks already in DIR/results.csv"
+    )
+    b.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="all: run the tasks on this Dask scheduler's workers (pip install "
+        "'scara-tpp[cluster]')",
+    )
+    b.add_argument("--no-peers", action="store_true", help="all: leave out OMPL, ruckig, naive")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def _check_writable(option: str, target: str | None) -> Path | None:
+    if target is None:
+        return None
+    path = Path(target)
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise UsageError(f"{option}: {target} is a directory")
+    if not parent.is_dir():
+        raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise UsageError(f"{option}: {target} is not writable")
+    return path
+
+
+def _sides(items: Sequence[str]) -> dict[str, str]:
+    """``--pass ID:SIDE`` options as ``{id: side}``."""
+    out: dict[str, str] = {}
+    for item in items:
+        ident, sep, side = item.rpartition(":")
+        side = side.strip().lower()
+        if not sep or not ident or side not in ("left", "right"):
+            raise UsageError(f"--pass: expected ID:left or ID:right, got {item!r}")
+        if out.setdefault(ident, side) != side:
+            raise UsageError(f"--pass: {ident} given on both sides")
+    return out
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from optimization.result.plane import dumps_result, result_document
+    from scara import Scara
+    from tpp import DEFAULT_ALPHA, NoPathError, load_scenario, plan
+    from tpp.problem.files import write_atomic
+    from tpp.problem.scenario3d import Scenario3D
+
+    out = _check_writable("--out", args.out)
+    html = _check_writable("--html", args.html)
+    if args.alpha is not None and args.method != "tpp":
+        raise UsageError(f"--alpha: only applies to --method tpp, not {args.method}")
+    alpha = DEFAULT_ALPHA if args.alpha is None else args.alpha
+    timed = args.objective == "time"
+    if timed and args.no_optimize:
+        raise UsageError("--objective: time needs the trajectory; drop --no-optimize")
+    sides = _sides(args.passes)
+    alternatives = args.alternatives if args.alternatives is not None else (5 if timed else 1)
+    t_start = time.perf_counter()
+    scenario = load_scenario(args.scenario)
+    if isinstance(scenario, Scenario3D):
+        from optimization.app.cli3d import OptionError, plan_arm_command
+
+        try:
+            return plan_arm_command(args, scenario, out, html, t_start)
+        except OptionError as exc:
+            raise UsageError(str(exc)) from None
+    robot = Scara()
+    try:
+        result = plan(
+            scenario,
+            args.method,
+            alpha=alpha,
+            seed=args.seed,
+            waypoints=args.waypoints,
+            robot=robot,
+            alternatives=alternatives,
+            required=args.klass,
+            sides=sides,
+        )
+    except NoPathError:
+        raise
+    except ValueError as exc:
+        given = [o for o, v in (("--class", args.klass), ("--pass", sides)) if v]
+        raise UsageError(f"{'/'.join(given) or '--alternatives'}: {exc}") from None
+    t_plan = time.perf_counter() - t_start
+    optimized = None
+    candidates: tuple[Any, ...] = ()
+    if timed:
+        from optimization.plane.objective import fastest_motion
+
+        fastest = fastest_motion(scenario, result, robot=robot, dt_s=args.dt)
+        optimized, result, candidates = fastest.optimized, fastest.planned, fastest.candidates
+    elif not args.no_optimize:
+        from optimization.plane.pipeline import optimize
+
+        optimized = optimize(scenario, result.points, robot=robot, dt_s=args.dt)
+    doc = result_document(
+        result,
+        robot=robot,
+        optimized=optimized,
+        plan_s=t_plan,
+        total_s=time.perf_counter() - t_start,
+        candidates=candidates,
+    )
+    if timed:
+        doc["parameters"]["objective"] = "time"
+    text = dumps_result(doc)
+    if html is not None:
+        from optimization.app.report import write_report
+
+        write_report(_report_data(scenario, robot, result, optimized, doc, args.seed), html)
+    if out is not None:
+        write_atomic(out, text)
+    if not args.quiet:
+        line = (
+            f"{args.method}: {result.points.shape[0]} points, {result.length:.4f} m, "
+            f"planned in {result.compute_time_s * 1e3:.1f} ms"
+        )
+        if result.signature is not None:
+            line += f", class {result.signature}"
+        if optimized is not None:
+            line += f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}]"
+        print(line)
+        for k, alt in enumerate(doc.get("alternatives", ())):
+            timing = ""
+            if "elbow" in alt:
+                est, cert = alt["estimated_duration"], alt["certified_duration"]
+                timing = f", elbow {alt['elbow']:+d}, estimate " + (
+                    f"{est:.3f} s" if est is not None else "-"
+                )
+                timing += f", certified {cert:.3f} s" if cert is not None else ""
+                timing += " (chosen)" if alt["chosen"] else ""
+            label = "candidate" if "elbow" in alt else "class"
+            print(f"  {label} {k}: {alt['signature']}, {alt['length']:.4f} m{timing}")
+        for label, path in (("result", out), ("report", html)):
+            if path is not None:
+                print(f"{label}: {path}")
+    return EXIT_OK
+
+
+def _report_data(
+    scenario: Any, robot: Any, result: Any, optimized: Any, doc: dict[str, Any], seed: int
+) -> Any:
+    """The report's inputs: the result, the other two planners' paths, roadmap and corridor."""
+    from optimization.app.report import ReportData
+    from tpp import Method, PlanStatus, plan_path
+
+    others = {}
+    for method in Method:
+        if method is not result.method:
+            other = plan_path(scenario, method, seed=seed, robot=robot, space=result.space)
+            if other.status is PlanStatus.OK:
+                others[method.value] = other.points
+    corridor = certificate = solver = None
+    if optimized is not None:
+        corridor = (optimized.corridor.centers, optimized.corridor.radii)
+        if optimized.detour is not None:  # the trajectory follows a re-planned path
+            others["detour"] = optimized.detour.points
+        summary = optimized.summary_json()
+        cert = summary["certificate"] or {}
+        certificate = {"certified": bool(cert.get("ok", False)), **(cert.get("margins") or {})}
+        info = dict(summary["solver"] or {})
+        solver = {"solver status": info.pop("status", "-"), **info}
+        solver.update(status=summary["status"], route=summary["route"])
+        if optimized.detour is not None:
+            solver["detour extra margin m"] = optimized.detour.extra_margin_m
+    return ReportData.from_result_json(
+        scenario,
+        doc,
+        robot=robot,
+        other_paths=others,
+        roadmap=result.roadmap,
+        corridor=corridor,
+        certificate=certificate,
+        solver=solver,
+        title=f"{scenario.name or 'scenario'}: {result.method.value}",
+    )
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    import numpy as np
+    from tqdm import tqdm
+
+    from tpp import dump_scenario, random_scenario
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out: {args.out} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out: cannot create {args.out} ({exc.strerror})") from None
+    if not os.access(out, os.W_OK):
+        raise UsageError(f"--out: directory {args.out} is not writable")
+    rng = np.random.default_rng(args.seed)
+    width = max(3, len(str(max(args.count - 1, 0))))
+    for i in tqdm(range(args.count), desc="scenarios", unit="scn", disable=args.quiet):
+        name = f"table3-seed{args.seed}-{i:0{width}d}"
+        dump_scenario(random_scenario(rng, name=name), out / f"{name}.json")
+    if not args.quiet:
+        print(f"wrote {args.count} scenarios to {out}")
+    return EXIT_OK
+
+
+def _bench(args: argparse.Namespace) -> int:
+    progress = not args.quiet
+    from optimization.app.bench.full import BenchError, from_arguments
+
+    try:  # the full experiment, and the check that its options are not given elsewhere
+        status = from_arguments(args, progress=progress)
+    except BenchError as exc:
+        raise UsageError(str(exc)) from None
+    if status is not None:
+        return status
+    if args.which == "plan":
+        from optimization.app.bench.plan import main as plan_bench
+
+        return plan_bench(count=args.count, seed=args.seed, progress=progress)
+    if args.which == "optimize":
+        from optimization.app.bench.optimize import main as optimize_bench
+
+        return optimize_bench(count=args.count, seed=args.seed, progress=progress)
+    if args.which == "golden":
+        from optimization.app.bench.golden import main as golden_bench
+
+        if args.out is None:
+            raise UsageError("--out: required by bench golden")
+        against = Path(args.against) if args.against is not None else None
+        if against is not None and not (against / "golden.json").is_file():
+            raise UsageError(f"--against: {args.against} holds no golden.json")
+        return golden_bench(
+            main, out=Path(args.out), count=args.count, seed=args.seed, against=against
+        )
+    if args.which == "classes":
+        from optimization.app.bench.classes import main as classes_bench
+
+        return classes_bench(count=args.count, seed=args.seed)
+    if args.which == "arm":
+        from optimization.app.bench.arm import main as arm_bench
+
+        return arm_bench(count=args.count, seed=args.seed)
+    if args.which == "cycle":
+        from optimization.app.bench.cycle import main as cycle_bench
+
+        return cycle_bench(obstacles=True)
+    from optimization.app.bench.report import main as report_bench
+
+    return report_bench(runs=args.runs)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command; return the exit status (the console script exits with it)."""
+    from optimization.errors import CertificationError
+    from tpp.errors import NoPathError, ScenarioError
+
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "plan":
+            return _plan(args)
+        if args.command == "scenarios":
+            return _scenarios(args)
+        return _bench(args)
+    except UsageError as exc:
+        return _fail(EXIT_USAGE, str(exc))
+    except ScenarioError as exc:
+        return _fail(EXIT_USAGE, str(exc))
+    except NoPathError as exc:
+        text = str(exc)  # a cycle's leg: "from pick to place"
+        return _fail(
+            EXIT_NO_PATH, f"no path {text}" if text.startswith("from ") else f"no path: {text}"
+        )
+    except CertificationError as exc:
+        return _fail(EXIT_FAILED, f"no certified trajectory: {exc}")
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        return _fail(EXIT_USAGE, f"cannot write{where}: {exc.strerror or exc}")
+
+
+def _fail(status: int, message: str) -> int:
+    sys.stderr.write("error: " + " ".join(message.split("\n")).strip() + "\n")
+    return status
+
+
+def console() -> NoReturn:
+    """Entry point of the ``scara-tpp`` console script."""
+    sys.exit(main())

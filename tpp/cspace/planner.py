@@ -1,0 +1,461 @@
+"""Planning for the whole arm (version 2): TPP on configuration-space maps, one per quill height.
+
+**Configuration space.** The planner works on a grid over ``(theta1, theta2)`` that fills the
+joint box (cells of ``resolution_rad``, default 2 degrees). A cell is free when the arm at its
+centre is free (:mod:`tpp.cspace.checker`: every body, the joint limits, the tool tip over the map), and
+its room to spare is how far in joint space the arm can move from it and stay free (the
+bodies' speed bounds, :meth:`tpp.cspace.checker.ArmChecker.room_rad`). That grid is a
+:class:`~tpp.plane.space.FreeSpace` like the plane's, so TPP, TPP\\* and PRM run on it unchanged:
+the same skeleton, the same ``alpha`` relaxation (in units of 0.01 rad here), the same graph with
+start and goal joined by free segments, the same shortcutting, and every edge and segment proven
+free by :class:`~tpp.cspace.checker.ArmChecker`. Two differences, both measured: grid edges that the cells'
+rooms do not prove free are dropped rather than checked (conservative; a proof costs far more
+here than in the plane), and are proven one by one only when no grid finds a path without them;
+and the path is not tightened (that cuts corners into more vertices, and the polyline route of
+the trajectory stage stops at each: on 30 generated scenarios leaving it out shortens the
+certified motions by 16 % on average). Necks narrower than a cell get bridge cells
+(:mod:`tpp.cspace.bridges`: a free point found in a non-free cell between free cells that are apart
+is its node); their edges are proven or dropped as any moved node's, and the rooms near a neck
+rarely prove them. Where the grid finds no path, grids of half the cell are tried, down to 1
+degree, then the same with the edges checked exactly; bridges are made on the last of these
+only, so they open necks that no grid opens and never change a path found without them (made on
+the 2-degree exact grid as well, they changed one plan of 40 generated scenarios: found there
+rather than on the 1-degree grid, but 25 % slower; they add 20 to 30 % to a map's time).
+Path lengths are joint-space lengths [rad]; the start and goal configurations are the inverse
+kinematics of the tool-tip points on each elbow branch the scenario allows, and a path may change
+branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
+map holds that branch only.
+
+**The Z axis: layered maps.** Raising the quill only ever frees the arm (:mod:`tpp.cspace.checker`), so the
+motion is planned as: rise at the start to a traverse height, move in the plane of the joints at
+that height, descend at the goal. Traverse heights (layers) are the higher end's height (no
+extra lift: between the two ends' heights the vertical travel is the same whatever the height,
+and the highest is the freest), the height that clears each obstacle's top by the safety margin
+when that lies between it and the quill's top, and the top itself (tip at 0.22 m). On each layer
+the quill sits at that height for the whole traverse, so low obstacles vanish from the higher
+layers' maps. Each layer and elbow pair gives a path, and the planner keeps the one of smallest
+**estimated motion time** (trying them in order of a lower bound on it, the estimate of the
+straight joint-space move, and skipping those whose bound cannot win): every straight segment
+of the path (the two vertical moves and the traverse's segments) from rest to rest, the slowest
+joint deciding, with its velocity and acceleration limits, ``a / j`` for the jerk-limited ramps
+and the time the smoothing of each segment's law adds; that is how the polyline route of the
+trajectory stage moves. The estimate ignores
+torque; the trajectory stage times the chosen path exactly and may blend the vertical and the
+horizontal motions inside the free region.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from scara import Scara, UnreachableError, ik
+from scara.kinematics import fk
+from tpp.core.graph import RoadmapGraph, connections, stride_mask
+from tpp.core.grid import Grid
+from tpp.core.plan import Candidate, Method, PlanResult, PlanStatus
+from tpp.core.prm import prm_path
+from tpp.core.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
+from tpp.core.space import FreeSpace
+from tpp.core.waypoints import path_length, shortcut
+from tpp.cspace.bridges import arm_bridges
+from tpp.cspace.checker import ArmChecker, grid_angles
+from tpp.errors import NoPathError
+from tpp.problem.scenario3d import Scenario3D
+
+__all__ = [
+    "DEFAULT_RESOLUTION_RAD",
+    "ArmPlan",
+    "arm_space",
+    "estimated_time_s",
+    "layers_of",
+    "plan_arm",
+    "plan_arm_path",
+]
+
+#: Default cell of the configuration-space grid [rad] (2 degrees).
+DEFAULT_RESOLUTION_RAD = math.radians(2.0)
+#: The finest grid tried before there is said to be no path [rad] (1 degree).
+FINEST_RESOLUTION_RAD = math.radians(1.0)
+#: Default TPP relaxation on configuration-space maps (units of 0.01 rad).
+DEFAULT_ALPHA_3D = 4.0
+#: PRM defaults in configuration space: samples and neighbour radius [rad].
+PRM_SAMPLES_3D = 1500
+PRM_RADIUS_RAD = 0.35
+#: Candidates per shortcut step (:func:`tpp.core.waypoints.shortcut`): a joint-space segment costs
+#: far more to prove than a segment in the plane.
+SHORTCUT_WINDOW = 16
+#: Heights closer than this are one layer [m].
+_SAME_LAYER_M = 1e-6
+#: A traverse height clears an obstacle's top by the margin plus this [m].
+_CLEAR_EXTRA_M = 1e-4
+
+
+@dataclass(frozen=True)
+class ArmPlan(PlanResult):
+    """A planned motion of the whole arm: a :class:`~tpp.core.plan.PlanResult` whose ``points``
+    are the tool tip ``[x, y, z]`` [m] at the joint waypoints ``q``, and whose ``length`` is the
+    tool tip's 3-D polyline length.
+
+    Attributes
+    ----------
+    q : (N, 3) ndarray
+        Joint-space waypoints ``[theta1, theta2, d3]``: the start, the start raised to the
+        traverse height, the traverse, the goal at the traverse height, the goal (repeated
+        configurations dropped). The joint-space polyline is free.
+    tip_z_m : float
+        The traverse height of the tool tip [m].
+    candidates : tuple of Candidate
+        Every layer and elbow pair considered, in order of height.
+    resolution_rad : float
+        The configuration-space grid's cell that gave the result [rad].
+    """
+
+    q: NDArray[np.float64] = field(kw_only=True)
+    tip_z_m: float = field(kw_only=True)
+    candidates: tuple[Candidate, ...] = field(default=(), kw_only=True)
+    resolution_rad: float = field(default=DEFAULT_RESOLUTION_RAD, kw_only=True)
+
+    @property
+    def elbows(self) -> tuple[int, int]:
+        """The sign of theta2 at start and goal."""
+        return (int(np.sign(self.q[0, 1]) or 1), int(np.sign(self.q[-1, 1]) or 1))
+
+
+def arm_space(
+    scenario: Scenario3D,
+    robot: Scara,
+    d3_m: float,
+    *,
+    resolution_rad: float = DEFAULT_RESOLUTION_RAD,
+    checker: ArmChecker | None = None,
+    links: dict[str, NDArray[np.float64]] | None = None,
+    make_bridges: bool = True,
+) -> FreeSpace:
+    """The configuration-space map of one layer (module docstring). ``links``: the links'
+    rooms at the grid's cells from another layer (they do not depend on d3); filled in when
+    empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.cspace.bridges`)."""
+    checker = (checker or ArmChecker.from_scenario(scenario, robot, d3_m)).at(d3_m)
+    shape, origin, res = grid_angles(robot, resolution_rad)
+    grid = Grid(shape=shape, resolution_m=res, origin=origin)
+    centers = grid.centers()
+    rooms = checker.rooms(centers.reshape(-1, 2), known=links)
+    if links is not None and not links:
+        links.update(link1=rooms[:, 0], link2=rooms[:, 1])
+    free = np.all(rooms >= 0.0, axis=1).reshape(shape)
+    room = checker.room_rad(rooms).reshape(shape)
+    bridges, node_xy = np.zeros(shape, dtype=bool), centers.copy()
+    if make_bridges:
+        found = arm_bridges(free, room, centers, checker, res)
+        at = (found.cells[:, 0], found.cells[:, 1])
+        bridges[at], node_xy[at], room[at] = True, found.nodes, found.room_rad
+    free = free | bridges
+    cap = math.sqrt(2.0) * res
+    spare = np.where(free, np.minimum(room, cap), 0.0)
+    return FreeSpace(
+        free=free,
+        grid=grid,
+        checker=checker,
+        spare_m=np.asarray(spare, dtype=float),
+        sector_tight=np.zeros(shape, dtype=bool),
+        node_xy=node_xy,
+        bridges=bridges,
+        moved=bridges.copy(),
+    )
+
+
+def layers_of(scenario: Scenario3D, robot: Scara) -> list[float]:
+    """The traverse heights of the tool tip to try, lowest first (module docstring) [m]."""
+    top = float(robot.z_tip(0.0))
+    low = max(scenario.start[2], scenario.goal[2])
+    margin = scenario.safety_margin_m
+    heights = [low, top]
+    for o in scenario.obstacles:
+        z = (o.height_m or 0.0) + margin + _CLEAR_EXTRA_M
+        if low < z < top:
+            heights.append(z)
+    if scenario.occupancy is not None and scenario.map_image_height_m is not None:
+        z = scenario.map_image_height_m + margin + _CLEAR_EXTRA_M
+        if low < z < top:
+            heights.append(z)
+    out: list[float] = []
+    for z in sorted(heights):
+        if not out or z - out[-1] > _SAME_LAYER_M:
+            out.append(z)
+    return out
+
+
+#: The smoothing of a segment's time law adds three times this, or a quarter of the segment's
+#: time if less, to each segment (:func:`optimization.arm.timing.time_line`) [s].
+SMOOTHING_S = 0.1
+
+
+def _rest_to_rest_s(distance: float, v_max: float, a_max: float, j_max: float) -> float:
+    """Rest-to-rest time over ``distance`` with speed, acceleration and jerk bounds, estimated
+    as the trapezoid's time plus ``a / j`` for the jerk-limited ramps [s]."""
+    if distance <= 0.0:
+        return 0.0
+    if distance >= v_max * v_max / a_max:
+        trapezoid = distance / v_max + v_max / a_max
+    else:
+        trapezoid = 2.0 * math.sqrt(distance / a_max)
+    return trapezoid + a_max / j_max
+
+
+def estimated_time_s(robot: Scara, q: NDArray[np.float64]) -> float:
+    """The planner's estimate of the motion time along joint waypoints ``(N, 3)`` (module
+    docstring) [s]: each straight segment from rest to rest, the slowest joint deciding."""
+    v = np.array([*robot.velocity, robot.d3_velocity])
+    a = np.array([*robot.acceleration, robot.d3_acceleration])
+    j = np.array([*robot.jerk, robot.d3_jerk])
+    total = 0.0
+    for step in np.abs(np.diff(q, axis=0)):
+        seg = max(
+            _rest_to_rest_s(float(d), float(vk), float(ak), float(jk))
+            for d, vk, ak, jk in zip(step, v, a, j, strict=True)
+        )
+        total += seg + 3.0 * min(SMOOTHING_S, 0.25 * seg)
+    return total
+
+
+def _end_configurations(
+    robot: Scara, checker: ArmChecker, point: tuple[float, float, float], elbow: int | None
+) -> list[NDArray[np.float64]]:
+    """The free configurations ``(theta1, theta2)`` that put the tool tip at ``point``."""
+    out = []
+    at = checker.at(float(robot.d3_of_z_tip(point[2])))
+    for branch in (1, -1) if elbow is None else (elbow,):
+        try:
+            q = ik(robot, point[:2], elbow=branch)
+        except UnreachableError:
+            continue
+        if at.points_free(q[None])[0]:
+            out.append(q)
+    return out
+
+
+def plan_arm_path(
+    scenario: Scenario3D,
+    method: Method | str = Method.TPP,
+    *,
+    alpha: float = DEFAULT_ALPHA_3D,
+    seed: int = 0,
+    robot: Scara | None = None,
+    resolution_rad: float = DEFAULT_RESOLUTION_RAD,
+    prm_samples: int = PRM_SAMPLES_3D,
+    prm_radius_rad: float = PRM_RADIUS_RAD,
+    layers: Sequence[float] | None = None,
+    finest_rad: float = FINEST_RESOLUTION_RAD,
+    exact_edges: bool = False,
+) -> ArmPlan:
+    """Plan the whole arm's motion; the result's ``status`` says whether it worked.
+
+    ``layers`` replaces the traverse heights of the tool tip to choose from (default
+    :func:`layers_of`), e.g. one height to force going over or around [m]. When the grid finds
+    no path, the planner tries again on grids of half the cell down to ``finest_rad``: a
+    passage narrower than a cell needs a finer one; and when none of them does, again with the
+    grid edges near the obstacles proven one by one (``exact_edges``) rather than dropped.
+    """
+    method = Method(method)
+    if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
+        raise ValueError(f"alpha must be a finite number >= 0, got {alpha!r}")
+    if not (resolution_rad > 0 and math.isfinite(resolution_rad)):
+        raise ValueError(f"resolution_rad must be > 0, got {resolution_rad!r}")
+    t0 = time.perf_counter()
+    robot = robot or Scara()
+    base = ArmChecker.from_scenario(scenario, robot, 0.0)
+    starts = _end_configurations(robot, base, scenario.start, scenario.start_elbow)
+    goals = _end_configurations(robot, base, scenario.goal, scenario.goal_elbow)
+    d3_s, d3_g = (float(robot.d3_of_z_tip(p[2])) for p in (scenario.start, scenario.goal))
+    candidates: list[Candidate] = []
+    best: tuple[float, NDArray[np.float64], float, FreeSpace] | None = None
+    links: dict[str, NDArray[np.float64]] = {}
+    maps: dict[float, _Layer] = {}
+    # Each layer and elbow pair, in order of a lower bound on its estimate (the vertical moves
+    # plus the straight joint-space move); one whose bound cannot beat the best found is not
+    # planned at all.
+    todo = []
+    heights = layers_of(scenario, robot) if layers is None else [float(z) for z in layers]
+    for z in heights:
+        d3 = float(robot.d3_of_z_tip(z))
+        for qs in starts:
+            for qg in goals:
+                straight = _waypoints(np.vstack([qs, qg]), d3_s, d3, d3_g)
+                todo.append((estimated_time_s(robot, straight), z, d3, qs, qg))
+    todo.sort(key=lambda item: (item[0], item[1]))
+    # Bridge cells on the last grid tried only (docstring): they never change a path found without.
+    last = exact_edges and resolution_rad / 2.0 < finest_rad * (1 - 1e-9)
+    for bound, z, d3, qs, qg in todo:
+        elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
+        if best is not None and bound >= best[0]:
+            candidates.append(Candidate(math.nan, elbows=elbows, tip_z_m=z))
+            continue
+        if z not in maps:
+            space = arm_space(
+                scenario,
+                robot,
+                d3,
+                resolution_rad=resolution_rad,
+                checker=base,
+                links=links,
+                make_bridges=last,
+            )
+            maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges)
+        traverse = maps[z]
+        path = traverse.path(qs, qg)
+        if path is None:
+            candidates.append(Candidate(math.inf, elbows=elbows, length=math.inf, tip_z_m=z))
+            continue
+        q = _waypoints(path, d3_s, d3, d3_g)
+        est = estimated_time_s(robot, q)
+        candidates.append(Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z))
+        if best is None or est < best[0] - 1e-12:
+            best = (est, q, z, traverse.space)
+    candidates.sort(key=lambda c: (c.tip_z_m, -c.elbows[0], -c.elbows[1]))  # type: ignore[index]
+    elapsed = time.perf_counter() - t0
+    retry = None
+    if best is None and starts and goals and method is not Method.PRM:
+        if resolution_rad / 2.0 >= finest_rad * (1 - 1e-9):
+            retry = (resolution_rad / 2.0, exact_edges)
+        elif not exact_edges:
+            retry = (DEFAULT_RESOLUTION_RAD, True)
+    if retry is not None:
+        finer = plan_arm_path(
+            scenario,
+            method,
+            alpha=alpha,
+            seed=seed,
+            robot=robot,
+            resolution_rad=retry[0],
+            prm_samples=prm_samples,
+            prm_radius_rad=prm_radius_rad,
+            layers=layers,
+            finest_rad=finest_rad,
+            exact_edges=retry[1],
+        )
+        return dataclasses.replace(finer, compute_time_s=elapsed + finer.compute_time_s)
+    if best is None:
+        why = (
+            "no free configuration at start or goal"
+            if not (starts and goals)
+            else ("start and goal are not connected in the arm's free space")
+        )
+        return ArmPlan(
+            status=PlanStatus.NO_PATH,
+            method=method,
+            alpha=alpha if method is Method.TPP else None,
+            q=np.zeros((0, 3)),
+            points=np.zeros((0, 3)),
+            length=math.inf,
+            tip_z_m=math.nan,
+            compute_time_s=elapsed,
+            candidates=tuple(candidates),
+            message=why,
+            resolution_rad=resolution_rad,
+        )
+    _, q, z, space = best
+    points = tip_points(robot, q)
+    return ArmPlan(
+        status=PlanStatus.OK,
+        method=method,
+        alpha=alpha if method is Method.TPP else None,
+        q=q,
+        points=points,
+        length=float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
+        tip_z_m=z,
+        compute_time_s=elapsed,
+        candidates=tuple(candidates),
+        space=space,
+        resolution_rad=resolution_rad,
+    )
+
+
+def plan_arm(scenario: Scenario3D, method: Method | str = Method.TPP, **kwargs: Any) -> ArmPlan:
+    """As :func:`plan_arm_path`, raising :class:`~tpp.errors.NoPathError` when there is no path."""
+    result = plan_arm_path(scenario, method, **kwargs)
+    if result.status is not PlanStatus.OK:
+        raise NoPathError(result.message)
+    return result
+
+
+def tip_points(robot: Scara, q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The tool tip ``[x, y, z]`` at joint configurations ``(N, 3)`` [m]."""
+    return np.column_stack([fk(robot, q[:, :2]), robot.z_tip(q[:, 2])])
+
+
+def _waypoints(
+    path: NDArray[np.float64], d3_start: float, d3_layer: float, d3_goal: float
+) -> NDArray[np.float64]:
+    """Rise, traverse, descend, as joint waypoints ``(N, 3)``; repeated ones dropped."""
+    rows = [np.append(path[0], d3_start)]
+    rows += [np.append(p, d3_layer) for p in path]
+    rows.append(np.append(path[-1], d3_goal))
+    q = np.vstack(rows)
+    keep = np.ones(q.shape[0], dtype=bool)
+    keep[1:] = np.any(np.abs(np.diff(q, axis=0)) > 1e-12, axis=1)
+    return q[keep]
+
+
+class _Layer:
+    """One layer's roadmap, built on first use, searched for each pair of end configurations."""
+
+    def __init__(
+        self,
+        space: FreeSpace,
+        method: Method,
+        alpha: float,
+        seed: int,
+        prm_samples: int,
+        prm_radius_rad: float,
+        exact_edges: bool = False,
+    ) -> None:
+        self.space = space
+        self.exact_edges = exact_edges
+        self.method = method
+        self.alpha = alpha
+        self.seed = seed
+        self.prm = (prm_samples, prm_radius_rad)
+        self._roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None
+        self._edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
+
+    def _graph(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> RoadmapGraph:
+        """The layer's roadmap graph with ``qs`` and ``qg`` joined to it (edges built once)."""
+        edges, xy, lattice, on_anchor = self._edges
+        links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
+        return RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
+
+    def path(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        space = self.space
+        checker = space.checker
+        if not (checker.points_free(qs[None])[0] and checker.points_free(qg[None])[0]):
+            return None
+        if self.method is Method.PRM:
+            rng = np.random.default_rng(self.seed)
+            raw, _, _ = prm_path(space, qs, qg, rng, *self.prm)
+        else:
+            if self._roadmap is None:
+                skeleton = skeleton_roadmap(space)
+                roadmap = (
+                    skeleton
+                    if self.method is Method.TPP_STAR
+                    else tpp_roadmap(space, self.alpha, skeleton=skeleton)
+                )
+                self._roadmap = (roadmap, skeleton)
+                edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
+                xy = space.nodes(cells)
+                lattice = stride_mask(cells, space.grid.resolution_m)
+                # Any roadmap node may take the ends' links (in the plane only the skeleton's,
+                # so that the links do not depend on alpha): the nearest visible one is close.
+                self._edges = (edges, xy, lattice, np.ones(cells.shape[0], dtype=bool))
+            raw = self._graph(qs, qg).path()
+        if raw is None:
+            return None
+        # No tightening: it cuts corners into more vertices, and the trajectory stops at each.
+        return shortcut(raw, checker, window=SHORTCUT_WINDOW)

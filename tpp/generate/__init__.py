@@ -1,0 +1,1 @@
+"""tpp.generate.plane."""
