@@ -8,7 +8,7 @@ from pathlib import Path
 
 from optimization.app.report import ReportData, write_report
 from optimization.plane.pipeline import optimize
-from optimization.result.plane import result_document, write_result
+from optimization.result import result_document, write_result
 from tpp import load_scenario, plan
 
 HERE = Path(__file__).resolve().parent
@@ -31,8 +31,8 @@ def main() -> None:
         f"{result.duration_ratio:.2f} x toppra's time-optimal duration"
     )
     print(
-        f"certified at {cert.dt_s * 1e3:.0f} ms: torque margin {cert.margins()['torque']:.3f} N m, "
-        f"clearance margin {cert.margins()['clearance_m'] * 1e3:.1f} mm"
+        f"certified at {cert.dt_s * 1e3:.0f} ms: torque margin {cert.margins['effort']:.3f} N m, "
+        f"clearance margin {cert.margins['clearance_m'] * 1e3:.1f} mm"
     )
 
     doc = result_document(path, robot=result.robot, optimized=result)  # the documented JSON

@@ -3,7 +3,7 @@
 The stage's public API::
 
     from optimization import optimize, result_document, write_result
-    result = optimize(scenario, path_points)            # -> Optimized (raises CertificationError)
+    result = optimize(scenario, path_points)            # -> Outcome (raises CertificationError)
     write_result("result.json", result_document(planned, robot=robot, optimized=result))
 
 Importing the package loads numpy, scipy and shapely but neither Drake nor toppra: those are
@@ -19,28 +19,33 @@ trajectory and its metrics), :mod:`~optimization.plane.pipeline` (``optimize``),
 :mod:`~optimization.app.report` (HTML), :mod:`~optimization.app.bench` and :mod:`~optimization.app.cli`.
 """
 
+from optimization.arm.checks import arm_certificate
+from optimization.core.certificate import Certificate, certify
+from optimization.core.corridor import CorridorStatus
+from optimization.core.outcome import Outcome, Route, Status
 from optimization.core.samples import SampledTrajectory, trajectory_metrics
 from optimization.errors import CertificationError
-from optimization.plane.certify import Certificate, certify
-from optimization.plane.corridor import Corridor, CorridorStatus, build_corridor
-from optimization.plane.outcome import Optimized, OptimizeStatus, Route
+from optimization.plane.checks import plane_certificate
+from optimization.plane.corridor import DiskCorridor, build_corridor
 from optimization.plane.pipeline import optimize
 from optimization.plane.refine import Effort
-from optimization.result.plane import result_document, write_result
+from optimization.result import result_document, write_result
 
 __all__ = [
     "Certificate",
     "CertificationError",
-    "Corridor",
     "CorridorStatus",
+    "DiskCorridor",
     "Effort",
-    "OptimizeStatus",
-    "Optimized",
+    "Outcome",
     "Route",
     "SampledTrajectory",
+    "Status",
+    "arm_certificate",
     "build_corridor",
     "certify",
     "optimize",
+    "plane_certificate",
     "result_document",
     "trajectory_metrics",
     "write_result",

@@ -248,7 +248,7 @@ def _sides(items: Sequence[str]) -> dict[str, str]:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from optimization.result.plane import dumps_result, result_document
+    from optimization.result import dumps_result, result_document
     from scara import Scara
     from tpp import DEFAULT_ALPHA, NoPathError, load_scenario, plan
     from tpp.problem.files import write_atomic
@@ -352,6 +352,7 @@ def _report_data(
 ) -> Any:
     """The report's inputs: the result, the other two planners' paths, roadmap and corridor."""
     from optimization.app.report import ReportData
+    from optimization.result.plane import optimization_json
     from tpp import Method, PlanStatus, plan_path
 
     others = {}
@@ -365,7 +366,7 @@ def _report_data(
         corridor = (optimized.corridor.centers, optimized.corridor.radii)
         if optimized.detour is not None:  # the trajectory follows a re-planned path
             others["detour"] = optimized.detour.points
-        summary = optimized.summary_json()
+        summary = optimization_json(optimized)
         cert = summary["certificate"] or {}
         certificate = {"certified": bool(cert.get("ok", False)), **(cert.get("margins") or {})}
         info = dict(summary["solver"] or {})

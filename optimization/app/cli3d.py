@@ -16,8 +16,7 @@ from pathlib import Path
 
 from optimization.arm.pipeline import optimize_arm
 from optimization.cycle.thermal import ThermalError
-from optimization.result.arm import arm_result_document
-from optimization.result.plane import dumps_result
+from optimization.result import dumps_result, result_document
 from scara import Scara
 from tpp.core.plan import PlanStatus
 from tpp.cspace.planner import DEFAULT_ALPHA_3D, plan_arm_path
@@ -76,12 +75,11 @@ def plan_arm_command(
         raise NoPathError(result.message)
     t_plan = time.perf_counter() - t_start
     optimized = None if args.no_optimize else optimize_arm(scenario, result, robot=robot)
-    doc = arm_result_document(
+    doc = result_document(
         result,
         robot=robot,
         optimized=optimized,
         dt_s=args.dt,
-        resolution_rad=result.resolution_rad,
         plan_s=t_plan,
         total_s=time.perf_counter() - t_start,
     )
@@ -101,7 +99,10 @@ def plan_arm_command(
         )
         if optimized is not None:
             clear = ", ".join(
-                f"{k} {v * 1e3:.1f} mm" for k, v in optimized.certificate.clearance_m.items()
+                f"{k} {v * 1e3:.1f} mm"
+                for k, v in (
+                    optimized.certificate.group("clearance_m") if optimized.certificate else {}
+                ).items()
             )
             line += (
                 f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}], "
@@ -123,7 +124,6 @@ def _plan_cycle_command(
 ) -> int:
     """Plan and time every leg of the scenario's cycle, write its result (and report)."""
     from optimization.cycle.plan import plan_cycle
-    from optimization.result.cycle import cycle_result_document
 
     if args.no_optimize:
         raise OptionError("--no-optimize: a cycle is planned and timed leg by leg")
@@ -139,9 +139,7 @@ def _plan_cycle_command(
         )
     except ThermalError as exc:
         raise OptionError(f"--thermal: {exc}") from None
-    doc = cycle_result_document(
-        result, robot=robot, dt_s=args.dt, total_s=time.perf_counter() - t_start
-    )
+    doc = result_document(result, robot=robot, dt_s=args.dt, total_s=time.perf_counter() - t_start)
     text = dumps_result(doc)
     if html is not None:
         from optimization.app.report.cycle import write_cycle_report

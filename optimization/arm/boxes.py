@@ -24,11 +24,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from optimization.core.corridor import CorridorStatus
 from tpp.cspace.checker import ArmChecker
 
-__all__ = ["PROOF_CELL_RAD", "Box", "Corridor3", "box_around", "box_chain", "rectangle_free"]
+__all__ = ["PROOF_CELL_RAD", "Box", "BoxCorridor", "box_around", "box_chain", "rectangle_free"]
 
 Array = NDArray[np.float64]
 
@@ -188,12 +189,33 @@ def _overlap(a: Box, b: Box) -> bool:
 
 
 @dataclass(frozen=True)
-class Corridor3:
-    """The box chain and a guide polyline through it: start, a point in the overlap of each
-    pair of consecutive boxes, goal. Each guide segment lies in one box, so the guide is free."""
+class BoxCorridor:
+    """A chain of joint-space boxes proven free, in path order (a
+    :class:`~optimization.core.corridor.Corridor`), and a guide polyline through it: start, a
+    point in the overlap of each pair of consecutive boxes, goal. Each guide segment lies in one
+    box, so the guide is free."""
 
     boxes: list[Box]
     guide: Array
+    status: CorridorStatus = CorridorStatus.OK
+    detail: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status is CorridorStatus.OK
+
+    @property
+    def num_regions(self) -> int:
+        return len(self.boxes)
+
+    def contains(self, points: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
+        """Whether each configuration ``(..., 3)`` lies in a box of the chain (grown by ``tol``)."""
+        q = np.asarray(points, dtype=float)
+        flat = q.reshape(-1, 3)
+        inside = np.zeros(flat.shape[0], dtype=bool)
+        for box in self.boxes:
+            inside |= box.contains(flat, tol=tol)
+        return inside.reshape(q.shape[:-1])
 
 
 def _near(box: Box, points: Array) -> NDArray[np.bool_]:
@@ -210,7 +232,7 @@ def _run(box: Box, points: Array, first: int) -> int:
     return first - 1 + (int(np.argmin(near)) if not near.all() else near.size)
 
 
-def box_chain(checker: ArmChecker, q: Array) -> Corridor3 | None:
+def box_chain(checker: ArmChecker, q: Array) -> BoxCorridor | None:
     """Boxes proven free along the joint polyline ``q`` ``(N, 3)``, each overlapping the next,
     the first holding the start and the last the goal (module docstring); None when the path
     gets too close to the obstacles for one."""
@@ -246,7 +268,7 @@ def box_chain(checker: ArmChecker, q: Array) -> Corridor3 | None:
         mid[2] = both.hi[2]  # the quill as deep as both boxes allow (as planned)
         guide.append(mid)
     guide.append(points[-1])
-    return Corridor3(boxes, _straighten(np.vstack(guide), boxes))
+    return BoxCorridor(boxes, _straighten(np.vstack(guide), boxes))
 
 
 def _straighten(guide: Array, boxes: list[Box]) -> Array:

@@ -2,7 +2,7 @@
 
 ``optimize_arm(scenario, plan)`` builds the slow, always-free motion first and then tries to
 beat it; it returns the fastest motion that its certificate
-(:func:`optimization.arm.certify.certify_arm`) accepts:
+(:func:`optimization.arm.certify.arm_certificate`) accepts:
 
 1. **the polyline** (``polyline_toppra``): the planner's joint-space waypoints followed exactly,
    from rest to rest on each straight segment, each timed by smoothed toppra and rescaled to its
@@ -34,18 +34,16 @@ A motion that fails its certificate is never returned; when none passes,
 
 from __future__ import annotations
 
-import dataclasses
-import enum
 import math
-import time
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
-from optimization.arm.certify import ArmCertificate, certify_arm
+from optimization.arm.checks import arm_certificate
+from optimization.core.certificate import Certificate
 from optimization.core.limits import JointLimits
 from optimization.core.motion import Motion
+from optimization.core.outcome import Clock, Outcome, Route, SolverInfo, Status
 from optimization.core.timing import polyline_motion, rescale
 from optimization.errors import CertificationError
 from scara import Scara
@@ -53,42 +51,11 @@ from tpp.cspace.checker import ArmChecker, prisms_of
 from tpp.cspace.planner import ArmPlan
 from tpp.problem.scenario3d import Scenario3D
 
-__all__ = ["ArmOptimized", "ArmRoute", "ArmStatus", "optimize_arm", "split_seed"]
+__all__ = ["optimize_arm", "split_seed"]
 
 Array = NDArray[np.float64]
 #: A kept vertical length this close to its segment's length leaves no room to blend [m].
 _NO_ROOM_M = 1e-5
-
-
-class ArmStatus(enum.StrEnum):
-    OPTIMIZED = "optimized"  # the KTO route
-    FALLBACK_TOPPRA = "fallback_toppra"  # the polyline route
-
-
-class ArmRoute(enum.StrEnum):
-    KTO = "kto"  # KTO with every control point in the box corridor
-    KTO_SAMPLED = "kto_sampled"  # KTO seeded by the blended polyline, in boxes at sample times
-    BLENDED = "blended"  # the blended polyline itself, rescaled to its binding limit
-    ARCH = "arch"  # a pick-and-place leg: Z moves overlapping a traverse (optimization.cycle)
-    POLYLINE_TOPPRA = "polyline_toppra"
-
-
-@dataclass(frozen=True)
-class ArmOptimized:
-    """A certified trajectory of the whole arm and how it was made."""
-
-    status: ArmStatus
-    route: ArmRoute
-    motion: Motion
-    limits: JointLimits
-    certificate: ArmCertificate
-    timing_s: dict[str, float] = field(default_factory=dict)
-    notes: tuple[str, ...] = ()
-    solver: dict[str, object] = field(default_factory=dict)
-
-    @property
-    def duration_s(self) -> float:
-        return self.motion.duration_s
 
 
 def optimize_arm(
@@ -96,12 +63,14 @@ def optimize_arm(
     plan: ArmPlan,
     *,
     robot: Scara | None = None,
+    dt_s: float = 0.01,
     certify_dt_s: float = 1e-3,
     max_iterations: int = 60,
     refine: bool = True,
     keep_m: tuple[float, float] | None = None,
-) -> ArmOptimized:
-    """Turn ``plan`` into a certified rest-to-rest trajectory (module docstring).
+) -> Outcome:
+    """Turn ``plan`` into a certified rest-to-rest trajectory (module docstring); ``dt_s`` is
+    the sampling step of the outcome's ``trajectory``.
 
     Raises
     ------
@@ -114,106 +83,114 @@ def optimize_arm(
     lo = np.asarray(scenario.map.origin, dtype=float)
     hi = lo + np.asarray(scenario.map.size, dtype=float)
     start, goal = plan.q[0], plan.q[-1]
-    timing: dict[str, float] = {}
+    clock = Clock()
     notes: list[str] = []
 
-    def check(motion: Motion) -> ArmCertificate:
-        t0 = time.perf_counter()
-        cert = certify_arm(
-            motion,
-            robot,
-            limits,
-            prisms,
-            scenario.safety_margin_m,
-            lo,
-            hi,
-            start,
-            goal,
-            dt_s=certify_dt_s,
-            keep_m=keep_m,
-        )
-        timing["certify"] = timing.get("certify", 0.0) + time.perf_counter() - t0
-        return cert
+    def check(motion: Motion) -> Certificate:
+        with clock.stage("certify"):
+            return arm_certificate(
+                motion,
+                robot,
+                limits,
+                prisms,
+                scenario.safety_margin_m,
+                lo,
+                hi,
+                start,
+                goal,
+                dt_s=certify_dt_s,
+                keep_m=keep_m,
+            )
 
-    t0 = time.perf_counter()
-    slow = polyline_motion(robot, limits, plan.q)
-    timing["parameterize"] = time.perf_counter() - t0
+    def outcome(
+        status: Status, route: Route, motion: Motion, cert: Certificate, solver: SolverInfo | None
+    ) -> Outcome:
+        return Outcome(
+            status=status,
+            route=route,
+            motion=motion,
+            limits=limits,
+            certificate=cert,
+            robot=robot,
+            solver=solver,
+            times=clock.times(),
+            notes=tuple(notes),
+            dt_s=dt_s,
+        )
+
+    with clock.stage("parameterize"):
+        slow = polyline_motion(robot, limits, plan.q)
     slow_cert = check(slow)
-    best: ArmOptimized | None = None
+    best: tuple[Route, Motion, Certificate, SolverInfo | None] | None = None
     if refine:
         from optimization.arm.blend import blended_seed
         from optimization.arm.refine import ArmRefined, refine_in_boxes, refine_sampled
 
-        t0 = time.perf_counter()
-        checker = ArmChecker.from_scenario(scenario, robot, 0.0)
-        kept = keep_m or (0.0, 0.0)
-        seed = blended_seed(checker, robot, limits, plan.q, keep_m=kept)
-        if seed is None and keep_m is not None:
-            seed = split_seed(checker, robot, limits, plan.q, kept)
-        runs = []
-        if seed is not None:
-            runs.append(
-                (
-                    ArmRoute.KTO_SAMPLED,
-                    lambda: refine_sampled(
-                        scenario,
-                        seed,
-                        robot=robot,
-                        limits=limits,
-                        max_iterations=max_iterations,
-                        keep_m=kept,
-                    ),
+        with clock.stage("optimize"):
+            checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+            kept = keep_m or (0.0, 0.0)
+            seed = blended_seed(checker, robot, limits, plan.q, keep_m=kept)
+            if seed is None and keep_m is not None:
+                seed = split_seed(checker, robot, limits, plan.q, kept)
+            runs = []
+            if seed is not None:
+                runs.append(
+                    (
+                        Route.KTO_SAMPLED,
+                        lambda: refine_sampled(
+                            scenario,
+                            seed,
+                            robot=robot,
+                            limits=limits,
+                            max_iterations=max_iterations,
+                            keep_m=kept,
+                        ),
+                    )
                 )
-            )
-            runs.append((ArmRoute.BLENDED, lambda: ArmRefined(seed, "", {}, 0)))
-        if keep_m is None:
-            runs.append(
-                (
-                    ArmRoute.KTO,
-                    lambda: refine_in_boxes(
-                        scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
-                    ),
+                runs.append((Route.BLENDED, lambda: ArmRefined(seed, "", None, 0)))
+            if keep_m is None:
+                runs.append(
+                    (
+                        Route.KTO,
+                        lambda: refine_in_boxes(
+                            scenario,
+                            plan,
+                            robot=robot,
+                            limits=limits,
+                            max_iterations=max_iterations,
+                        ),
+                    )
                 )
-            )
-        for route, attempt in runs:
-            if best is not None:
-                break  # the blended refinement certified: the box corridor rarely beats it
-            refined = attempt()
-            if refined.motion is None:
-                notes.append(f"{route.value}: {refined.message}")
-                continue
-            # KTO bounds the rates everywhere but the torques only at samples: rescale to the
-            # binding limit (either way), then certify.
-            fast = rescale(refined.motion, robot, limits)[0]
-            cert = check(fast)
-            bar = (
-                best.duration_s
-                if best is not None
-                else (slow.duration_s if slow_cert.ok else math.inf)
-            )
-            if cert.ok and fast.duration_s < bar:
-                kind = (
-                    ArmStatus.FALLBACK_TOPPRA if route is ArmRoute.BLENDED else ArmStatus.OPTIMIZED
+            for route, attempt in runs:
+                if best is not None:
+                    break  # the blended refinement certified: the box corridor rarely beats it
+                refined = attempt()
+                if refined.motion is None:
+                    notes.append(f"{route.value}: {refined.message}")
+                    continue
+                # KTO bounds the rates everywhere but the torques only at samples: rescale to the
+                # binding limit (either way), then certify.
+                fast = rescale(refined.motion, robot, limits)[0]
+                cert = check(fast)
+                bar = (
+                    best[1].duration_s
+                    if best is not None
+                    else (slow.duration_s if slow_cert.ok else math.inf)
                 )
-                best = ArmOptimized(kind, route, fast, limits, cert, timing, (), refined.solver)
-            else:
-                notes.append(
-                    f"{route.value}: " + ("; ".join(cert.reasons) or "slower than the polyline")
-                )
-        timing["optimize"] = time.perf_counter() - t0
+                if cert.ok and fast.duration_s < bar:
+                    best = (route, fast, cert, refined.solver)
+                else:
+                    notes.append(
+                        f"{route.value}: "
+                        + ("; ".join(cert.failures) or "slower than the polyline")
+                    )
     if best is not None:
-        return dataclasses.replace(best, notes=tuple(notes))
+        route, motion, cert, solver = best
+        status = Status.FALLBACK_TOPPRA if route is Route.BLENDED else Status.OPTIMIZED
+        return outcome(status, route, motion, cert, solver)
     if slow_cert.ok:
-        return ArmOptimized(
-            ArmStatus.FALLBACK_TOPPRA,
-            ArmRoute.POLYLINE_TOPPRA,
-            slow,
-            limits,
-            slow_cert,
-            timing,
-            tuple(notes),
-        )
-    notes.append("polyline: " + "; ".join(slow_cert.reasons))
+        return outcome(Status.FALLBACK_TOPPRA, Route.POLYLINE_TOPPRA, slow, slow_cert, None)
+    notes.append("polyline: " + "; ".join(slow_cert.failures))
     raise CertificationError("no trajectory could be certified: " + "; ".join(notes))
 
 

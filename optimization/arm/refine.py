@@ -35,9 +35,18 @@ from numpy.typing import NDArray
 from scipy.interpolate import BSpline
 
 from optimization.arm.boxes import Box, box_chain
-from optimization.core.effort import TorqueSamples
+from optimization.core.kto import (
+    FIXED_AT_ENDS,
+    ORDER,
+    KtoProgram,
+    fit_control_points,
+    snopt_available,
+    stretch_factor,
+    vec,
+)
 from optimization.core.limits import JointLimits
-from optimization.core.motion import Motion, SplineMotion, clamped_uniform_knots
+from optimization.core.motion import Motion, SplineMotion
+from optimization.core.outcome import SolverInfo
 from optimization.core.timing import polyline_motion
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
@@ -48,38 +57,21 @@ from tpp.problem.scenario3d import Scenario3D
 __all__ = ["ArmRefined", "refine_in_boxes", "refine_sampled"]
 
 Array = NDArray[np.float64]
-ORDER = 5
+#: Samples of the guess per control point in its least-squares fit to the basis.
+FIT_SAMPLES_PER_POINT = 10
 #: Normalised times at which :func:`refine_sampled` keeps the arm in a proven-free box.
 SAMPLES = 60
-_FIXED = 3  # control points pinned at each end (rest: zero velocity and acceleration)
 
 
 @dataclass(frozen=True)
 class ArmRefined:
+    """A refined motion (None when the refinement gave none, ``message`` says why), the solver's
+    run, and the boxes of the corridor used."""
+
     motion: Motion | None
     message: str
-    solver: dict[str, Any]
+    solver: SolverInfo | None
     boxes: int
-
-
-def _vec(x: Any) -> Any:
-    """A float array for pydrake calls (their stubs type arrays loosely)."""
-    return np.asarray(x, dtype=float)
-
-
-def _fit(guess: Motion, n: int) -> tuple[Array, float]:
-    """Least-squares control points of the guess in the clamped uniform basis, ends pinned."""
-    duration = guess.duration_s
-    knots = clamped_uniform_knots(n, ORDER, 0.0, 1.0)
-    s = np.linspace(0.0, 1.0, 10 * n + 1)
-    q = guess.evaluate(s * duration)[0]
-    basis = BSpline.design_matrix(s, knots, ORDER - 1).toarray()
-    cp = np.empty((n, q.shape[1]))
-    cp[:_FIXED], cp[-_FIXED:] = q[0], q[-1]
-    rhs = q - basis[:, :_FIXED].sum(axis=1)[:, None] * q[0]
-    rhs -= basis[:, -_FIXED:].sum(axis=1)[:, None] * q[-1]
-    cp[_FIXED:-_FIXED] = np.linalg.lstsq(basis[:, _FIXED:-_FIXED], rhs, rcond=None)[0]
-    return cp, duration
 
 
 def _span_boxes(guess: Motion, boxes: list[Box], spans: int) -> list[int] | None:
@@ -92,10 +84,10 @@ def _span_boxes(guess: Motion, boxes: list[Box], spans: int) -> list[int] | None
     current = 0
     t = guess.duration_s
     for j in range(spans):
-        if j < _FIXED:
+        if j < FIXED_AT_ENDS:
             out.append(0)
             continue
-        if j >= spans - _FIXED:
+        if j >= spans - FIXED_AT_ENDS:
             out.append(len(boxes) - 1)
             continue
         q = guess.evaluate(np.linspace(j / spans, (j + 1) / spans, 9) * t)[0]
@@ -136,7 +128,7 @@ def refine_in_boxes(
     checker = ArmChecker.from_scenario(scenario, robot, 0.0)
     corridor = box_chain(checker, plan.q)
     if corridor is None:
-        return ArmRefined(None, "no box corridor around the path", {}, 0)
+        return ArmRefined(None, "no box corridor around the path", None, 0)
     boxes = corridor.boxes
     guess = polyline_motion(robot, limits, corridor.guide)
     chosen = None
@@ -149,13 +141,13 @@ def refine_in_boxes(
             chosen = (n, point_box)
             break
     if chosen is None:
-        return ArmRefined(None, "the seed does not fit the box corridor", {}, len(boxes))
+        return ArmRefined(None, "the seed does not fit the box corridor", None, len(boxes))
     n, point_box = chosen
 
     def in_boxes(prog: Any, kto: Any) -> None:
         cps = kto.control_points()
         for i, box in enumerate(point_box):
-            prog.AddBoundingBoxConstraint(_vec(box.lo), _vec(box.hi), cps[:, i])
+            prog.AddBoundingBoxConstraint(vec(box.lo), vec(box.hi), cps[:, i])
 
     return _solve(
         guess,
@@ -204,12 +196,12 @@ def refine_sampled(
         if box is not None:
             placed.append((float(s_k), box))
     if len(placed) < samples // 2:
-        return ArmRefined(None, "the seed passes where few boxes are proven free", {}, 0)
+        return ArmRefined(None, "the seed passes where few boxes are proven free", None, 0)
     n = int(min(60, max(16, round(12 + 8 * seed.duration_s))))
 
     def at_samples(prog: Any, kto: Any) -> None:
         for s_k, box in placed:
-            kto.AddPathPositionConstraint(_vec(box.lo), _vec(box.hi), s_k)
+            kto.AddPathPositionConstraint(vec(box.lo), vec(box.hi), s_k)
 
     return _solve(
         seed,
@@ -234,101 +226,71 @@ def _solve(
     max_iterations: int,
     num_effort_samples: int,
     energy_weight: float,
-    extra: dict[str, Any],
+    extra: dict[str, int],
     keep_m: tuple[float, float] = (0.0, 0.0),
 ) -> ArmRefined:
-    """One KTO solve seeded with ``guess`` fitted to ``n`` control points, with the corridor's
-    constraints added by ``constrain(prog, kto)`` (module docstring) and the vertical ends
-    ``keep_m`` (:func:`_vertical_ends`)."""
-    from pydrake.math import BsplineBasis, KnotVectorType
-    from pydrake.planning import KinematicTrajectoryOptimization
-    from pydrake.solvers import SnoptSolver, SolverOptions
-    from pydrake.trajectories import BsplineTrajectory
-
+    """One solve of the shared KTO program (:mod:`optimization.core.kto`) seeded with ``guess``
+    fitted to ``n`` control points, with the corridor's constraints added by
+    ``constrain(prog, kto)`` (module docstring) and the vertical ends ``keep_m``
+    (:func:`_vertical_ends`)."""
     boxes_count = int(extra.get("boxes", 0))
-    solver = SnoptSolver()
-    if not solver.available() or not solver.enabled():
-        return ArmRefined(None, "SNOPT is not available in this Drake build", {}, boxes_count)
+    if not snopt_available():
+        return ArmRefined(None, "SNOPT is not available in this Drake build", None, boxes_count)
     start_time = time.perf_counter()
-    cp, duration = _fit(guess, n)
+    cp, duration = fit_control_points(guess, n, samples_per_point=FIT_SAMPLES_PER_POINT)
     ends = _vertical_ends(guess, cp, keep_m)
     if ends is None:
-        return ArmRefined(None, "no room for the vertical depart and approach", {}, boxes_count)
+        return ArmRefined(None, "no room for the vertical depart and approach", None, boxes_count)
     for end in ends:
         cp[end.points, :2] = end.theta
-    # Stretch the seed to the boundary of the control-point rate bounds.
-    spline = BSpline(clamped_uniform_knots(n, ORDER, 0.0, duration), cp, ORDER - 1)
-    factor = max(
-        float(np.max(np.abs(spline.derivative(m).c) / lim)) ** (1.0 / m)
-        for m, lim in ((1, limits.velocity), (2, limits.acceleration), (3, limits.jerk))
-    )
-    duration *= max(factor, 1e-3)
-    basis = BsplineBasis(ORDER, n, KnotVectorType.kClampedUniform, 0.0, duration)
-    initial = BsplineTrajectory(basis, [_vec(cp[i].reshape(3, 1)) for i in range(n)])
-    kto = KinematicTrajectoryOptimization(3, n, ORDER, duration)
-    prog = kto.get_mutable_prog()
-    kto.SetInitialGuess(initial)
-    lo = np.array([*robot.q_lower(), 0.0])
-    hi = np.array([*robot.q_upper(), robot.d3_max_m])
-    kto.AddPositionBounds(_vec(lo), _vec(hi))
-    kto.AddVelocityBounds(_vec(-limits.velocity), _vec(limits.velocity))
+    rates = (limits.velocity, limits.acceleration, limits.jerk)
+    duration *= stretch_factor(cp, duration, rates)
+    # Joint 3's force (m3 + payload)(d3_dd - g) is linear in its acceleration: its bound narrows
+    # joint 3's acceleration bounds.
     mass = robot.m3_kg + limits.payload_kg
     g = STANDARD_GRAVITY_M_S2
     a_lo, a_hi = -limits.acceleration.copy(), limits.acceleration.copy()
     a_lo[2] = max(a_lo[2], g - limits.effort[2] / mass)
     a_hi[2] = min(a_hi[2], g + limits.effort[2] / mass)
-    kto.AddAccelerationBounds(_vec(a_lo), _vec(a_hi))
-    kto.AddJerkBounds(_vec(-limits.jerk), _vec(limits.jerk))
-    kto.AddDurationConstraint(0.05 * duration, 4.0 * duration)
-    kto.AddDurationCost(1.0)
-    if energy_weight > 0:
-        kto.AddPathEnergyCost(energy_weight)
-    cps = kto.control_points()
-    zero = np.zeros(3)
-    for s, q_end in ((0.0, cp[0]), (1.0, cp[-1])):
-        kto.AddPathPositionConstraint(_vec(q_end), _vec(q_end), s)
-        kto.AddPathVelocityConstraint(_vec(zero), _vec(zero), s)
-        kto.AddPathAccelerationConstraint(_vec(zero), _vec(zero), s)
+    program = KtoProgram(
+        cp,
+        duration,
+        lower=np.array([*robot.q_lower(), 0.0]),
+        upper=np.array([*robot.q_upper(), robot.d3_max_m]),
+        velocity=limits.velocity,
+        acceleration=(a_lo, a_hi),
+        jerk=limits.jerk,
+        energy_weight=energy_weight,
+    )
+    kto, prog = program.kto, program.prog
     constrain(prog, kto)
+    cps = kto.control_points()
     inf = np.full(3, np.inf)
     for end in ends:
         for i in end.points:
-            prog.AddBoundingBoxConstraint(_vec(end.theta), _vec(end.theta), cps[:2, i])
+            prog.AddBoundingBoxConstraint(vec(end.theta), vec(end.theta), cps[:2, i])
         hi_v = inf.copy()
         hi_v[2] = end.d3
-        kto.AddPathPositionConstraint(_vec(-inf), _vec(hi_v), end.s)
+        kto.AddPathPositionConstraint(vec(-inf), vec(hi_v), end.s)
     s_effort = np.linspace(0.0, 1.0, num_effort_samples)
     loaded = dataclasses.replace(robot, m2_kg=robot.m2_kg + limits.payload_kg)
-    torque = TorqueSamples.build(loaded, n, ORDER, s_effort)
-    variables = np.concatenate([cps[0, :], cps[1, :], [kto.duration()]])
-    tau = np.repeat(limits.effort[:2], s_effort.size)
-    prog.AddConstraint(
-        torque.constraint_function(), _vec(-tau), _vec(tau), variables, "joint torque"
+    program.add_torque_bounds(loaded, limits.effort[:2], s_effort)
+    solution = program.solve(max_iterations)
+    details = SolverInfo(
+        name="SNOPT",
+        status=solution.status,
+        solve_time_s=time.perf_counter() - start_time,
+        attempts=1,
+        num_control_points=n,
+        order=ORDER,
+        extra=extra,
     )
-    options = SolverOptions()
-    sid = solver.solver_id()
-    options.SetOption(sid, "Major iterations limit", int(max_iterations))
-    options.SetOption(sid, "Iterations limit", 20000)
-    options.SetOption(sid, "Major optimality tolerance", 1e-6)
-    options.SetOption(sid, "Major feasibility tolerance", 1e-7)
-    result = solver.Solve(prog, None, options)
-    info = getattr(result.get_solver_details(), "info", None)
-    details = {
-        "name": "SNOPT",
-        "status": f"{result.get_solution_result().name} (SNOPT info {info})",
-        "control_points": n,
-        "order": ORDER,
-        **extra,
-        "solve_time_s": time.perf_counter() - start_time,
-    }
-    traj = kto.ReconstructTrajectory(result)
-    out = np.hstack(traj.control_points()).T
-    knots = np.asarray(traj.basis().knots(), dtype=float)
-    if out.shape != (n, 3) or not np.all(np.isfinite(out)) or not np.all(np.isfinite(knots)):
+    if solution.control_points is None or solution.knots is None:
         return ArmRefined(
             None, "the solver returned non-finite control points", details, boxes_count
         )
-    out[:_FIXED], out[-_FIXED:] = cp[0], cp[-1]  # exact rest at the exact start and goal
+    out, knots = solution.control_points, solution.knots
+    out[:FIXED_AT_ENDS], out[-FIXED_AT_ENDS:] = cp[0], cp[-1]  # exact rest at start and goal
     for end in ends:
         out[end.points, :2] = end.theta  # exactly vertical (the bounds hold to rounding)
     length = float(knots[-1] - knots[0])

@@ -8,19 +8,23 @@ continuous trajectory types are not used for it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from optimization.core.limits import JointLimits, efforts
 from optimization.core.motion import Motion, sample_times
 from scara import Scara, fk
+from tpp.cspace.planner import tip_points
 from tpp.metrics import motion_metrics
 
 __all__ = ["SampledTrajectory", "sample_trajectory", "trajectory_metrics"]
 
 Array = NDArray[np.float64]
+Efforts = Callable[[ArrayLike, ArrayLike, ArrayLike], Array]
 
 
 @dataclass(frozen=True)
@@ -35,12 +39,14 @@ class SampledTrajectory:
         [s]
     t : (N,) ndarray
         Sample times [s].
-    q, qd, qdd, qddd : (N, 2) ndarray
-        ``[theta1, theta2]`` and its analytic derivatives [rad, rad/s, rad/s^2, rad/s^3].
-    tau : (N, 2) ndarray
-        Joint torques from Drake's inverse dynamics (the physically consistent model) [N m].
-    ee : (N, 2) ndarray
-        Tool point by forward kinematics [m].
+    q, qd, qdd, qddd : (N, n) ndarray
+        ``[theta1, theta2]`` (``[theta1, theta2, d3]`` for the whole arm) and its analytic
+        derivatives [rad, rad/s, rad/s^2, rad/s^3; m, m/s, m/s^2, m/s^3].
+    tau : (N, n) ndarray
+        Joint efforts from the physically consistent model (the plane: Drake's inverse dynamics)
+        [N m; N for joint 3].
+    ee : (N, 2) or (N, 3) ndarray
+        The tool point ``(x, y)`` (the tool tip ``(x, y, z)``) by forward kinematics [m].
     """
 
     dt_s: float
@@ -73,24 +79,38 @@ class SampledTrajectory:
 
 
 def sample_trajectory(
-    motion: Motion, robot: Scara, *, dt_s: float, inverse_dynamics: Any
+    motion: Motion,
+    robot: Scara,
+    limits: JointLimits,
+    *,
+    dt_s: float,
+    efforts_fn: Efforts | None = None,
 ) -> SampledTrajectory:
     """Sample ``motion`` on the result file's time grid.
 
     Parameters
     ----------
     motion : Motion
+        Two joints (the tool point's ``ee`` is ``(x, y)``) or three (the tool tip's ``(x, y,
+        z)``).
     robot : Scara
+    limits : JointLimits
+        The motion's limits (their payload sets the efforts).
     dt_s : float, keyword-only
         Step [s], > 0.
-    inverse_dynamics : callable, keyword-only
-        ``(q, qd, qdd) -> tau`` on ``(N, 2)`` arrays (``DrakeInverseDynamics``).
+    efforts_fn : callable, keyword-only
+        ``(q, qd, qdd) -> effort`` (e.g. ``DrakeInverseDynamics``); default the analytic model
+        (:func:`optimization.core.limits.efforts`).
     """
     if not (math.isfinite(dt_s) and dt_s > 0):
         raise ValueError(f"dt_s must be a positive finite number, got {dt_s!r}")
     t = sample_times(motion.duration_s, dt_s)
     q, qd, qdd, qddd = motion.evaluate(t)
-    tau = np.asarray(inverse_dynamics(q, qd, qdd), dtype=float)
+    if efforts_fn is None:
+        tau = efforts(robot, limits, q, qd, qdd)
+    else:
+        tau = np.asarray(efforts_fn(q, qd, qdd), dtype=float)
+    ee = fk(robot, q) if q.shape[1] == 2 else tip_points(robot, q)
     return SampledTrajectory(
         dt_s=float(dt_s),
         duration_s=float(motion.duration_s),
@@ -100,7 +120,7 @@ def sample_trajectory(
         qdd=qdd,
         qddd=qddd,
         tau=tau,
-        ee=fk(robot, q),
+        ee=ee,
     )
 
 

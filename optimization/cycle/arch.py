@@ -21,7 +21,7 @@ descent (before the approach) that overlaps the traverse: 1 hides as much as the
 Joints are independent in time here, so every limit of the parts holds for the whole (a
 SCARA's joint 3 does not load joints 1-2, and joint 3's force depends on its own acceleration
 only); what the overlap changes is where the arm is: it passes lower than the traverse height
-near the stations. The certificate decides that (:func:`optimization.arm.certify.certify_arm`);
+near the stations. The certificate decides that (:func:`optimization.arm.certify.arm_certificate`);
 the leg's planner tries smaller ``blend`` when it fails (:mod:`optimization.cycle.legs`).
 """
 

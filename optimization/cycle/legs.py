@@ -32,9 +32,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from optimization.arm.certify import ArmCertificate, certify_arm
-from optimization.arm.pipeline import ArmOptimized, ArmRoute, optimize_arm
+from optimization.arm.checks import arm_certificate
+from optimization.arm.pipeline import optimize_arm
+from optimization.core.certificate import Certificate
 from optimization.core.limits import JointLimits
+from optimization.core.outcome import Outcome, Route
 from optimization.cycle.arch import ArchMotion, arch_motion, arch_timing
 from optimization.cycle.scurve import vertical_move
 from optimization.errors import CertificationError
@@ -76,7 +78,7 @@ class LegMotion:
 
     leg: Leg
     plan: ArmPlan
-    optimized: ArmOptimized
+    optimized: Outcome
     candidates: tuple[Candidate, ...]
     blend: float | None
 
@@ -131,8 +133,8 @@ class _Leg:
         self.hi = self.lo + np.asarray(scenario.map.size, dtype=float)
         self.dt = certify_dt_s
 
-    def certify(self, motion: ArchMotion, q: Array) -> ArmCertificate:
-        return certify_arm(
+    def certify(self, motion: ArchMotion, q: Array) -> Certificate:
+        return arm_certificate(
             motion,
             self.robot,
             self.limits,
@@ -158,15 +160,15 @@ class _Leg:
         )
         return start + descent.duration_s
 
-    def arch(self, traverse: ArmOptimized, q: Array) -> tuple[ArmOptimized, float] | None:
+    def arch(self, traverse: Outcome, q: Array) -> tuple[Outcome, float] | None:
         """The certified arch motion of largest blend over ``traverse``, or None."""
-        top_a = traverse.motion.evaluate([0.0])[0][0]
-        top_b = traverse.motion.evaluate([traverse.duration_s])[0][0]
+        top_a = traverse.certified_motion.evaluate([0.0])[0][0]
+        top_b = traverse.certified_motion.evaluate([traverse.duration_s])[0][0]
         rise = vertical_move(self.robot, self.limits, q[0], top_a)
         descent = vertical_move(self.robot, self.limits, top_b, q[-1])
         for blend in BLENDS:
             motion = arch_motion(
-                traverse.motion,
+                traverse.certified_motion,
                 rise,
                 descent,
                 depart_m=self.leg.depart_m,
@@ -177,10 +179,10 @@ class _Leg:
             if cert.ok:
                 arch = dataclasses.replace(
                     traverse,
-                    route=ArmRoute.ARCH,
+                    route=Route.ARCH,
                     motion=motion,
                     certificate=cert,
-                    notes=(*traverse.notes, f"traverse: {traverse.route.value}"),
+                    notes=(*traverse.notes, f"traverse: {traverse.route_name}"),
                 )
                 return arch, blend
         return None
@@ -244,7 +246,7 @@ def plan_leg(
     if not planned:
         return None
     planned.sort(key=lambda item: (item[0], item[1]))
-    best: tuple[ArmOptimized, float, ArmPlan, Array] | None = None
+    best: tuple[Outcome, float, ArmPlan, Array] | None = None
     failures = []
     for _, z, layer, plan, q in planned[:HEIGHTS_TIMED]:
         try:

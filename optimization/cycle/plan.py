@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from optimization.arm.certify import certify_arm
+from optimization.arm.checks import arm_certificate
 from optimization.core.limits import efforts
 from optimization.core.motion import ScaledMotion, sample_times
 from optimization.cycle.legs import LegMotion, plan_leg
@@ -78,7 +78,7 @@ def thermal_legs(
     while resting after each (the payload of the leg that follows: it holds what it picked)."""
     out = []
     for k, lm in enumerate(legs):
-        motion = lm.optimized.motion
+        motion = lm.optimized.certified_motion
         t = sample_times(motion.duration_s, dt_s)
         q, qd, qdd, _ = motion.evaluate(t)
         tau = efforts(robot, lm.optimized.limits, q, qd, qdd)
@@ -99,10 +99,10 @@ def thermal_legs(
 
 def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) -> LegMotion:
     """``lm`` run ``factor`` times slower, re-certified."""
-    motion = ScaledMotion(lm.optimized.motion, factor)
+    motion = ScaledMotion(lm.optimized.certified_motion, factor)
     lo = np.asarray(scenario.map.origin, dtype=float)
     q = lm.plan.q
-    cert = certify_arm(
+    cert = arm_certificate(
         motion,
         robot,
         lm.optimized.limits,
@@ -115,7 +115,7 @@ def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) ->
         keep_m=lm.keep_m,
     )
     if not cert.ok:
-        raise CertificationError(f"{lm.leg.label} slowed down: " + "; ".join(cert.reasons))
+        raise CertificationError(f"{lm.leg.label} slowed down: " + "; ".join(cert.failures))
     optimized = dataclasses.replace(lm.optimized, motion=motion, certificate=cert)
     return dataclasses.replace(lm, optimized=optimized)
 

@@ -32,7 +32,6 @@ A corridor with a disk below ``min_radius_m`` somewhere is returned with
 
 from __future__ import annotations
 
-import enum
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,11 +39,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from optimization.core.corridor import CorridorStatus
 from scara import Scara
 from tpp.plane.geometry import ObstacleField
 from tpp.problem.scenario import Scenario
 
-__all__ = ["Corridor", "CorridorStatus", "build_corridor"]
+__all__ = ["CorridorStatus", "DiskCorridor", "build_corridor"]
 
 #: Finite-difference step for the gradient of the radius function [m].
 _GRAD_STEP_M = 1e-6
@@ -54,16 +54,10 @@ _MIN_INTERVAL_M = 1e-4
 _PUSH_STEPS = 64
 
 
-class CorridorStatus(enum.Enum):
-    """Outcome of :func:`build_corridor`."""
-
-    OK = "ok"
-    TOO_THIN = "too_thin"
-
-
 @dataclass(frozen=True)
-class Corridor:
-    """A chain of disks in free space, in path order.
+class DiskCorridor:
+    """A chain of disks of the tool point in free space, in path order (a
+    :class:`~optimization.core.corridor.Corridor`).
 
     Attributes
     ----------
@@ -114,6 +108,11 @@ class Corridor:
     def num_disks(self) -> int:
         """Number of disks ``K``."""
         return int(self.radii.shape[0])
+
+    @property
+    def num_regions(self) -> int:
+        """The regions of the chain: its disks."""
+        return self.num_disks
 
     @property
     def min_radius_m(self) -> float:
@@ -305,7 +304,7 @@ def build_corridor(
     max_disks: int = 2000,
     thin: bool = True,
     path_tolerance_m: float | None = None,
-) -> Corridor:
+) -> DiskCorridor:
     """Build the chain of free disks around a planned path.
 
     Parameters
@@ -341,7 +340,7 @@ def build_corridor(
 
     Returns
     -------
-    Corridor
+    DiskCorridor
 
     Raises
     ------
@@ -430,7 +429,7 @@ def build_corridor(
             f"disks {i} and {i + 1} (path arc length {u[i]:.6g} m) do not overlap: centres "
             f"{gap[i]:.3g} m apart, radii {radii[i]:.3g} and {radii[i + 1]:.3g} m"
         )
-    return Corridor(
+    return DiskCorridor(
         centers=centers,
         radii=radii,
         path_params_m=u,

@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from optimization.core.motion import LinePath, SplinePath
-from optimization.plane.corridor import Corridor
+from optimization.plane.corridor import DiskCorridor
 from scara import Scara, UnreachableError, fk, ik_path
 
 __all__ = ["CorridorRoute", "corridor_route", "polyline_segments"]
@@ -61,7 +61,7 @@ class CorridorRoute:
 
 
 def corridor_route(
-    corridor: Corridor,
+    corridor: DiskCorridor,
     start: ArrayLike,
     goal: ArrayLike,
     robot: Scara,
@@ -74,7 +74,7 @@ def corridor_route(
 
     Parameters
     ----------
-    corridor : Corridor
+    corridor : DiskCorridor
     start, goal : (2,) array_like
         Tool positions [m].
     robot : Scara
@@ -128,7 +128,7 @@ def corridor_route(
     )
 
 
-def _passes_every_overlap(corridor: Corridor, tool: Array) -> bool:
+def _passes_every_overlap(corridor: DiskCorridor, tool: Array) -> bool:
     """Whether the sampled tool path enters the overlap of every two consecutive disks."""
     depth = corridor.radii[None, :] - np.hypot(
         tool[:, None, 0] - corridor.centers[None, :, 0],

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimization.plane.outcome import Optimized
+from optimization.core.outcome import Outcome
 from optimization.plane.pipeline import optimize, seed_duration
 from scara import Scara, UnreachableError, ik_path
 from tpp.core.alternatives import ClassPath
@@ -57,7 +57,7 @@ class Objective(enum.StrEnum):
 class Fastest:
     """What :func:`fastest_motion` returns: the motion, and every candidate it weighed."""
 
-    optimized: Optimized
+    optimized: Outcome
     planned: PlanResult  # the planner's result with ``points`` the chosen path
     candidates: tuple[Candidate, ...]
 
@@ -86,7 +86,7 @@ def _branches(robot: Scara, points: np.ndarray, fixed: int | None) -> list[int]:
     return out
 
 
-def _elbow_of(optimized: Optimized) -> int:
+def _elbow_of(optimized: Outcome) -> int:
     assert optimized.trajectory is not None
     return 1 if float(np.median(optimized.trajectory.q[:, 1])) >= 0 else -1
 
@@ -143,7 +143,7 @@ def fastest_motion(
         (i for i, c in enumerate(pool) if not c.default and math.isfinite(c.estimated_s)),
         key=lambda i: (pool[i].estimated_s, i),
     )
-    runs: dict[int, Optimized] = {}
+    runs: dict[int, Outcome] = {}
     for i, c in enumerate(pool):
         if c.default:
             runs[i] = default_run

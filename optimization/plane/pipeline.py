@@ -25,7 +25,7 @@ labelled ``FALLBACK_TOPPRA``; the detour carries the status of its own route):
 - when the corridor is too thin (the path squeezes through a neck narrower than a corridor
   disk), also the corridor route of a *detour*: the path re-planned by TPP with the margin
   widened by ``DETOUR_EXTRA_MARGIN_M``, certified against the scenario's own margin. The faster
-  of the two certified motions is returned; ``Optimized.detour`` (and ``detour`` in the summary)
+  of the two certified motions is returned; ``Outcome.detour`` (and ``detour`` in the summary)
   then holds the re-planned path, which sets the trajectory's homotopy class.
 
 If every one of them fails, :class:`~optimization.errors.CertificationError` is raised (or, with
@@ -41,16 +41,17 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from optimization.core.certificate import Certificate
+from optimization.core.corridor import CorridorStatus
 from optimization.core.limits import JointLimits
 from optimization.core.motion import ChainMotion, Motion, PathMotion, TimeLaw
+from optimization.core.outcome import Clock, Detour, Outcome, Route, Status
 from optimization.core.timing import rescale, smoothed_law, time_optimal
 from optimization.errors import CertificationError
-from optimization.plane.certify import Certificate
-from optimization.plane.corridor import Corridor, CorridorStatus, build_corridor
+from optimization.plane.corridor import DiskCorridor, build_corridor
 from optimization.plane.joint_paths import corridor_route, polyline_segments
-from optimization.plane.outcome import Detour, Optimized, OptimizeStatus, Route
 from optimization.plane.refine import default_num_control_points, refine
-from optimization.plane.run_state import Clock, Run
+from optimization.plane.run_state import Run
 from scara import Scara, UnreachableError
 from scara.drake_model import cached_drake_model
 from tpp.core.plan import Method
@@ -66,7 +67,7 @@ Array = NDArray[np.float64]
 _END_TOL_M = 1e-6
 
 
-def _through_corridor(run: Run, max_iterations: int) -> Optimized | None:
+def _through_corridor(run: Run, max_iterations: int) -> Outcome | None:
     """Routes 1 and 2: KTO in the corridor, else the smoothed toppra guess; None if both fail."""
     corridor, robot = run.corridor, run.robot
     idyn = run.model.inverse_dynamics
@@ -120,7 +121,7 @@ def _through_corridor(run: Run, max_iterations: int) -> Optimized | None:
         if got is not None and (best is None or got[0].duration_s < best[0].duration_s):
             best = got
         if best is not None and best[0].duration_s <= guess.duration_s:
-            return run.result(OptimizeStatus.OPTIMIZED, best, Route.KTO)
+            return run.result(Status.OPTIMIZED, best, Route.KTO)
         if got is not None:
             run.notes.append(
                 f"{label}: {got[0].duration_s:.4g} s, slower than its seed "
@@ -128,13 +129,13 @@ def _through_corridor(run: Run, max_iterations: int) -> Optimized | None:
             )
     seed = run.certified(guess, with_corridor=True, label="smoothed toppra in the corridor")
     if seed is not None and (best is None or seed[0].duration_s < best[0].duration_s):
-        return run.result(OptimizeStatus.FALLBACK_TOPPRA, seed, Route.CORRIDOR_TOPPRA)
+        return run.result(Status.FALLBACK_TOPPRA, seed, Route.CORRIDOR_TOPPRA)
     if best is not None:
-        return run.result(OptimizeStatus.OPTIMIZED, best, Route.KTO)
+        return run.result(Status.OPTIMIZED, best, Route.KTO)
     return None
 
 
-def _along_polyline(run: Run, path: Array) -> Optimized | None:
+def _along_polyline(run: Run, path: Array) -> Outcome | None:
     """Route 3: the polyline, rest to rest on every segment; None if it fails."""
     robot, idyn = run.robot, run.model.inverse_dynamics
     try:
@@ -165,7 +166,7 @@ def _along_polyline(run: Run, path: Array) -> Optimized | None:
         ChainMotion(tuple(parts)), with_corridor=False, label="smoothed toppra on the polyline"
     )
     if got is not None:
-        return run.result(OptimizeStatus.FALLBACK_TOPPRA, got, Route.POLYLINE_TOPPRA)
+        return run.result(Status.FALLBACK_TOPPRA, got, Route.POLYLINE_TOPPRA)
     return None
 
 
@@ -174,7 +175,7 @@ def _along_polyline(run: Run, path: Array) -> Optimized | None:
 DETOUR_EXTRA_MARGIN_M = 2e-3
 
 
-def _around_neck(run: Run, max_iterations: int) -> Optimized | None:
+def _around_neck(run: Run, max_iterations: int) -> Outcome | None:
     """Route 4: the corridor route of a path re-planned with more room; None if it fails.
 
     A path through a neck thinner than a corridor disk leaves only the polyline, stopping at
@@ -204,7 +205,7 @@ def _around_neck(run: Run, max_iterations: int) -> Optimized | None:
     )
     return dataclasses.replace(
         done,
-        detail="; ".join(run.notes),
+        notes=tuple(run.notes),
         detour=Detour(DETOUR_EXTRA_MARGIN_M, np.asarray(planned.points, dtype=float)),
     )
 
@@ -247,7 +248,7 @@ def optimize(
     max_duration_s: float = 60.0,
     raise_on_failure: bool = True,
     elbow: int | None = None,
-) -> Optimized:
+) -> Outcome:
     """Turn a planned path into a certified rest-to-rest trajectory.
 
     Parameters
@@ -280,7 +281,7 @@ def optimize(
 
     Returns
     -------
-    Optimized
+    Outcome
 
     Raises
     ------
@@ -318,7 +319,7 @@ def optimize(
         return slow
     if raise_on_failure:
         raise CertificationError("no trajectory could be certified: " + "; ".join(run.notes))
-    return run.result(OptimizeStatus.FAILED, None, None)
+    return run.result(Status.FAILED, None, None)
 
 
 def _branch(scenario: Scenario, elbow: int | None) -> int | None:
@@ -341,7 +342,7 @@ def follow_polyline(
     certify_dt_s: float = 1e-3,
     max_duration_s: float = 60.0,
     elbow: int | None = None,
-) -> Optimized:
+) -> Outcome:
     """Follow the polyline exactly, rest to rest at every vertex: what a user scripts by hand.
 
     Each straight segment is timed by smoothed toppra and rescaled to its binding limit (jerk
@@ -363,7 +364,7 @@ def follow_polyline(
         scenario=scenario,
         robot=robot,
         field=field,
-        corridor=Corridor(
+        corridor=DiskCorridor(
             np.zeros((0, 2)),
             np.zeros(0),
             status=CorridorStatus.TOO_THIN,

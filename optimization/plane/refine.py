@@ -1,17 +1,13 @@
-"""Refinement of a timed guess inside the corridor with Drake's KinematicTrajectoryOptimization.
+"""The plane's refinement: the shared KTO program (:mod:`optimization.core.kto`) with the tool
+point kept in its corridor.
 
-The decision variables are the control points of a clamped joint-space B-spline over the plant's
-three positions (theta1, theta2 and the quill d3, pinned to 0 by its position bounds) and the
-duration. Choices (measured on a throw-away prototype of this pipeline before it was written):
+The plant's third position (the quill) is held at 0 by its position bounds. Choices (measured on a
+throw-away prototype of this pipeline before it was written):
 
-- **order 5** (quartic): position, velocity and acceleration are continuous, the jerk is
-  continuous and piecewise linear, and the velocity, acceleration and jerk bounds act on the
-  control points of the derivative splines, so they hold on the whole trajectory;
 - **control points** ``round(12 + 30 * L)`` for a path of ``L`` metres, capped at 30 (enough to
   follow a corridor of 1-2 cm disks around a few corners; more slows SNOPT down);
-- rest to rest: position, velocity and acceleration fixed at both ends;
-- the seed is the guess fitted to the basis by least squares, its duration scaled to the
-  boundary of KTO's control-point rate bounds and of the torque bounds (a feasible start);
+- the seed is the guess fitted with 8 samples per control point, its duration stretched to the
+  boundary of the rate bounds and of the torque bounds at the sampled times (a feasible start);
 - torque bounds at 40 evenly spaced normalised times (they hold only there; the pipeline checks
   densely and rescales afterwards), by default with the vectorised analytic constraint of
   :mod:`optimization.core.effort` (same model as the plant, 60x cheaper than Drake's per-sample
@@ -21,12 +17,7 @@ duration. Choices (measured on a throw-away prototype of this pipeline before it
   (:func:`corridor_samples`): every two consecutive samples share a convex disk, and the guess
   satisfies them all, so SNOPT starts feasible (seeding it with constraints the guess violated
   made it end slower than the guess); ``PointToPointDistanceConstraint`` in C++ (squared
-  distance, so smooth at the centre);
-- cost: duration, plus a small path-energy term (the sum of squared control-point differences,
-  a smooth stand-in for the path length: Drake's ``AddPathLengthCost`` is a sum of norms that is
-  not differentiable where rest-to-rest makes control points coincide);
-- SNOPT with a major-iteration cap, no time limit (so that the result is deterministic), major
-  optimality tolerance 1e-6.
+  distance, so smooth at the centre).
 """
 
 from __future__ import annotations
@@ -36,16 +27,22 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
-from optimization.core.effort import TorqueSamples
+from optimization.core.kto import (
+    ORDER,
+    KtoProgram,
+    fit_control_points,
+    snopt_available,
+    stretch_factor,
+    vec,
+)
 from optimization.core.motion import Motion, SplineMotion, clamped_uniform_knots
-from optimization.plane.corridor import Corridor
-from scara import Scara, fk, inverse_dynamics
+from optimization.plane.corridor import DiskCorridor
+from scara import fk
 from scara.drake_model import DrakeModel
 
 __all__ = [
@@ -60,8 +57,8 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: B-spline order of the refined trajectory (degree 4).
-ORDER = 5
+#: Samples of the guess per control point in its least-squares fit to the basis.
+FIT_SAMPLES_PER_POINT = 8
 #: Largest error allowed on the end positions before they are snapped exactly [rad].
 _END_SNAP_TOL_RAD = 1e-5
 
@@ -111,39 +108,9 @@ class RefineResult:
     message: str = ""
 
 
-def _vec(x: ArrayLike) -> Any:
-    """A float vector for pydrake calls (their stubs type arrays loosely)."""
-    return np.asarray(x, dtype=float)
-
-
 def default_num_control_points(path_length_m: float) -> int:
     """Return ``round(12 + 30 * L)`` capped to ``[12, 30]``."""
     return int(min(30, max(12, round(12 + 30.0 * path_length_m))))
-
-
-def _fit_control_points(guess: Motion, num_control_points: int, order: int) -> tuple[Array, float]:
-    """Least-squares fit of the guess in the clamped uniform basis, rest at both ends.
-
-    The first and last ``3`` control points equal the end positions, which makes velocity and
-    acceleration zero there.
-    """
-    duration = guess.duration_s
-    n = num_control_points
-    knots = clamped_uniform_knots(n, order, 0.0, 1.0)
-    s = np.linspace(0.0, 1.0, 8 * n + 1)
-    q, *_ = guess.evaluate(s * duration)
-    basis = BSpline.design_matrix(s, knots, order - 1).toarray()
-    fixed = 3
-    cp = np.empty((n, 2))
-    cp[:fixed] = q[0]
-    cp[-fixed:] = q[-1]
-    rhs = (
-        q
-        - basis[:, :fixed].sum(axis=1)[:, None] * q[0]
-        - basis[:, -fixed:].sum(axis=1)[:, None] * q[-1]
-    )
-    cp[fixed:-fixed] = np.linalg.lstsq(basis[:, fixed:-fixed], rhs, rcond=None)[0]
-    return cp, duration
 
 
 @dataclass(frozen=True)
@@ -175,7 +142,7 @@ def lens_disk(c1: Array, r1: float, c2: Array, r2: float) -> tuple[Array, float]
 
 
 def corridor_samples(
-    corridor: Corridor,
+    corridor: DiskCorridor,
     tool_at: Callable[[Array], Array],
     disk_times: ArrayLike,
     *,
@@ -198,7 +165,7 @@ def corridor_samples(
 
     Parameters
     ----------
-    corridor : Corridor
+    corridor : DiskCorridor
     tool_at : callable
         ``(M,)`` normalised times -> ``(M, 2)`` tool points [m].
     disk_times : (K,) array_like
@@ -265,29 +232,8 @@ def corridor_samples(
     )
 
 
-def _feasible_time_factor(
-    cp: Array, order: int, duration: float, robot: Scara, s_effort: Array
-) -> float:
-    """Return the time factor that puts the fitted guess on the boundary of KTO's rate bounds.
-
-    KTO bounds velocity, acceleration and jerk through the control points of the derivative
-    splines, which is stricter than the sampled limits the guess was rescaled to, and the torque
-    at ``s_effort``. Starting the solver on the boundary of the feasible set (rather than outside
-    it) avoids landing on a slower point than the guess.
-    """
-    spline = BSpline(clamped_uniform_knots(cp.shape[0], order, 0.0, duration), cp, order - 1)
-    factor = 0.0
-    for m, lim in ((1, robot.velocity), (2, robot.acceleration), (3, robot.jerk)):
-        ratio = float(np.max(np.abs(spline.derivative(m).c) / np.asarray(lim)))
-        factor = max(factor, ratio ** (1.0 / m))
-    t = s_effort * duration
-    tau = inverse_dynamics(robot, spline(t), spline(t, nu=1), spline(t, nu=2))
-    factor = max(factor, float(np.max(np.abs(tau) / np.asarray(robot.torque))) ** 0.5)
-    return factor if math.isfinite(factor) and factor > 0 else 1.0
-
-
 def refine(
-    corridor: Corridor,
+    corridor: DiskCorridor,
     guess: Motion,
     disk_times: ArrayLike,
     model: DrakeModel,
@@ -304,7 +250,7 @@ def refine(
 
     Parameters
     ----------
-    corridor : Corridor
+    corridor : DiskCorridor
         The disks the tool must visit.
     guess : Motion
         A timed trajectory from start to goal at rest (the smoothed toppra motion).
@@ -334,17 +280,12 @@ def refine(
     -------
     RefineResult
     """
-    from pydrake.math import BsplineBasis, KnotVectorType
     from pydrake.multibody.inverse_kinematics import PointToPointDistanceConstraint
-    from pydrake.planning import KinematicTrajectoryOptimization
-    from pydrake.solvers import SnoptSolver, SolverOptions
-    from pydrake.trajectories import BsplineTrajectory
 
     robot = model.robot
     n = int(num_control_points)
     order = ORDER
     start = time.perf_counter()
-    solver = SnoptSolver()
 
     def failed(message: str, solver_status: str = "") -> RefineResult:
         return RefineResult(
@@ -358,56 +299,40 @@ def refine(
             message,
         )
 
-    if not solver.available() or not solver.enabled():
+    if not snopt_available():
         return failed("SNOPT is not available in this Drake build")
 
     s_effort = np.linspace(0.0, 1.0, num_effort_samples)
-    cp2, duration = _fit_control_points(guess, n, order)
-    duration *= _feasible_time_factor(cp2, order, duration, robot, s_effort)
+    cp2, duration = fit_control_points(guess, n, samples_per_point=FIT_SAMPLES_PER_POINT)
+    rates = (robot.velocity, robot.acceleration, robot.jerk)
+    duration *= stretch_factor(cp2, duration, rates, torque=(robot, s_effort, robot.torque))
     q_start, q_goal = cp2[0].copy(), cp2[-1].copy()
     fitted = BSpline(clamped_uniform_knots(n, order, 0.0, 1.0), cp2, order - 1)
     samples = corridor_samples(
         corridor, lambda s: fk(robot, fitted(s)), disk_times, subdivisions=subdivisions
     )
-    cp3 = np.hstack([cp2, np.zeros((n, 1))])
-    basis = BsplineBasis(order, n, KnotVectorType.kClampedUniform, 0.0, duration)
-    initial = BsplineTrajectory(basis, [cp3[i].reshape(3, 1) for i in range(n)])
-
-    kto = KinematicTrajectoryOptimization(3, n, order, duration)
-    prog = kto.get_mutable_prog()
-    kto.SetInitialGuess(initial)
-    big = 1e3
-    kto.AddPositionBounds(np.r_[robot.q_lower(), 0.0], np.r_[robot.q_upper(), 0.0])
-    for add, lim in (
-        (kto.AddVelocityBounds, robot.velocity),
-        (kto.AddAccelerationBounds, robot.acceleration),
-        (kto.AddJerkBounds, robot.jerk),
-    ):
-        ub = np.r_[np.asarray(lim), 1.0]
-        add(-ub, ub)
-    kto.AddDurationConstraint(0.05 * duration, 4.0 * duration)
-    kto.AddDurationCost(1.0)
-    if energy_weight > 0:
-        kto.AddPathEnergyCost(energy_weight)
-    zero3 = _vec(np.zeros(3))
-    for s, q_end in ((0.0, q_start), (1.0, q_goal)):
-        q3 = _vec(np.r_[q_end, 0.0])
-        kto.AddPathPositionConstraint(q3, q3, s)
-        kto.AddPathVelocityConstraint(zero3, zero3, s)
-        kto.AddPathAccelerationConstraint(zero3, zero3, s)
+    # Joint 3 held at 0 (its rate bounds only keep the program bounded).
+    program = KtoProgram(
+        np.hstack([cp2, np.zeros((n, 1))]),
+        duration,
+        lower=np.r_[robot.q_lower(), 0.0],
+        upper=np.r_[robot.q_upper(), 0.0],
+        velocity=np.r_[np.asarray(robot.velocity), 1.0],
+        acceleration=(
+            -np.r_[np.asarray(robot.acceleration), 1.0],
+            np.r_[np.asarray(robot.acceleration), 1.0],
+        ),
+        jerk=np.r_[np.asarray(robot.jerk), 1.0],
+        energy_weight=energy_weight,
+    )
+    kto = program.kto
     if effort is Effort.DRAKE:
-        tau = np.r_[np.asarray(robot.torque), big]
+        tau = np.r_[np.asarray(robot.torque), 1e3]
         kto.AddEffortBoundsAtNormalizedTimes(
-            model.plant, _vec(s_effort), _vec(-tau), _vec(tau), model.context
+            model.plant, vec(s_effort), vec(-tau), vec(tau), model.context
         )
     elif effort is Effort.ANALYTIC:
-        torque_samples = TorqueSamples.build(robot, n, order, s_effort)
-        cps = kto.control_points()
-        variables = np.concatenate([cps[0, :], cps[1, :], [kto.duration()]])
-        tau = np.repeat(np.asarray(robot.torque), s_effort.size)
-        prog.AddConstraint(
-            torque_samples.constraint_function(), _vec(-tau), _vec(tau), variables, "joint torque"
-        )
+        program.add_torque_bounds(robot, robot.torque, s_effort)
     else:
         raise ValueError(
             f"effort must be an Effort ({', '.join(e.value for e in Effort)}), got {effort!r}"
@@ -420,9 +345,9 @@ def refine(
         constraint = PointToPointDistanceConstraint(
             model.plant,
             model.tool_frame,
-            _vec(np.zeros(3)),
+            vec(np.zeros(3)),
             world,
-            _vec([center[0], center[1], z]),
+            vec([center[0], center[1], z]),
             0.0,
             float(radius),
             model.context,
@@ -432,25 +357,12 @@ def refine(
     for s_k, c_k, r_k in zip(samples.times, samples.centers, samples.radii, strict=True):
         keep_in_disk(c_k, float(r_k), float(s_k))
 
-    options = SolverOptions()
-    sid = solver.solver_id()
-    options.SetOption(sid, "Major iterations limit", int(max_iterations))
-    options.SetOption(sid, "Iterations limit", 20000)
-    # 1e-5 let SNOPT stop at the seed in a fifth of the benchmark cases (ratio ~1.35 instead of
-    # ~1.1 with 1e-6 or 1e-7); 1e-7 only costs time.
-    options.SetOption(sid, "Major optimality tolerance", 1e-6)
-    options.SetOption(sid, "Major feasibility tolerance", 1e-7)
-    for name, value in (solver_options or {}).items():
-        options.SetOption(sid, name, value)
-    result = solver.Solve(prog, None, options)
-    info = getattr(result.get_solver_details(), "info", None)
-    solver_status = f"{result.get_solution_result().name} (SNOPT info {info})"
-    traj = kto.ReconstructTrajectory(result)
-    cps = np.hstack(traj.control_points()).T
-    knots = np.asarray(traj.basis().knots(), dtype=float)
-    if cps.shape != (n, 3) or not np.all(np.isfinite(cps)) or not np.all(np.isfinite(knots)):
+    solution = program.solve(max_iterations, solver_options)
+    solver_status = solution.status
+    if solution.control_points is None or solution.knots is None:
         return failed("the solver returned non-finite control points", solver_status)
-    cp = cps[:, :2].copy()
+    knots = solution.knots
+    cp = solution.control_points[:, :2].copy()
     err = max(float(np.abs(cp[:3] - q_start).max()), float(np.abs(cp[-3:] - q_goal).max()))
     if err > _END_SNAP_TOL_RAD:
         return failed(f"end positions missed by {err:.3g} rad", solver_status)
@@ -459,7 +371,7 @@ def refine(
     if not (math.isfinite(final_duration) and final_duration > 0):
         return failed(f"non-positive duration {final_duration!r}", solver_status)
     motion = SplineMotion(spline=BSpline(knots - knots[0], cp, order - 1))
-    status = RefineStatus.SOLVED if result.is_success() else RefineStatus.NOT_CONVERGED
+    status = RefineStatus.SOLVED if solution.success else RefineStatus.NOT_CONVERGED
     return RefineResult(
         status,
         motion,
@@ -468,5 +380,5 @@ def refine(
         time.perf_counter() - start,
         n,
         order,
-        "" if result.is_success() else "the solver stopped before convergence",
+        "" if solution.success else "the solver stopped before convergence",
     )

@@ -4,52 +4,24 @@ only a rate limit failed)."""
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
-import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 
+from optimization.core.certificate import Certificate
 from optimization.core.limits import JointLimits
 from optimization.core.motion import Motion
-from optimization.core.samples import sample_trajectory
+from optimization.core.outcome import Clock, Outcome, Route, SolverInfo, Status
 from optimization.core.timing import rescale
-from optimization.plane.certify import Certificate, certify
-from optimization.plane.corridor import Corridor
-from optimization.plane.outcome import Optimized, OptimizeStatus, Route, SolverInfo, StageTimes
+from optimization.plane.checks import plane_certificate
+from optimization.plane.corridor import DiskCorridor
 from optimization.plane.refine import RefineResult
 from scara import Scara
 from scara.drake_model import DrakeModel
 from tpp.plane.geometry import ObstacleField
 from tpp.problem.scenario import Scenario
 
-__all__ = ["Clock", "Run"]
-
-
-class Clock:
-    """Accumulates wall time per stage."""
-
-    def __init__(self) -> None:
-        self.spent: dict[str, float] = {}
-        self.start = time.perf_counter()
-
-    @contextlib.contextmanager
-    def stage(self, name: str) -> Iterator[None]:
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.spent[name] = self.spent.get(name, 0.0) + time.perf_counter() - t0
-
-    def times(self) -> StageTimes:
-        return StageTimes(
-            corridor=self.spent.get("corridor", 0.0),
-            parameterize=self.spent.get("parameterize", 0.0),
-            optimize=self.spent.get("optimize", 0.0),
-            certify=self.spent.get("certify", 0.0),
-            total=time.perf_counter() - self.start,
-        )
+__all__ = ["Run"]
 
 
 @dataclass
@@ -59,7 +31,7 @@ class Run:
     scenario: Scenario
     robot: Scara
     field: ObstacleField
-    corridor: Corridor
+    corridor: DiskCorridor
     model: DrakeModel
     dt_s: float
     certify_dt_s: float
@@ -83,7 +55,7 @@ class Run:
                 self.notes.append(f"{label}: duration {motion.duration_s:.4g} s > max_duration_s")
                 return None
             with self.clock.stage("certify"):
-                cert = certify(
+                cert = plane_certificate(
                     motion,
                     self.scenario,
                     robot=self.robot,
@@ -93,7 +65,7 @@ class Run:
                 )
             if cert.ok:
                 return motion, cert
-            rate_only = set(cert.failed_checks) <= {"velocity", "acceleration", "jerk", "torque"}
+            rate_only = set(cert.failed_checks) <= {"velocity", "acceleration", "jerk", "effort"}
             if attempt == 1 or not rate_only:
                 break
             with self.clock.stage("parameterize"):
@@ -122,24 +94,21 @@ class Run:
         )
 
     def result(
-        self, status: OptimizeStatus, got: tuple[Motion, Certificate] | None, route: Route | None
-    ) -> Optimized:
-        traj = None
+        self, status: Status, got: tuple[Motion, Certificate] | None, route: Route | None
+    ) -> Outcome:
         motion, cert = got if got is not None else (None, self.last_certificate)
-        if motion is not None:
-            traj = sample_trajectory(
-                motion, self.robot, dt_s=self.dt_s, inverse_dynamics=self.model.inverse_dynamics
-            )
-        return Optimized(
+        return Outcome(
             status=status,
-            trajectory=traj,
+            route=route,
             motion=motion,
+            limits=JointLimits.plane(self.robot),
             certificate=cert,
-            corridor=self.corridor,
+            robot=self.robot,
             solver=self.solver_info(),
             times=self.clock.times(),
+            notes=tuple(self.notes),
             reference_duration_s=self.reference_s,
-            route=route,
-            detail="; ".join(self.notes),
-            robot=self.robot,
+            corridor=self.corridor,
+            dt_s=self.dt_s,
+            sample_efforts=self.model.inverse_dynamics,
         )

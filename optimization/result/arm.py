@@ -16,14 +16,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from optimization.arm.pipeline import ArmOptimized
-from optimization.core.motion import sample_times
+from optimization.core.certificate import Certificate
+from optimization.core.outcome import Outcome
+from optimization.result.common import finite_or_none, solver_json
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from tpp.core.plan import Candidate
-from tpp.cspace.planner import ArmPlan, tip_points
+from tpp.cspace.planner import ArmPlan
 from tpp.metrics import motion_metrics
 
-__all__ = ["arm_result_document", "trajectory_block"]
+__all__ = ["arm_document", "certificate_json", "optimization_json", "trajectory_block"]
 
 
 def _candidate_json(c: Candidate) -> dict[str, Any]:
@@ -38,49 +39,70 @@ def _candidate_json(c: Candidate) -> dict[str, Any]:
     }
 
 
-def trajectory_block(optimized: ArmOptimized, robot: Scara, dt_s: float) -> dict[str, Any]:
-    """The ``trajectory`` block of ``optimized`` sampled every ``dt_s``, and its ``metrics``."""
-    from optimization.core.limits import efforts
-
-    motion = optimized.motion
-    t = sample_times(motion.duration_s, dt_s)
-    q, qd, qdd, qddd = motion.evaluate(t)
-    tau = efforts(robot, optimized.limits, q, qd, qdd)
-    ee = tip_points(robot, q)
-    metrics = motion_metrics(t, ee, qd[:, :2], qdd[:, :2], qddd[:, :2], tau[:, :2])
+def trajectory_block(optimized: Outcome, dt_s: float) -> dict[str, Any]:
+    """The ``trajectory`` block of ``optimized`` sampled every ``dt_s`` with its ``metrics``, and
+    those metrics (``{"trajectory": ..., "metrics": ...}``)."""
+    traj = optimized.sampled(dt_s)
+    t, qd, tau = traj.t, traj.qd, traj.tau
+    metrics = motion_metrics(t, traj.ee, qd[:, :2], traj.qdd[:, :2], traj.qddd[:, :2], tau[:, :2])
     energy = mechanical_energy_j(t, tau, qd)
     metrics["energy_j"] = energy
     metrics["energy_kwh"] = energy / J_PER_KWH
-    return {
-        "trajectory": {
-            "dt": float(dt_s),
-            "duration": float(motion.duration_s),
-            "t": t.tolist(),
-            "q": q.tolist(),
-            "qd": qd.tolist(),
-            "qdd": qdd.tolist(),
-            "qddd": qddd.tolist(),
-            "tau": tau.tolist(),
-            "ee": ee.tolist(),
-            "metrics": metrics,
+    return {"trajectory": {**traj.to_json(), "metrics": metrics}, "metrics": metrics}
+
+
+def certificate_json(cert: Certificate) -> dict[str, Any]:
+    """The ``optimization.certificate`` block: ok, the sampling step, the samples with the
+    breakpoints, each body's certified and sampled smallest clearance (null without an obstacle),
+    the limit ratios between samples, the failures and, for a leg, the vertical drift."""
+    out: dict[str, Any] = {
+        "ok": cert.ok,
+        "dt": cert.dt_s,
+        "samples": cert.num_points,
+        "clearance_m": {k: finite_or_none(v) for k, v in cert.group("clearance_m").items()},
+        "sampled_clearance_m": {
+            k: finite_or_none(v) for k, v in cert.group("sampled_clearance_m").items()
         },
-        "metrics": metrics,
+        "limit_ratios": {k: list(v) for k, v in cert.ratios.items()},
+        "reasons": list(cert.failures),
+    }
+    out.update(cert.group("vertical"))
+    return out
+
+
+def optimization_json(optimized: Outcome) -> dict[str, Any]:
+    """The ``optimization`` block: status, route, solver, certificate and notes."""
+    assert optimized.route is not None and optimized.certificate is not None
+    return {
+        "status": optimized.status.value,
+        "route": optimized.route.value,
+        "solver": {} if optimized.solver is None else solver_json(optimized.solver, attempts=False),
+        "certificate": certificate_json(optimized.certificate),
+        "notes": list(optimized.notes),
     }
 
 
-def arm_result_document(
+def timing_json(optimized: Outcome) -> dict[str, float]:
+    """The optimisation stage's entries of the ``timing`` block [s]."""
+    t = optimized.times
+    return {"parameterize": t.parameterize, "certify": t.certify, "optimize": t.optimize}
+
+
+def arm_document(
     plan: ArmPlan,
     *,
     robot: Scara,
-    optimized: ArmOptimized | None,
+    optimized: Outcome | None,
     dt_s: float,
-    resolution_rad: float,
     plan_s: float,
     total_s: float,
 ) -> dict[str, Any]:
     """The version-2 result document of a plan and, when given, its certified trajectory."""
     doc: dict[str, Any] = {"version": 2, "status": "ok", "method": plan.method.value}
-    params: dict[str, Any] = {"waypoints": "shortcut", "resolution_rad": resolution_rad}
+    params: dict[str, Any] = {
+        "waypoints": plan.waypoints.value,
+        "resolution_rad": plan.resolution_rad,
+    }
     if plan.alpha is not None:
         params["alpha"] = plan.alpha
     if optimized is not None:
@@ -101,18 +123,12 @@ def arm_result_document(
     }
     timing = {"plan": plan_s}
     if optimized is not None:
-        block = trajectory_block(optimized, robot, dt_s)
+        block = trajectory_block(optimized, dt_s)
         doc["trajectory"] = block["trajectory"]
         doc["limits"] = optimized.limits.to_json()
         metrics = {**block["metrics"], "compute_time_s": plan.compute_time_s}
-        doc["optimization"] = {
-            "status": optimized.status.value,
-            "route": optimized.route.value,
-            "solver": dict(optimized.solver),
-            "certificate": optimized.certificate.to_json(),
-            "notes": list(optimized.notes),
-        }
-        timing.update({k: float(v) for k, v in optimized.timing_s.items()})
+        doc["optimization"] = optimization_json(optimized)
+        timing.update(timing_json(optimized))
     doc["metrics"] = metrics
     timing["total"] = total_s
     doc["timing"] = timing

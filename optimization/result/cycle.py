@@ -14,14 +14,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from optimization.core.outcome import Outcome
 from optimization.cycle.activity import active_limits
 from optimization.cycle.plan import CycleResult
-from optimization.result.arm import trajectory_block
+from optimization.result.arm import optimization_json, trajectory_block
 from scara import Scara
 from tpp.core.plan import Candidate
 from tpp.cspace.checker import prisms_of
 
-__all__ = ["cycle_result_document"]
+__all__ = ["cycle_document"]
 
 
 def _candidate_json(c: Candidate) -> dict[str, object]:
@@ -35,7 +36,13 @@ def _candidate_json(c: Candidate) -> dict[str, object]:
     }
 
 
-def cycle_result_document(
+def _leg_optimization_json(optimized: Outcome, blend: float | None) -> dict[str, Any]:
+    """A leg's ``optimization`` block: as a version-2 plan's, with the arch's ``blend``."""
+    block = optimization_json(optimized)
+    return {"status": block["status"], "route": block["route"], "blend": blend, **block}
+
+
+def cycle_document(
     result: CycleResult, *, robot: Scara, dt_s: float, total_s: float
 ) -> dict[str, Any]:
     """The result document of a planned and timed cycle."""
@@ -44,7 +51,8 @@ def cycle_result_document(
     legs = []
     for lm in result.legs:
         opt = lm.optimized
-        block = trajectory_block(opt, robot, dt_s)
+        block = trajectory_block(opt, dt_s)
+        assert opt.motion is not None
         activity = active_limits(opt.motion, robot, opt.limits, prisms, scenario.safety_margin_m)
         plan = lm.plan
         legs.append(
@@ -61,14 +69,7 @@ def cycle_result_document(
                     "candidates": [_candidate_json(c) for c in lm.candidates],
                 },
                 "trajectory": block["trajectory"],
-                "optimization": {
-                    "status": opt.status.value,
-                    "route": opt.route.value,
-                    "blend": lm.blend,
-                    "solver": dict(opt.solver),
-                    "certificate": opt.certificate.to_json(),
-                    "notes": list(opt.notes),
-                },
+                "optimization": _leg_optimization_json(opt, lm.blend),
                 "activity": activity.to_json(),
                 "metrics": block["metrics"],
             }

@@ -1,32 +1,44 @@
-"""The result file: one builder for the documented JSON document, one writer.
+"""The result file of the plane (version 1, ``docs/formats.md``): the part of the one result
+builder (:func:`optimization.result.result_document`) for a plan of the tool point.
 
-:func:`result_document` assembles a plan (:class:`tpp.PlanResult`) and, unless the run stopped at
-the path, the optimisation stage's outcome (:class:`optimization.plane.outcome.Optimized`) into the
-result document of ``docs/formats.md`` (version 1). :func:`write_result` writes it atomically.
-The command line, the examples and the benchmarks all go through these two functions, so the
-file is the same whoever writes it.
+:func:`plane_document` assembles a plan (:class:`tpp.PlanResult`) and, unless the run stopped at
+the path, the optimisation stage's :class:`~optimization.core.outcome.Outcome` into the result
+document: ``path``, ``parameters``, the path's paper-style ``metrics``, and ``trajectory``,
+``limits`` and ``optimization`` (status, route, solver, corridor, certificate margins, detour)
+from the outcome.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import os
-from collections.abc import Mapping, Sequence
-from pathlib import Path
+from collections.abc import Sequence
 from typing import Any
 
-from optimization.plane.outcome import Optimized
+from optimization.core.certificate import Certificate
+from optimization.core.outcome import Outcome
+from optimization.core.samples import trajectory_metrics
+from optimization.errors import CertificationError
+from optimization.plane.corridor import DiskCorridor
+from optimization.result.common import finite_or_none, solver_json
 from scara import Scara
 from tpp.core.plan import Candidate, Method, PlanResult
 from tpp.metrics import path_metrics
 from tpp.plane.planner import PRM_RADIUS_M, PRM_SAMPLES
-from tpp.problem.files import write_atomic
 
-__all__ = ["RESULT_VERSION", "dumps_result", "result_document", "write_result"]
+__all__ = ["certificate_json", "optimization_json", "plan_parameters", "plane_document"]
 
-#: The ``version`` of the result files this module writes.
-RESULT_VERSION = 1
+#: The certificate's margins as version-1 files name them, in order: (file key, certificate key).
+_MARGINS = (
+    ("joint_position_rad", "joint_position_rad"),
+    ("velocity", "velocity"),
+    ("acceleration", "acceleration"),
+    ("jerk", "jerk"),
+    ("torque", "effort"),
+    ("clearance_m", "clearance_m"),
+    ("map_m", "map_m"),
+    ("reach_m", "reach_m"),
+    ("corridor_m", "corridor_m"),
+)
 
 
 def _candidate_json(c: Candidate) -> dict[str, Any]:
@@ -44,6 +56,73 @@ def _candidate_json(c: Candidate) -> dict[str, Any]:
     }
 
 
+def _trajectory_json(optimized: Outcome) -> dict[str, Any]:
+    """The ``trajectory`` block, with its own ``metrics`` (the optimisation stage's wall time as
+    their ``compute_time_s``).
+
+    Raises
+    ------
+    CertificationError
+        If there is no certified trajectory (status FAILED).
+    """
+    if optimized.trajectory is None:
+        raise CertificationError(f"no certified trajectory: {optimized.detail}")
+    out = optimized.trajectory.to_json()
+    out["metrics"] = trajectory_metrics(optimized.trajectory, compute_time_s=optimized.times.total)
+    return out
+
+
+def certificate_json(cert: Certificate) -> dict[str, Any]:
+    """The ``optimization.certificate`` block: ok, the sampling step and count, the margins (the
+    sampled slacks, ``docs/formats.md``) and the failures."""
+    margins = cert.margins
+    return {
+        "ok": cert.ok,
+        "dt": cert.dt_s,
+        "samples": cert.num_samples,
+        "margins": {key: finite_or_none(margins[k]) for key, k in _MARGINS if k in margins},
+        "failures": list(cert.failures),
+    }
+
+
+def optimization_json(optimized: Outcome) -> dict[str, Any]:
+    """The ``optimization`` block: how the trajectory was made, deterministic (no wall times).
+
+    Keys: ``status``, ``route``, ``duration``, ``reference_duration`` (toppra's optimum),
+    ``duration_ratio``, ``solver`` (name, status, attempts, control points, order, or None),
+    ``corridor`` (status, disks, smallest radius), ``certificate`` (ok, dt, slacks), ``detail``,
+    ``detour`` (extra margin and points of a re-planned path, or None). Non-finite numbers become
+    None.
+    """
+    corridor = optimized.corridor
+    assert isinstance(corridor, DiskCorridor)
+    return {
+        "status": optimized.status.value,
+        "route": "" if optimized.route is None else optimized.route.value,
+        "duration": finite_or_none(optimized.duration_s),
+        "reference_duration": finite_or_none(optimized.reference_duration_s),
+        "duration_ratio": finite_or_none(optimized.duration_ratio),
+        "solver": None
+        if optimized.solver is None
+        else solver_json(optimized.solver, attempts=True),
+        "corridor": {
+            "status": corridor.status.value,
+            "disks": corridor.num_disks,
+            "min_radius": finite_or_none(corridor.min_radius_m),
+        },
+        "certificate": None
+        if optimized.certificate is None
+        else certificate_json(optimized.certificate),
+        "detail": optimized.detail,
+        "detour": None
+        if optimized.detour is None
+        else {
+            "extra_margin": optimized.detour.extra_margin_m,
+            "points": optimized.detour.points.tolist(),
+        },
+    }
+
+
 def plan_parameters(planned: PlanResult) -> dict[str, Any]:
     """The ``parameters`` block of a version-1 result file: the planner's options."""
     out: dict[str, Any] = {"waypoints": planned.waypoints.value}
@@ -56,11 +135,11 @@ def plan_parameters(planned: PlanResult) -> dict[str, Any]:
     return out
 
 
-def result_document(
+def plane_document(
     planned: PlanResult,
     *,
     robot: Scara,
-    optimized: Optimized | None = None,
+    optimized: Outcome | None = None,
     plan_s: float | None = None,
     total_s: float | None = None,
     candidates: Sequence[Candidate] = (),
@@ -73,7 +152,7 @@ def result_document(
         The planner's path; its points are ``path.points``.
     robot : Scara, keyword-only
         The arm, for the path's paper-style ``metrics`` (joint angles by IK, energy).
-    optimized : Optimized, keyword-only
+    optimized : Outcome, keyword-only
         The certified trajectory; None for a path-only run (``--no-optimize``), which then has no
         ``trajectory``, ``limits`` and ``optimization`` blocks.
     plan_s, total_s : float, keyword-only
@@ -97,7 +176,7 @@ def result_document(
         If ``optimized`` holds no certified trajectory.
     """
     doc: dict[str, Any] = {
-        "version": RESULT_VERSION,
+        "version": 1,
         "status": "ok",
         "method": planned.method.value,
         "parameters": plan_parameters(planned),
@@ -106,9 +185,9 @@ def result_document(
     if planned.signature is not None:
         doc["path"]["signature"] = str(planned.signature)
     if optimized is not None:
-        doc["trajectory"] = optimized.trajectory_json()
-        doc["limits"] = optimized.limits_json()
-        doc["optimization"] = optimized.summary_json()
+        doc["trajectory"] = _trajectory_json(optimized)
+        doc["limits"] = optimized.limits.to_json()
+        doc["optimization"] = optimization_json(optimized)
     doc["metrics"] = path_metrics(planned.points, robot, compute_time_s=planned.compute_time_s)
     if candidates:
         doc["alternatives"] = [_candidate_json(c) for c in candidates]
@@ -118,28 +197,12 @@ def result_document(
             for a in planned.alternatives
         ]
     if plan_s is not None and total_s is not None:
-        stage = optimized.timing_json() if optimized is not None else {}
+        stage = {}
+        if optimized is not None:
+            t = optimized.times
+            stage = {
+                "optimize": t.corridor + t.optimize + t.certify,
+                "parameterize": t.parameterize,
+            }
         doc["timing"] = {"plan": float(plan_s), **stage, "total": float(total_s)}
     return doc
-
-
-def dumps_result(doc: Mapping[str, Any]) -> str:
-    """Return the text of a result file: JSON, one space indent, no NaN or Infinity.
-
-    Raises
-    ------
-    ValueError
-        If the document holds a non-finite number (never written).
-    """
-    return json.dumps(doc, indent=1, allow_nan=False) + "\n"
-
-
-def write_result(path: str | os.PathLike[str], doc: Mapping[str, Any]) -> Path:
-    """Write a result document to ``path`` atomically (:func:`tpp.problem.files.write_atomic`).
-
-    Returns
-    -------
-    Path
-        The absolute path written.
-    """
-    return write_atomic(path, dumps_result(doc))

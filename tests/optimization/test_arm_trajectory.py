@@ -7,10 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from optimization.arm.certify import certify_arm, effort_rate_bound
-from optimization.arm.pipeline import ArmRoute, optimize_arm
+from optimization.arm.checks import arm_certificate
+from optimization.arm.pipeline import optimize_arm
+from optimization.core.bounds import effort_rate_bound
 from optimization.core.limits import JointLimits
 from optimization.core.motion import ScaledMotion, SplineMotion
+from optimization.core.outcome import Route
 from optimization.core.timing import polyline_motion, time_line
 from scara import Scara, ik
 from scara.bodies import body_distances
@@ -27,7 +29,7 @@ def _certify(scenario, motion, payload=0.0):
     lo = np.asarray(scenario.map.origin, dtype=float)
     q0 = motion.evaluate(np.zeros(1))[0][0]
     q1 = motion.evaluate(np.array([motion.duration_s]))[0][0]
-    return certify_arm(
+    return arm_certificate(
         motion,
         ROBOT,
         limits,
@@ -78,8 +80,8 @@ def test_the_certificate_refuses_a_motion_through_an_obstacle():
     qs, qg = (np.r_[ik(ROBOT, p[:2], elbow=1), 0.12] for p in (s.start, s.goal))
     cert = _certify(s, time_line(ROBOT, limits, qs, qg))
     assert not cert.ok
-    assert cert.clearance_m["link2"] < 0.0
-    assert any("link2" in r for r in cert.reasons)
+    assert cert.group("clearance_m")["link2"] < 0.0
+    assert any("link2" in r for r in cert.failures)
 
 
 def test_the_certificate_refuses_a_motion_run_too_fast():
@@ -89,7 +91,7 @@ def test_the_certificate_refuses_a_motion_run_too_fast():
     assert _certify(s, motion).ok
     fast = _certify(s, ScaledMotion(motion, 0.8))
     assert not fast.ok
-    assert any("velocity" in r or "jerk" in r or "effort" in r for r in fast.reasons)
+    assert any("velocity" in r or "jerk" in r or "torque" in r or "force" in r for r in fast.failures)
 
 
 @pytest.mark.parametrize("height", [0.04, 0.19])
@@ -113,7 +115,7 @@ def test_the_written_trajectory_keeps_every_body_clear_between_samples_too():
     t = np.linspace(0.0, result.duration_s, 40001)  # 50x denser than the certificate
     q = result.motion.evaluate(t)[0]
     dist = body_distances(ROBOT, q, list(prisms_of(s)))
-    for name, bound in result.certificate.clearance_m.items():
+    for name, bound in result.certificate.group("clearance_m").items():
         truth = float(dist[name].min()) - s.safety_margin_m
         assert bound <= truth + 1e-9  # the certificate's bound is a lower bound
         assert truth - bound < 2e-3
@@ -126,8 +128,8 @@ def test_the_refined_motion_is_certified_and_faster_than_the_polyline():
     result = optimize_arm(s, plan)  # real Drake KTO with SNOPT, seeded by the blended polyline
     polyline = optimize_arm(s, plan, refine=False)
     assert result.certificate.ok
-    assert result.route is ArmRoute.KTO_SAMPLED
-    assert result.solver["name"] == "SNOPT"
+    assert result.route is Route.KTO_SAMPLED
+    assert result.solver is not None and result.solver.name == "SNOPT"
     assert result.duration_s < 0.9 * polyline.duration_s  # no stop at the vertices
 
 

@@ -1,4 +1,5 @@
-"""Version 1's rates and torques bounded between samples (optimization.core.bounds, in certify)."""
+"""Rates and torques bounded between samples (optimization.core.bounds, in the certificate), on
+motions of joints 1-2."""
 
 import dataclasses
 
@@ -7,9 +8,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from optimization import certify
-from optimization.core.bounds import rate_bounds
+from optimization.core.bounds import MAX_REFINE
+from optimization.core.certificate import certify
+from optimization.core.limits import JointLimits
 from optimization.core.motion import ScaledMotion, SplineMotion
+from optimization.plane.checks import plane_certificate
 from scara import Scara, fk, inverse_dynamics
 from tpp.problem.scenario import MapSpec, Scenario
 
@@ -18,8 +21,13 @@ LIMITS = {
     "velocity": np.asarray(ROBOT.velocity),
     "acceleration": np.asarray(ROBOT.acceleration),
     "jerk": np.asarray(ROBOT.jerk),
-    "torque": np.asarray(ROBOT.torque),
+    "effort": np.asarray(ROBOT.torque),
 }
+
+
+def rate_bounds(motion, robot, *, dt_s, max_refine=MAX_REFINE):
+    """The certificate of ``motion`` with no part but the rates (its ``ratios`` are the bounds)."""
+    return certify(motion, robot, JointLimits.plane(robot), dt_s=dt_s, max_refine=max_refine)
 
 
 def dense_ratios(motion, n=40_001):
@@ -30,7 +38,7 @@ def dense_ratios(motion, n=40_001):
         "velocity": qd,
         "acceleration": qdd,
         "jerk": qddd,
-        "torque": inverse_dynamics(ROBOT, q, qd, qdd),
+        "effort": inverse_dynamics(ROBOT, q, qd, qdd),
     }
     return {k: np.abs(v).max(axis=0) / LIMITS[k] for k, v in values.items()}
 
@@ -65,7 +73,7 @@ def test_the_halvings_clear_a_motion_just_inside_its_binding_limit(seed):
     rng = np.random.default_rng(seed)
     base = spline(rng.uniform(-1.5, 1.5, size=(5, 2)), 1.0)
     dense0 = dense_ratios(base)
-    power = {"velocity": 1, "acceleration": 2, "jerk": 3, "torque": 2}
+    power = {"velocity": 1, "acceleration": 2, "jerk": 3, "effort": 2}
     factors = {k: float(v.max()) ** (1 / power[k]) for k, v in dense0.items()}
     binding = max(factors, key=factors.__getitem__)
     motion = ScaledMotion(base, factors[binding] / (1 - 1e-6) ** (1 / power[binding]))
@@ -104,15 +112,15 @@ def test_a_torque_peak_between_samples_fails_the_certificate():
     dt = t[i] / 6.5  # the peak midway between two samples
     sampled = inverse_dynamics(robot, *motion.evaluate(np.arange(0, motion.duration_s, dt))[:3])
     assert np.abs(sampled[:, 0]).max() < robot.torque[0]  # every sample keeps the limit
-    cert = certify(motion, _scenario(motion), robot=robot, dt_s=dt)
+    cert = plane_certificate(motion, _scenario(motion), robot=robot, dt_s=dt)
     assert not cert.ok
-    assert cert.failed_checks == ("torque",), cert.failures
+    assert cert.failed_checks == ("effort",), cert.failures
     assert "between samples" in cert.failures[0]
-    assert cert.torque >= 0.0  # the sampled slack, as reported in the result file
-    assert max(cert.between_samples.ratios["torque"]) >= 1.0005 * (1 - 1e-9)  # the true peak
+    assert cert.margins["effort"] >= 0.0  # the sampled slack, as reported in the result file
+    assert max(cert.ratios["effort"]) >= 1.0005 * (1 - 1e-9)  # the true peak
     # With the limit 0.05 % above the peak the same certificate passes.
     robot = dataclasses.replace(ROBOT, torque=(float(tau[i]) * 1.0005, ROBOT.torque[1]))
-    assert certify(motion, _scenario(motion), robot=robot, dt_s=dt).ok
+    assert plane_certificate(motion, _scenario(motion), robot=robot, dt_s=dt).ok
 
 
 def _rates(motion):

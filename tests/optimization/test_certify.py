@@ -2,16 +2,16 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from optimization.core.limits import JointLimits
 from optimization.core.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
 from optimization.core.timing import rescale, smoothed_law, time_optimal
-from optimization.plane.certify import RELATIVE_TOLERANCE, certify
-from optimization.plane.corridor import Corridor
+from optimization.plane.checks import plane_certificate
+from optimization.plane.corridor import DiskCorridor
 from scara import Scara, fk, inverse_dynamics
 from scara.drake_model import cached_drake_model
 from tpp.plane.geometry import ObstacleField
 from tpp.problem.scenario import MapSpec, Rectangle, Scenario
+from tpp.tolerances import RATE_RTOL
 
 ROBOT = Scara()
 START, GOAL = (0.15, 0.15), (0.42, 0.33)
@@ -37,40 +37,43 @@ def line_motion():
 
 
 def test_a_feasible_motion_passes_with_its_margins(line_motion):
-    cert = certify(line_motion, scenario(), robot=ROBOT)
+    cert = plane_certificate(line_motion, scenario(), robot=ROBOT)
     assert cert.ok, cert.failures
     assert cert.failures == () and cert.failed_checks == ()
     assert cert.num_samples == sample_times(line_motion.duration_s, 1e-3).size
-    binding = min(cert.velocity, cert.acceleration, cert.jerk, cert.torque)
+    m = cert.margins
+    binding = min(m["velocity"], m["acceleration"], m["jerk"], m["effort"])
     assert 0.0 <= binding < 1e-3  # rescaled to just under the binding limit
-    assert cert.clearance_m == np.inf  # no obstacles
-    assert cert.map_m > 0 and cert.reach_m > 0
-    assert cert.endpoint_m < 1e-9 and cert.rest < 1e-9
-    assert set(cert.margins()) >= {"velocity", "torque", "clearance_m", "map_m", "reach_m"}
+    assert m["clearance_m"] == np.inf  # no obstacles
+    assert m["map_m"] > 0 and m["reach_m"] > 0
+    assert m["endpoint_m"] < 1e-9 and m["rest"] < 1e-9
+    assert set(m) >= {"velocity", "effort", "clearance_m", "map_m", "reach_m", "joint_position_rad"}
 
 
 def test_certified_torque_is_the_analytic_torque(line_motion):
-    cert = certify(line_motion, scenario(), robot=ROBOT)
+    cert = plane_certificate(line_motion, scenario(), robot=ROBOT)
     t = sample_times(line_motion.duration_s, 1e-3)
     q, qd, qdd, _ = line_motion.evaluate(t)
     tau = inverse_dynamics(ROBOT, q, qd, qdd)
     expected = 1.0 - np.max(np.abs(tau) / np.asarray(ROBOT.torque))
-    assert cert.torque == pytest.approx(expected, abs=1e-9)
+    assert cert.margins["effort"] == pytest.approx(expected, abs=1e-9)
 
 
 def test_a_faster_run_of_the_same_path_fails_the_rate_limits_without_raising(line_motion):
     fast = ScaledMotion(line_motion, 0.7)
-    cert = certify(fast, scenario(), robot=ROBOT)
+    cert = plane_certificate(fast, scenario(), robot=ROBOT)
     assert not cert.ok
-    assert {"velocity", "acceleration", "jerk", "torque"} & set(cert.failed_checks)
+    assert {"velocity", "acceleration", "jerk", "effort"} & set(cert.failed_checks)
     assert all("joint" in f for f in cert.failures)
-    assert min(cert.velocity, cert.acceleration, cert.jerk, cert.torque) < -RELATIVE_TOLERANCE
+    m = cert.margins
+    assert min(m["velocity"], m["acceleration"], m["jerk"], m["effort"]) < -RATE_RTOL
 
 
 def test_a_tighter_robot_fails_only_on_the_torque(line_motion):
     weak = dataclasses.replace(ROBOT, torque=(0.05, 0.02))
-    cert = certify(line_motion, scenario(), robot=weak)
-    assert "torque" in cert.failed_checks
+    cert = plane_certificate(line_motion, scenario(), robot=weak)
+    assert "effort" in cert.failed_checks
+    assert any(f.startswith("torque of joint") for f in cert.failures)
     assert "velocity" not in cert.failed_checks
 
 
@@ -88,26 +91,26 @@ def test_an_obstacle_between_two_samples_is_caught():
     field = ObstacleField.from_scenario(scn)
     sampled = field.distance(fk(ROBOT, motion.evaluate(t)[0]))
     assert sampled.min() > scn.safety_margin_m  # every sample looks clear...
-    cert = certify(motion, scn, robot=ROBOT, dt_s=0.05)
+    cert = plane_certificate(motion, scn, robot=ROBOT, dt_s=0.05)
     assert "clearance" in cert.failed_checks  # ...but the motion crosses the strip
 
 
 def test_wrong_goal_and_leaving_the_corridor_are_reported(line_motion):
-    cert = certify(line_motion, scenario(goal=(0.40, 0.33)), robot=ROBOT)
+    cert = plane_certificate(line_motion, scenario(goal=(0.40, 0.33)), robot=ROBOT)
     assert "endpoint" in cert.failed_checks
-    tiny = Corridor(
+    tiny = DiskCorridor(
         centers=np.array([START]),
         radii=np.array([0.01]),
         path_params_m=np.zeros(1),
         path_points=np.array([START]),
         epsilon_m=5e-4,
     )
-    cert = certify(line_motion, scenario(), robot=ROBOT, corridor=tiny)
+    cert = plane_certificate(line_motion, scenario(), robot=ROBOT, corridor=tiny)
     assert "corridor" in cert.failed_checks
-    assert cert.corridor_m is not None and cert.corridor_m < -0.1
+    assert cert.margins["corridor_m"] < -0.1
 
 
 def test_an_absurdly_long_motion_is_refused_without_sampling(line_motion):
-    cert = certify(ScaledMotion(line_motion, 1e9), scenario(), robot=ROBOT)
+    cert = plane_certificate(ScaledMotion(line_motion, 1e9), scenario(), robot=ROBOT)
     assert not cert.ok
     assert cert.failed_checks == ("duration",)

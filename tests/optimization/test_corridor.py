@@ -3,7 +3,8 @@ import itertools
 import numpy as np
 import pytest
 
-from optimization.plane.corridor import CorridorStatus, build_corridor
+from optimization.core.corridor import CorridorStatus
+from optimization.plane.corridor import build_corridor
 from scara import Scara
 from tests.optimization.cases import (
     EXAMPLE_PATHS,
@@ -151,11 +152,11 @@ def test_the_input_path_is_not_modified():
 
 
 def test_a_corridor_can_be_made_from_centres_and_radii_alone():
-    from optimization.plane.corridor import Corridor
+    from optimization.plane.corridor import DiskCorridor
 
-    cor = Corridor(np.array([[0.3, 0.3], [0.32, 0.3]]), np.array([0.02, 0.015]))
+    cor = DiskCorridor(np.array([[0.3, 0.3], [0.32, 0.3]]), np.array([0.02, 0.015]))
     assert cor.ok and cor.epsilon_m == 0.0
     np.testing.assert_allclose(cor.path_params_m, [0.0, 0.02])
     assert cor.contains(np.array([[0.31, 0.3]]))[0]
     with pytest.raises(ValueError, match="radii"):
-        Corridor(np.zeros((2, 2)), np.ones(3))
+        DiskCorridor(np.zeros((2, 2)), np.ones(3))

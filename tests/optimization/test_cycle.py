@@ -17,7 +17,7 @@ import pytest
 from optimization.cycle.arch import ArchMotion, arch_motion
 from optimization.cycle.legs import HIGHER_GAIN, plan_leg
 from optimization.cycle.plan import plan_cycle
-from optimization.result.cycle import cycle_result_document
+from optimization.result import result_document
 from scara import Scara
 from scara.bodies import MOVING_BODIES, body_distances, rectangle_prism
 from tpp.errors import NoPathError
@@ -54,7 +54,7 @@ def sampled(motion):
 
 
 def result_doc(result):
-    return cycle_result_document(result, robot=ROBOT, dt_s=1e-3, total_s=0.0)
+    return result_document(result, robot=ROBOT, dt_s=1e-3, total_s=0.0)
 
 
 def scene_doc(name):

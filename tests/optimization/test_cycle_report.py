@@ -33,7 +33,7 @@ from optimization.core.motion import sample_times
 from optimization.cycle.arch import ArchMotion
 from optimization.cycle.plan import CycleResult, plan_cycle
 from optimization.cycle.thermal import FixKind, ThermalFix
-from optimization.result.cycle import cycle_result_document
+from optimization.result import result_document
 from scara import Scara
 from tpp import load_scenario
 from tpp.cspace.checker import prisms_of
@@ -73,7 +73,7 @@ class Report:
 def _report(scenario: Path, directory: Path) -> Report:
     robot = Scara()
     result = plan_cycle(load_scenario(scenario), robot=robot)
-    doc = cycle_result_document(result, robot=robot, dt_s=0.01, total_s=0.0)
+    doc = result_document(result, robot=robot, dt_s=0.01, total_s=0.0)
     path = directory / "cycle.html"
     written = write_cycle_report(result, robot, path, doc)
     return Report(result, robot, doc, path, written, path.read_text(encoding="utf-8"))

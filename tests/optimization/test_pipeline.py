@@ -7,11 +7,13 @@ import pytest
 
 import optimization.plane.pipeline as pipeline
 import optimization.plane.run_state as run_state
-from optimization import OptimizeStatus, optimize
+from optimization import Status, optimize
+from optimization.core.limits import JointLimits
 from optimization.core.motion import sample_times
 from optimization.core.samples import sample_trajectory, trajectory_metrics
 from optimization.errors import CertificationError
-from optimization.plane.certify import certify
+from optimization.plane.checks import plane_certificate
+from optimization.result.plane import _trajectory_json, optimization_json
 from optimization.plane.refine import RefineResult, RefineStatus
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from scara.drake_model import cached_drake_model
@@ -42,7 +44,11 @@ def assert_valid(result, scenario, robot=ROBOT, *, corridor=True):
     """Every spec limit, checked independently on 1 ms samples with Drake torques."""
     assert result.ok and result.certificate is not None and result.certificate.ok
     traj = sample_trajectory(
-        result.motion, robot, dt_s=1e-3, inverse_dynamics=cached_drake_model(robot).inverse_dynamics
+        result.motion,
+        robot,
+        JointLimits.plane(robot),
+        dt_s=1e-3,
+        efforts_fn=cached_drake_model(robot).inverse_dynamics,
     )
     for x, lim in (
         (traj.qd, robot.velocity),
@@ -73,7 +79,7 @@ def assert_valid(result, scenario, robot=ROBOT, *, corridor=True):
 def test_the_trajectory_obeys_every_limit_at_1ms(case, results, name):
     scenario, _ = case(name)
     res = results[name]
-    assert res.status is OptimizeStatus.OPTIMIZED, res.detail
+    assert res.status is Status.OPTIMIZED, res.detail
     assert res.route == "kto"
     assert_valid(res, scenario)
     assert res.solver is not None and res.solver.name == "SNOPT" and res.solver.order == 5
@@ -84,7 +90,7 @@ def test_the_trajectory_obeys_every_limit_at_1ms(case, results, name):
 @pytest.mark.parametrize("name", CASE_NAMES)
 def test_the_trajectory_block_follows_the_spec(results, name):
     res = results[name]
-    block = res.trajectory_json()
+    block = _trajectory_json(res)
     assert set(block) >= {"dt", "duration", "t", "q", "qd", "qdd", "qddd", "tau", "ee"}
     t = np.asarray(block["t"])
     np.testing.assert_array_equal(t, sample_times(res.duration_s, 0.01))
@@ -92,10 +98,11 @@ def test_the_trajectory_block_follows_the_spec(results, name):
     assert 0 < t[-1] - t[-2] <= 0.01
     for key in ("q", "qd", "qdd", "qddd", "tau", "ee"):
         assert np.asarray(block[key]).shape == (t.size, 2)
-    assert res.limits_json() == ROBOT.limits_dict()
-    json.dumps(res.summary_json(), allow_nan=False)
+    assert res.limits.to_json() == ROBOT.limits_dict()
+    json.dumps(optimization_json(res), allow_nan=False)
     json.dumps(block, allow_nan=False)
-    assert set(res.timing_json()) == {"optimize", "parameterize"}
+    times = res.times
+    assert 0.0 < times.optimize + times.parameterize <= times.total
 
 
 def test_same_inputs_give_bit_identical_output(case, results):
@@ -106,7 +113,7 @@ def test_same_inputs_give_bit_identical_output(case, results):
         np.testing.assert_array_equal(
             getattr(again.trajectory, key), getattr(first.trajectory, key)
         )
-    assert again.summary_json() == first.summary_json()
+    assert optimization_json(again) == optimization_json(first)
 
 
 def test_a_tighter_torque_limit_makes_the_motion_slower_not_infeasible(case, results):
@@ -115,14 +122,14 @@ def test_a_tighter_torque_limit_makes_the_motion_slower_not_infeasible(case, res
     res = optimize(scenario, path, robot=weak)
     assert_valid(res, scenario, weak)
     assert res.duration_s > 1.2 * results["example-roomy"].duration_s
-    assert res.certificate.torque < 1e-3  # torque now binds
-    assert res.limits_json()["torque"] == [0.5, 0.2]
+    assert res.certificate.margins["effort"] < 1e-3  # torque now binds
+    assert res.limits.to_json()["torque"] == [0.5, 0.2]
 
 
 def test_a_thin_corridor_falls_back_to_the_polyline():
     scenario, path = gap_scenario(6e-4)
     res = optimize(scenario, path)
-    assert res.status is OptimizeStatus.FALLBACK_TOPPRA
+    assert res.status is Status.FALLBACK_TOPPRA
     assert res.route == "polyline_toppra"
     assert "corridor too thin" in res.detail
     assert_valid(res, scenario, corridor=False)
@@ -137,14 +144,14 @@ def test_a_neck_too_thin_for_a_corridor_is_bypassed_when_that_is_faster(monkeypa
     scenario = random_scenarios(21, 2023)[20]
     path = plan(scenario).points
     res = optimize(scenario, path)
-    assert res.detour is not None and res.status is OptimizeStatus.OPTIMIZED, res.detail
+    assert res.detour is not None and res.status is Status.OPTIMIZED, res.detail
     assert_valid(res, scenario)
     assert 1.0 <= res.duration_ratio <= 1.6
     # The detour keeps the wider margin it was planned with, along its whole polyline.
     field = ObstacleField.from_scenario(scenario)
     extra = res.detour.extra_margin_m
     assert field.polyline_distance(res.detour.points) >= scenario.safety_margin_m + extra - 1e-9
-    summary = res.summary_json()
+    summary = optimization_json(res)
     assert summary["detour"]["points"] == res.detour.points.tolist()
     json.dumps(summary, allow_nan=False)
     # Without the detour, the only certified motion follows the polyline, stopping at every
@@ -159,7 +166,7 @@ def test_a_taut_path_through_a_narrow_channel_is_refined_not_stopped_at_every_ve
     scenario = channel_scenario(0.004)
     path = plan(scenario).points
     res = optimize(scenario, path)
-    assert res.status is OptimizeStatus.OPTIMIZED, res.detail
+    assert res.status is Status.OPTIMIZED, res.detail
     assert_valid(res, scenario)
     # Following the polyline with a stop at every vertex was 1.72 times the optimum here.
     assert 1.0 <= res.duration_ratio <= 1.6
@@ -172,19 +179,19 @@ def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory(case):
         optimize(scenario, path, robot=feeble)
     assert isinstance(info.value, TppError)
     res = optimize(scenario, path, robot=feeble, raise_on_failure=False)
-    assert res.status is OptimizeStatus.FAILED and not res.ok
+    assert res.status is Status.FAILED and not res.ok
     assert res.trajectory is None and res.motion is None
     assert math.isnan(res.duration_s)
     with pytest.raises(CertificationError):
-        res.trajectory_json()
-    json.dumps(res.summary_json(), allow_nan=False)
+        _trajectory_json(res)
+    json.dumps(optimization_json(res), allow_nan=False)
 
 
 def test_a_very_low_torque_limit_is_refused_by_duration_not_timed_for_hours(case):
     scenario, path = case("example-roomy")
     feeble = dataclasses.replace(ROBOT, torque=(1e-3, 1e-3))
     res = optimize(scenario, path, robot=feeble, raise_on_failure=False)
-    assert res.status is OptimizeStatus.FAILED
+    assert res.status is Status.FAILED
     assert "max_duration_s" in res.detail
 
 
@@ -195,7 +202,7 @@ def test_an_optimiser_failure_falls_back_to_smoothed_toppra(case, monkeypatch):
     monkeypatch.setattr(pipeline, "refine", failing_refine)
     scenario, path = case("example-roomy")
     res = optimize(scenario, path)
-    assert res.status is OptimizeStatus.FALLBACK_TOPPRA
+    assert res.status is Status.FALLBACK_TOPPRA
     assert res.route == "corridor_toppra"
     assert res.solver is not None and res.solver.attempts == 2
     assert_valid(res, scenario)
@@ -209,18 +216,18 @@ def test_one_major_iteration_still_gives_a_certified_trajectory(case):
 
 
 def test_when_nothing_certifies_it_raises(case, monkeypatch):
-    real = certify
+    real = plane_certificate
 
     def always_failing(motion, scenario, **kw):
         cert = real(motion, scenario, **kw)
         return dataclasses.replace(cert, ok=False, failures=("mocked",), failed_checks=("map",))
 
-    monkeypatch.setattr(run_state, "certify", always_failing)
+    monkeypatch.setattr(run_state, "plane_certificate", always_failing)
     scenario, path = case("example-roomy")
     with pytest.raises(CertificationError, match="mocked"):
         optimize(scenario, path)
     res = optimize(scenario, path, raise_on_failure=False)
-    assert res.status is OptimizeStatus.FAILED and res.trajectory is None
+    assert res.status is Status.FAILED and res.trajectory is None
     assert res.certificate is not None and not res.certificate.ok
 
 
@@ -243,7 +250,7 @@ def test_metrics_of_the_trajectory(results):
     assert m["accel_std_deg_s2"] == pytest.approx(np.degrees(np.std(traj.qdd)))
     length = np.sum(np.linalg.norm(np.diff(EXAMPLE_PATHS["roomy"], axis=0), axis=1))
     assert 0.9 * length < m["distance_m"] < 1.2 * length
-    assert res.trajectory_json()["metrics"]["energy_j"] == m["energy_j"]
+    assert _trajectory_json(res)["metrics"]["energy_j"] == m["energy_j"]
 
 
 def test_a_path_that_misses_the_start_is_rejected(case):

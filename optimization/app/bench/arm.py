@@ -158,7 +158,7 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
                 plan_s,
                 end,
                 result.duration_s,
-                result.route.value,
+                result.route_name,
                 clear,
                 True,
                 polyline,

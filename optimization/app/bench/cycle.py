@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optimization.arm.certify import certify_arm
+from optimization.arm.checks import arm_certificate
 from optimization.arm.pipeline import optimize_arm
 from optimization.core.limits import JointLimits
 from optimization.core.timing import polyline_motion
@@ -151,7 +151,7 @@ def _references(scenario: CycleScenario, legs: list, robot: Scara) -> tuple[floa
         seq = arch_motion(
             across, rise, descent, depart_m=leg.depart_m, approach_m=leg.approach_m, blend=0.0
         )
-        cert = certify_arm(
+        cert = arm_certificate(
             seq,
             robot,
             limits,

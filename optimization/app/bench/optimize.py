@@ -3,7 +3,7 @@
 ``run(scenarios, paths)`` optimises every pair and returns one :class:`Row` per case;
 :func:`summarise` and :func:`report` reduce them to: certified and KTO rates, end-to-end time
 (median, p95; wall and CPU), duration over toppra's time-optimal duration (no jerk limit) of the
-corridor route the guess was timed on (``Optimized.reference_duration_s``) and of the returned
+corridor route the guess was timed on (``Outcome.reference_duration_s``) and of the returned
 trajectory's own geometric path (median, max; toppra on 1000 grid points there), the
 paper-style joint metrics (max jerk [deg/s^3], acceleration std [deg/s^2]) and energy (J and
 kWh, paper table 5). ``main``
@@ -22,9 +22,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from optimization.core.outcome import Status
 from optimization.core.samples import trajectory_metrics
 from optimization.errors import CertificationError
-from optimization.plane.outcome import OptimizeStatus
 from optimization.plane.pipeline import optimize
 from scara import J_PER_KWH, Scara
 from tpp.paper import TABLE4
@@ -158,7 +158,7 @@ def summarise(rows: Sequence[Row]) -> dict[str, float]:
         "cases": float(n),
         "detours": float(sum(r.detour for r in rows)),
         "certified_rate": len(ok) / n if n else math.nan,
-        "optimized_rate": sum(r.status == OptimizeStatus.OPTIMIZED.value for r in rows) / n
+        "optimized_rate": sum(r.status == Status.OPTIMIZED.value for r in rows) / n
         if n
         else math.nan,
         "wall_median_s": stat(list(wall), "median"),

@@ -19,9 +19,9 @@ from numpy.typing import NDArray
 
 from optimization.app.bench.config import Task
 from optimization.app.bench.results import Row, row
+from optimization.core.outcome import Outcome
 from optimization.core.samples import trajectory_metrics
 from optimization.errors import CertificationError
-from optimization.plane.outcome import Optimized
 from optimization.plane.pipeline import follow_polyline, optimize
 from scara import J_PER_KWH, Scara, mechanical_energy_j, paper_torques
 from tpp.core.plan import Method, PlanResult, PlanStatus
@@ -151,7 +151,7 @@ def _trajectory(
     scenario: Scenario,
     points: NDArray[np.float64],
     robot: Scara,
-    stage: Callable[..., Optimized],
+    stage: Callable[..., Outcome],
 ) -> dict[str, Any]:
     """The columns of a certified trajectory made by ``stage`` (``optimize`` or
     ``follow_polyline``) from ``points``; a :class:`CertificationError` is a ``failed`` row."""

@@ -56,8 +56,8 @@ from optimization.app.report.shapes import (
     path_color,
     path_label,
 )
-from optimization.arm.pipeline import ArmOptimized
 from optimization.core.motion import sample_times
+from optimization.core.outcome import Outcome
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, PrismKind
 from tpp.cspace.checker import prisms_of
@@ -78,7 +78,7 @@ _BASE_RGB = (0.6, 0.6, 0.62)
 def write_arm_report(
     scenario: Scenario3D,
     plan: ArmPlan,
-    optimized: ArmOptimized | None,
+    optimized: Outcome | None,
     robot: Scara,
     path: str | os.PathLike[str],
     doc: dict[str, Any],
@@ -90,7 +90,7 @@ def write_arm_report(
     scenario : Scenario3D
     plan : ArmPlan
         A successful plan (``status`` OK); its ``space`` gives the configuration-space figure.
-    optimized : ArmOptimized or None
+    optimized : Outcome or None
         The certified trajectory; None for a path-only report (the arm shown at the start).
     robot : Scara
     path : path-like
@@ -116,7 +116,7 @@ def write_arm_report(
 def render_arm_html(
     scenario: Scenario3D,
     plan: ArmPlan,
-    optimized: ArmOptimized | None,
+    optimized: Outcome | None,
     robot: Scara,
     doc: dict[str, Any],
 ) -> str:
@@ -147,13 +147,13 @@ def render_arm_html(
 
 
 def arm_scene_html(
-    scenario: Scenario3D, plan: ArmPlan, optimized: ArmOptimized | None, robot: Scara
+    scenario: Scenario3D, plan: ArmPlan, optimized: Outcome | None, robot: Scara
 ) -> str:
     """Return Meshcat's static HTML of the arm among the obstacle prisms, animated.
 
     The arm is the version-2 URDF's (:func:`scara.urdf.urdf_text_3d`) in Drake's
     ``MeshcatVisualizer``, recorded at :data:`optimization.app.report.scene.ANIMATION_FPS` along
-    ``optimized.motion`` (at ``plan.q[0]`` without a trajectory). Scene paths: the arm under
+    ``optimized.certified_motion`` (at ``plan.q[0]`` without a trajectory). Scene paths: the arm under
     ``/drake/visualizer/scara3d/<body>``; ``/report/obstacles/obstacle<i>`` (one per prism of
     :func:`tpp.cspace.checker.prisms_of`), ``/report/margins/obstacle<i>``, ``/report/plan``,
     ``/report/tip_path``, ``/report/start``, ``/report/goal``, ``/report/table``.
@@ -194,12 +194,12 @@ def _add_arm(builder: Any, robot: Scara) -> tuple[Any, Any]:
     return plant, scene_graph
 
 
-def _frames(optimized: ArmOptimized, fps: float) -> tuple[Array, Array]:
+def _frames(optimized: Outcome, fps: float) -> tuple[Array, Array]:
     """Animation frame times ``(F,)`` [s] and configurations ``(F, 3)``, the last the goal's."""
     duration = optimized.duration_s
     n = math.ceil(duration * fps - 1e-9)
     times = np.arange(n + 1) / fps
-    q = optimized.motion.evaluate(np.minimum(times, duration))[0]
+    q = optimized.certified_motion.evaluate(np.minimum(times, duration))[0]
     return times, np.asarray(q, dtype=float)
 
 
@@ -207,7 +207,7 @@ def _record_scene(
     meshcat: Any,
     scenario: Scenario3D,
     plan: ArmPlan,
-    optimized: ArmOptimized | None,
+    optimized: Outcome | None,
     robot: Scara,
 ) -> str:
     """Draw the static scene, record the arm along the trajectory, return the static HTML."""
@@ -251,7 +251,7 @@ def _draw_static_scene(
     meshcat: Any,
     scenario: Scenario3D,
     plan: ArmPlan,
-    optimized: ArmOptimized | None,
+    optimized: Outcome | None,
     robot: Scara,
 ) -> None:
     """Table, obstacle prisms and their margins, paths, start, goal and the camera."""
@@ -304,7 +304,7 @@ def _draw_static_scene(
     )
     if optimized is not None:
         t = sample_times(optimized.duration_s, 0.01)
-        tip = tip_points(robot, optimized.motion.evaluate(t)[0])
+        tip = tip_points(robot, optimized.certified_motion.evaluate(t)[0])
         meshcat.SetLine("/report/tip_path", np.asfortranarray(tip.T), 2.0, rgba(TRACE_RGB))
     for name, p, rgb in (("start", scenario.start, START_RGB), ("goal", scenario.goal, GOAL_RGB)):
         meshcat.SetObject(f"/report/{name}", Sphere(0.012), rgba(rgb))
@@ -345,7 +345,7 @@ def _vec(x: Any) -> Any:
 # -- the page -------------------------------------------------------------------------------
 
 
-def _legend(plan: ArmPlan, optimized: ArmOptimized | None) -> str:
+def _legend(plan: ArmPlan, optimized: Outcome | None) -> str:
     """Colour swatches of what the 3D view draws."""
 
     def swatch(rgb: Sequence[float], text: str, alpha: float = 1.0) -> str:
@@ -370,7 +370,7 @@ def _legend(plan: ArmPlan, optimized: ArmOptimized | None) -> str:
 def _page(
     scenario: Scenario3D,
     plan: ArmPlan,
-    optimized: ArmOptimized | None,
+    optimized: Outcome | None,
     doc: dict[str, Any],
     scene: str,
     figures: list[tuple[str, str]],

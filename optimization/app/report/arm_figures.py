@@ -20,8 +20,9 @@ from numpy.typing import NDArray
 
 from optimization.app.report.page import html_table
 from optimization.app.report.shapes import GOAL_RGB, START_RGB, TRACE_RGB, path_color, path_label
-from optimization.arm.pipeline import ArmOptimized
+from optimization.core.certificate import Certificate
 from optimization.core.motion import sample_times
+from optimization.core.outcome import Outcome
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances
 from tpp.cspace.planner import ArmPlan
@@ -72,7 +73,7 @@ class ClearanceSamples:
 
 
 def clearance_samples(
-    optimized: ArmOptimized,
+    optimized: Outcome,
     robot: Scara,
     prisms: tuple[Prism, ...],
     margin_m: float,
@@ -83,7 +84,7 @@ def clearance_samples(
 
     Parameters
     ----------
-    optimized : ArmOptimized
+    optimized : Outcome
     robot : Scara
     prisms : tuple of Prism
         The obstacle solids (:func:`tpp.cspace.checker.prisms_of`).
@@ -96,15 +97,15 @@ def clearance_samples(
     -------
     ClearanceSamples
     """
-    step = optimized.certificate.dt_s if dt_s is None else dt_s
+    step = _certificate(optimized).dt_s if dt_s is None else dt_s
     t = sample_times(optimized.duration_s, step)
-    q = optimized.motion.evaluate(t)[0]
+    q = optimized.certified_motion.evaluate(t)[0]
     dist = body_distances(robot, q, prisms)
     clear = {name: np.min(dist[name], axis=1, initial=math.inf) - margin_m for name in dist}
     return ClearanceSamples(t=t, clearance_m=clear)
 
 
-def configuration_figure(plan: ArmPlan, optimized: ArmOptimized | None) -> Any:
+def configuration_figure(plan: ArmPlan, optimized: Outcome | None) -> Any:
     """The chosen layer's configuration-space map over (theta1, theta2) in degrees, with the
     planned joint path and the trajectory's (theta1, theta2) curve."""
     from matplotlib.colors import ListedColormap
@@ -148,7 +149,7 @@ def configuration_figure(plan: ArmPlan, optimized: ArmOptimized | None) -> Any:
     )
     if optimized is not None:
         t = sample_times(optimized.duration_s, 0.01)
-        qt = optimized.motion.evaluate(t)[0][:, :2] * _DEG
+        qt = optimized.certified_motion.evaluate(t)[0][:, :2] * _DEG
         ax.plot(qt[:, 0], qt[:, 1], color=TRACE_RGB, lw=1.0, ls="--", label="trajectory")
     ax.plot(*q[0], "o", color=START_RGB, ms=9, mec="k", label="start")
     ax.plot(*q[-1], "o", color=GOAL_RGB, ms=9, mec="k", label="goal")
@@ -165,13 +166,13 @@ def configuration_figure(plan: ArmPlan, optimized: ArmOptimized | None) -> Any:
     return fig
 
 
-def clearance_figure(samples: ClearanceSamples, optimized: ArmOptimized) -> Any:
+def clearance_figure(samples: ClearanceSamples, optimized: Outcome) -> Any:
     """Each body's clearance against time [mm], the certificate's bound per body dashed."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8.4, 4.4), layout="constrained")
     ax = fig.add_subplot()
-    bound = optimized.certificate.clearance_m
+    bound = _certificate(optimized).group("clearance_m")
     for name in MOVING_BODIES:
         c = samples.clearance_m[name]
         if not np.all(np.isfinite(c)):
@@ -195,12 +196,12 @@ def clearance_figure(samples: ClearanceSamples, optimized: ArmOptimized) -> Any:
     return fig
 
 
-def joint_figure(optimized: ArmOptimized) -> Any:
+def joint_figure(optimized: Outcome) -> Any:
     """theta1 and theta2 [deg] and d3 [m] against time along the certified trajectory."""
     from matplotlib.figure import Figure
 
     t = sample_times(optimized.duration_s, 0.005)
-    q = optimized.motion.evaluate(t)[0]
+    q = optimized.certified_motion.evaluate(t)[0]
     fig = Figure(figsize=(7.2, 5.6), layout="constrained")
     top, bottom = fig.subplots(2, 1, sharex=True)
     for j in range(2):
@@ -257,18 +258,25 @@ def plan_tables(plan: ArmPlan) -> list[str]:
     return out
 
 
-def certificate_tables(optimized: ArmOptimized, samples: ClearanceSamples | None) -> list[str]:
+def _certificate(optimized: Outcome) -> Certificate:
+    if optimized.certificate is None:
+        raise ValueError("the outcome has no certificate")
+    return optimized.certificate
+
+
+def certificate_tables(optimized: Outcome, samples: ClearanceSamples | None) -> list[str]:
     """The certificate: its verdict, the clearance per body and the limit ratios."""
-    cert = optimized.certificate
+    cert = _certificate(optimized)
+    bounds, at_samples = cert.group("clearance_m"), cert.group("sampled_clearance_m")
     rows: list[tuple[str, Any]] = [
         ("certified", cert.ok),
-        ("route", optimized.route.value),
+        ("route", optimized.route_name),
         ("status", optimized.status.value),
         ("duration [s]", optimized.duration_s),
         ("sampling step [s]", cert.dt_s),
-        ("samples", cert.samples),
+        ("samples", cert.num_points),
     ]
-    rows += [("reason", r) for r in cert.reasons]
+    rows += [("reason", r) for r in cert.failures]
     rows += [("note", n) for n in optimized.notes]
     out = [html_table("Certificate", rows, ("item", "value"))]
     clear = []
@@ -276,29 +284,24 @@ def certificate_tables(optimized: ArmOptimized, samples: ClearanceSamples | None
         sampled = None
         if samples is not None and np.all(np.isfinite(samples.clearance_m[name])):
             sampled = float(np.min(samples.clearance_m[name])) * _MM
-        bound = cert.clearance_m[name]
+        bound = bounds[name]
         clear.append(
             (
                 name,
                 bound * _MM if math.isfinite(bound) else None,
-                cert.sampled_clearance_m[name] * _MM
-                if math.isfinite(cert.sampled_clearance_m[name])
-                else None,
+                at_samples[name] * _MM if math.isfinite(at_samples[name]) else None,
                 sampled,
             )
         )
     header = ("body", "certified bound [mm]", "smallest at the samples [mm]", "in the figure [mm]")
     out.append(html_table("Clearance per body (beyond the safety margin)", clear, header))
-    ratios = [
-        (name, *(100.0 * r for r in values))
-        for name, values in optimized.certificate.ratios.items()
-    ]
+    ratios = [(name, *(100.0 * r for r in values)) for name, values in cert.ratios.items()]
     header = ("quantity", "joint 1 [%]", "joint 2 [%]", "joint 3 [%]")
     out.append(html_table("Largest bound over the motion, % of the limit", ratios, header))
     return out
 
 
-def limits_tables(optimized: ArmOptimized) -> list[str]:
+def limits_tables(optimized: Outcome) -> list[str]:
     """The three joints' limits and the payload."""
     lim = optimized.limits
     rows = [
@@ -314,14 +317,17 @@ def limits_tables(optimized: ArmOptimized) -> list[str]:
     return [table, payload]
 
 
-def run_tables(plan: ArmPlan, optimized: ArmOptimized | None, doc: dict[str, Any]) -> list[str]:
+def run_tables(plan: ArmPlan, optimized: Outcome | None, doc: dict[str, Any]) -> list[str]:
     """Metrics, solver, and every wall-clock time (the one table that changes run to run)."""
     metrics = [(k, v) for k, v in doc.get("metrics", {}).items() if k != "compute_time_s"]
     timing: list[tuple[str, Any]] = [("planner (compute)", plan.compute_time_s)]
     solver: list[tuple[str, Any]] = []
-    if optimized is not None:
-        for key, value in optimized.solver.items():
-            (timing if key.endswith("time_s") else solver).append((key, value))
+    if optimized is not None and optimized.solver is not None:
+        info = optimized.solver
+        solver += [("name", info.name), ("status", info.status)]
+        solver += [("control_points", info.num_control_points), ("order", info.order)]
+        solver += list(info.extra.items())
+        timing.append(("solve_time_s", info.solve_time_s))
     timing += list(doc.get("timing", {}).items())
     return [
         html_table("Metrics", metrics, ("metric", "value")),

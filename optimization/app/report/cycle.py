@@ -61,8 +61,8 @@ from optimization.app.report.shapes import (
     TRACE_RGB,
     path_color,
 )
-from optimization.arm.pipeline import ArmOptimized
 from optimization.core.motion import ChainMotion, Motion
+from optimization.core.outcome import Outcome
 from optimization.cycle.activity import Activity, active_limits
 from optimization.cycle.plan import CycleResult, thermal_legs
 from scara import Scara
@@ -146,7 +146,11 @@ def render_cycle_html(result: CycleResult, robot: Scara, doc: dict[str, Any]) ->
     dwells = cycle_dwells_s(result, robot)
     activities: list[Activity] = [
         active_limits(
-            lm.optimized.motion, robot, lm.optimized.limits, prisms, scenario.safety_margin_m
+            lm.optimized.certified_motion,
+            robot,
+            lm.optimized.limits,
+            prisms,
+            scenario.safety_margin_m,
         )
         for lm in result.legs
     ]
@@ -223,7 +227,7 @@ def cycle_motion(result: CycleResult, dwells_s: Sequence[float]) -> Motion:
     """
     parts: list[Motion] = []
     for lm, dwell in zip(result.legs, dwells_s, strict=True):
-        motion = lm.optimized.motion
+        motion = lm.optimized.certified_motion
         parts.append(motion)
         if dwell > 0.0:
             end = motion.evaluate([motion.duration_s])[0][0]
@@ -231,7 +235,7 @@ def cycle_motion(result: CycleResult, dwells_s: Sequence[float]) -> Motion:
     return ChainMotion(tuple(parts))
 
 
-def _stand_in(result: CycleResult, dwells_s: Sequence[float]) -> tuple[ArmPlan, ArmOptimized]:
+def _stand_in(result: CycleResult, dwells_s: Sequence[float]) -> tuple[ArmPlan, Outcome]:
     """The first leg's plan and trajectory with the whole cycle's waypoints and motion: what
     the version-2 report's scene and joint figure draw (their certificate is the first
     leg's, which neither uses)."""

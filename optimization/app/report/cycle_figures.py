@@ -145,7 +145,7 @@ def leg_timeline_figure(index: int, lm: LegMotion, activity: Activity) -> Any:
         The leg's place in the cycle, from 0 (the title counts from 1).
     lm : LegMotion
     activity : Activity
-        :func:`optimization.cycle.activity.active_limits` of ``lm.optimized.motion``.
+        :func:`optimization.cycle.activity.active_limits` of ``lm.optimized.certified_motion``.
 
     Returns
     -------
@@ -156,7 +156,7 @@ def leg_timeline_figure(index: int, lm: LegMotion, activity: Activity) -> Any:
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
-    motion = lm.optimized.motion
+    motion = lm.optimized.certified_motion
     ends = vertical_ends(motion)
     t = activity.t_s
     q = motion.evaluate(t)[0]
@@ -222,7 +222,7 @@ def leg_timeline_figure(index: int, lm: LegMotion, activity: Activity) -> Any:
         f"{first.value if first is not None else 'none'}",
         fontsize=8,
     )
-    blend = f"arch, blend {lm.blend:g}" if lm.blend is not None else lm.optimized.route.value
+    blend = f"arch, blend {lm.blend:g}" if lm.blend is not None else lm.optimized.route_name
     fig.suptitle(
         f"Leg {index + 1}: {lm.leg.start.id} to {lm.leg.end.id}, {lm.duration_s:.3f} s, "
         f"payload {lm.leg.payload_kg:g} kg, traverse at z = {lm.plan.tip_z_m:.3f} m ({blend})",
@@ -348,7 +348,7 @@ def legs_table(result: CycleResult, doc: dict[str, Any], dwells_s: Sequence[floa
                 lm.leg.payload_kg,
                 lm.duration_s,
                 dwell,
-                lm.optimized.route.value,
+                lm.optimized.route_name,
                 lm.blend,
                 lm.plan.tip_z_m,
                 *(_percent(act[kind.value]["share"]) for kind in LimitKind),
@@ -379,7 +379,7 @@ def leg_tables(
     document's ``activity``, the traverse heights tried, and its certificate with the
     clearance ``samples`` (:func:`optimization.app.report.arm_figures.certificate_tables`)."""
     name = f"Leg {index + 1} ({lm.leg.start.id} to {lm.leg.end.id})"
-    ends = vertical_ends(lm.optimized.motion)
+    ends = vertical_ends(lm.optimized.certified_motion)
     rows: list[tuple[str, Any]] = [
         ("duration [s]", lm.duration_s),
         ("payload [kg]", lm.leg.payload_kg),

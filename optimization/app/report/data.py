@@ -109,7 +109,7 @@ class ReportData:
         ``(r, c)`` has its centre at ``x = origin_x + (c + 0.5) res``,
         ``y = origin_y + (r + 0.5) res`` (map images have row 0 at the top; flip them first).
     corridor : ((K, 2) ndarray, (K,) ndarray) or None
-        Corridor disk centres [m] and radii [m].
+        DiskCorridor disk centres [m] and radii [m].
     trajectory : ReportTrajectory or None
         The timed trajectory, or None for a path-only result.
     limits : mapping or None

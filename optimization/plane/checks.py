@@ -1,0 +1,230 @@
+"""The plane's checks of a timed motion: the tool point against the true shapes, the map, the reach,
+the corridor, the joint box and the ends, along chords between samples; and the plane's
+certificate (:func:`plane_certificate`: the toolkit's one certificate with these parts).
+
+Between two samples ``h`` apart the tool path leaves the chord between the sampled points by at
+most ``A h^2 / 8``, where ``A`` bounds the Cartesian acceleration on the interval (the larger
+sampled ``|p''|`` plus a Cartesian jerk bound times ``h / 2``; the jerk bound follows from the
+joint rate limits). The obstacle distance along the chord is exact (``segment_distance``), so the
+clearance between samples is at least that minus ``A h^2 / 8``; the map rectangle and the outer
+reach circle are convex, so there the end-point values minus the same term are bounds; the
+corridor depth (1-Lipschitz) is bounded by ``(d_k + d_{k+1} - l_k) / 2`` with ``l_k`` an upper
+bound of the arc length ``h * max |p'|`` (the speed bound from ``|J qd|`` and ``A``); joint
+angles by the chord term with the acceleration bound. Each is compared with its tolerance
+(:mod:`tpp.tolerances`): the clearance (against the safety margin), the map, the reach and the
+corridor to ``GEOMETRIC_TOL_M``, the joint box to ``JOINT_TOL``, start and goal reached to
+``ENDPOINT_TOL``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from optimization.core.bounds import Samples
+from optimization.core.certificate import Certificate, Finding, certify
+from optimization.core.limits import JointLimits
+from optimization.core.motion import Motion, tool_derivatives
+from optimization.plane.corridor import DiskCorridor
+from scara import Scara
+from scara.drake_model import cached_drake_model
+from tpp.plane.geometry import ObstacleField, point_segment_distance
+from tpp.problem.scenario import Scenario
+from tpp.tolerances import ENDPOINT_TOL, GEOMETRIC_TOL_M, JOINT_TOL
+
+__all__ = ["ToolChecks", "plane_certificate"]
+
+Array = NDArray[np.float64]
+
+
+def _cartesian_jerk_bound(robot: Scara, qd: Array, qdd: Array, qddd: Array) -> float:
+    """Bound of ``|p'''|`` from joint-rate bounds (the larger of limits and sampled maxima).
+
+    ``p''' = sum_l l (phi''' n - 3 phi' phi'' e - phi'^3 n)`` for ``phi = theta1, theta1+theta2``.
+    """
+    v = np.maximum(np.abs(qd).max(axis=0), robot.velocity)
+    a = np.maximum(np.abs(qdd).max(axis=0), robot.acceleration)
+    j = np.maximum(np.abs(qddd).max(axis=0), robot.jerk)
+    rates = ((v[0], a[0], j[0]), (v[0] + v[1], a[0] + a[1], j[0] + j[1]))
+    return float(
+        sum(
+            length * (jj + 3.0 * vv * aa + vv**3)
+            for length, (vv, aa, jj) in zip((robot.l1_m, robot.l2_m), rates, strict=True)
+        )
+    )
+
+
+def _pairwise_min(x: Array) -> Array:
+    return np.minimum(x[:-1], x[1:]) if x.shape[0] > 1 else x
+
+
+@dataclass(frozen=True)
+class ToolChecks:
+    """The plane's checks on the samples of a motion (module docstring).
+
+    Attributes
+    ----------
+    robot : Scara
+    scenario : Scenario
+        Map, obstacles, safety margin, start and goal.
+    field : ObstacleField
+        The scenario's exact distances.
+    corridor : DiskCorridor or None
+        Also check that the tool stays in it (grown by its ``epsilon_m``: its disks were shrunk
+        by that much from the free space).
+    """
+
+    robot: Scara
+    scenario: Scenario
+    field: ObstacleField
+    corridor: DiskCorridor | None = None
+
+    def check(self, samples: Samples, points: Samples) -> list[Finding]:
+        robot, t = self.robot, samples.t
+        q, qd, qdd, qddd = samples.q, samples.qd, samples.qdd, samples.qddd
+        h = np.diff(t)
+        p, v, acc = tool_derivatives(robot, q, qd, qdd)
+        speed = np.linalg.norm(v, axis=1)
+        acc_norm = np.linalg.norm(acc, axis=1)
+        jerk_c = _cartesian_jerk_bound(robot, qd, qdd, qddd)
+        if t.size > 1:
+            acc_bound = np.maximum(acc_norm[:-1], acc_norm[1:]) + jerk_c * h / 2.0
+            chord_dev = acc_bound * h**2 / 8.0
+            arc = h * (0.5 * (speed[:-1] + speed[1:]) + acc_bound * h / 2.0)
+            qacc = np.maximum(np.abs(qdd).max(axis=0), robot.acceleration)
+            q_dev = (qacc[None, :] + 0.0) * (h**2 / 8.0)[:, None]
+        else:
+            chord_dev = arc = np.zeros(0)
+            q_dev = np.zeros((0, 2))
+        out: list[Finding] = []
+
+        # Joint angles.
+        q_slack = np.minimum(q - robot.q_lower(), robot.q_upper() - q)
+        q_lb = _pairwise_min(q_slack) - q_dev if t.size > 1 else q_slack
+        joint_slack = float(q_lb.min())
+        failure = None
+        if joint_slack < -JOINT_TOL:
+            i_q, j_q = (int(x) for x in np.unravel_index(int(np.argmin(q_lb)), q_lb.shape))
+            failure = (
+                f"joint {j_q + 1} leaves its limits by {-joint_slack:.3g} rad near t = "
+                f"{t[i_q]:.4f} s"
+            )
+        out.append(Finding("joint_position", "joint_position_rad", joint_slack, failure))
+
+        # Obstacles: exact distance along each chord, minus the chord deviation.
+        margin = self.scenario.safety_margin_m
+        failure = None
+        if self.field.empty:
+            clearance = math.inf
+        else:
+            if t.size > 1:
+                lb = self.field.segment_distance(p[:-1], p[1:]) - chord_dev - margin
+            else:
+                lb = self.field.distance(p) - margin
+            clearance = float(lb.min())
+            if clearance < -GEOMETRIC_TOL_M:
+                i = int(np.argmin(lb))
+                failure = (
+                    f"the tool comes {-clearance:.3g} m inside the safety margin near t = "
+                    f"{t[i]:.4f} s at ({p[i, 0]:.4f}, {p[i, 1]:.4f}) m"
+                )
+        out.append(Finding("clearance", "clearance_m", clearance, failure))
+
+        # Map rectangle (convex: the end points bound the chord).
+        lo = np.asarray(self.scenario.map.origin, dtype=float)
+        hi = lo + np.asarray(self.scenario.map.size, dtype=float)
+        rect = np.minimum(p - lo, hi - p).min(axis=1)
+        rect_lb = _pairwise_min(rect) - chord_dev if t.size > 1 else rect
+        map_slack = float(rect_lb.min())
+        failure = None
+        if map_slack < -GEOMETRIC_TOL_M:
+            i = int(np.argmin(rect_lb))
+            failure = f"the tool leaves the map by {-map_slack:.3g} m near t = {t[i]:.4f} s"
+        out.append(Finding("map", "map_m", map_slack, failure))
+
+        # Reachable annulus: outer circle convex; inner one by the chord's distance to the base.
+        rho = np.hypot(p[:, 0], p[:, 1])
+        outer = (
+            _pairwise_min(robot.r_max_m - rho) - chord_dev if t.size > 1 else robot.r_max_m - rho
+        )
+        if t.size > 1:
+            origin = np.zeros((1, 2))
+            inner_d = point_segment_distance(origin, p[:-1], p[1:]) - chord_dev - robot.r_min_m
+        else:
+            inner_d = rho - robot.r_min_m
+        reach_lb = np.minimum(outer, inner_d)
+        reach_slack = float(reach_lb.min())
+        failure = None
+        if reach_slack < -GEOMETRIC_TOL_M:
+            i = int(np.argmin(reach_lb))
+            failure = (
+                f"the tool leaves the reachable annulus by {-reach_slack:.3g} m near t = "
+                f"{t[i]:.4f} s"
+            )
+        out.append(Finding("reach", "reach_m", reach_slack, failure))
+
+        if self.corridor is not None:
+            depth = self.corridor.depth(p) + self.corridor.epsilon_m
+            depth_lb = 0.5 * (depth[:-1] + depth[1:] - arc) if t.size > 1 else depth
+            corridor_slack = float(depth_lb.min())
+            failure = None
+            if corridor_slack < -GEOMETRIC_TOL_M:
+                i = int(np.argmin(depth_lb))
+                failure = (
+                    f"the tool leaves the corridor by {-corridor_slack:.3g} m near t = {t[i]:.4f} s"
+                )
+            out.append(Finding("corridor", "corridor_m", corridor_slack, failure))
+
+        endpoint = max(
+            float(np.linalg.norm(p[0] - np.asarray(self.scenario.start))),
+            float(np.linalg.norm(p[-1] - np.asarray(self.scenario.goal))),
+        )
+        failure = f"start or goal missed by {endpoint:.3g} m" if endpoint > ENDPOINT_TOL else None
+        out.append(Finding("endpoint", "endpoint_m", endpoint, failure))
+        return out
+
+
+def plane_certificate(
+    motion: Motion,
+    scenario: Scenario,
+    *,
+    robot: Scara | None = None,
+    field: ObstacleField | None = None,
+    corridor: DiskCorridor | None = None,
+    dt_s: float = 1e-3,
+    max_samples: int = 5_000_000,
+) -> Certificate:
+    """The certificate of a motion of the tool point (:func:`optimization.core.certificate.certify`
+    with :class:`ToolChecks`; the torques at the samples from Drake's plant). Never raises on a
+    violation.
+
+    Parameters
+    ----------
+    motion : Motion
+        The timed trajectory of joints 1-2, from ``scenario.start`` to ``scenario.goal``.
+    scenario : Scenario
+    robot : Scara, keyword-only
+        Limits and kinematics; default ``Scara()``.
+    field : ObstacleField, keyword-only
+        Exact distances; built from ``scenario`` when omitted.
+    corridor : DiskCorridor, keyword-only
+        Also check that the tool stays in it.
+    dt_s : float, keyword-only
+        Sampling step [s], default 1 ms.
+    max_samples : int, keyword-only
+        A longer motion fails the ``"duration"`` check without being sampled.
+    """
+    robot = robot if robot is not None else Scara()
+    field = field if field is not None else ObstacleField.from_scenario(scenario)
+    return certify(
+        motion,
+        robot,
+        JointLimits.plane(robot),
+        sampled_parts=[ToolChecks(robot, scenario, field, corridor)],
+        sample_efforts=cached_drake_model(robot).inverse_dynamics,
+        dt_s=dt_s,
+        max_samples=max_samples,
+    )
