@@ -19,6 +19,7 @@ from optimization.result.arm import arm_document
 from optimization.result.common import dumps_result, write_result
 from optimization.result.cycle import cycle_document
 from optimization.result.plane import plane_document
+from optimization.solve import Objective, Solution
 from scara import Scara
 from tpp.core.plan import Candidate, PlanResult
 from tpp.cspace.planner import ArmPlan
@@ -27,9 +28,9 @@ __all__ = ["dumps_result", "result_document", "write_result"]
 
 
 def result_document(
-    planned: PlanResult | CycleResult,
+    planned: Solution | PlanResult | CycleResult,
     *,
-    robot: Scara,
+    robot: Scara | None = None,
     optimized: Outcome | None = None,
     dt_s: float | None = None,
     plan_s: float | None = None,
@@ -40,10 +41,11 @@ def result_document(
 
     Parameters
     ----------
-    planned : PlanResult, ArmPlan or CycleResult
-        The planner's path (``path.points``); for a cycle, its planned and timed legs.
+    planned : Solution, PlanResult, ArmPlan or CycleResult
+        What :func:`optimization.solve` returned (its plan, outcome, candidates and wall times
+        are used); or the planner's path (``path.points``); or a cycle's planned and timed legs.
     robot : Scara, keyword-only
-        The arm (the path's paper-style metrics in the plane).
+        The arm (the path's paper-style metrics in the plane); default ``Scara()``.
     optimized : Outcome, keyword-only
         The certified trajectory; None for a path-only run (``--no-optimize``), which then has no
         ``trajectory``, ``limits`` and ``optimization`` blocks.
@@ -61,6 +63,21 @@ def result_document(
     CertificationError
         If ``optimized`` holds no certified trajectory.
     """
+    robot = robot or Scara()
+    if isinstance(planned, Solution):
+        solution = planned
+        doc = result_document(
+            solution.cycle if solution.cycle is not None else solution.planned,  # type: ignore[arg-type]
+            robot=robot,
+            optimized=solution.outcome,
+            dt_s=dt_s,
+            plan_s=solution.plan_s if plan_s is None else plan_s,
+            total_s=solution.total_s if total_s is None else total_s,
+            candidates=solution.candidates,
+        )
+        if solution.objective is Objective.TIME:
+            doc["parameters"]["objective"] = "time"
+        return doc
     step = dt_s if dt_s is not None else (optimized.dt_s if optimized is not None else 0.01)
     if isinstance(planned, CycleResult):
         return cycle_document(planned, robot=robot, dt_s=step, total_s=total_s or 0.0)
