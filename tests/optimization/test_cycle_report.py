@@ -1,11 +1,12 @@
-"""The cycle report (``scara-tpp plan CYCLE.json --html``): complete, self-contained, its scene
-the whole cycle, its tables the result's numbers, and in a real headless Chromium offline.
+"""The cycle report (:func:`optimization.app.report.write_report` of a cycle's solution, as
+``scara-tpp plan CYCLE.json --html`` writes it): complete, self-contained, its scene the whole
+cycle, its tables the result's numbers, and in a real headless Chromium offline.
 
 The scene's data is read back from the page itself: Meshcat's static page carries its commands
 as msgpack (decoded with the ``msgpack`` package, which the test extras bring with
 ``distributed``). The browser test needs Debian's ``chromium`` (``/usr/bin/chromium``, or
 ``SCARA_TPP_CHROMIUM``) and ``playwright``, as the other report tests do; a missing one is a
-failure, not a skip.
+failure, not a skip (:mod:`tests.optimization.report.pages`).
 """
 
 from __future__ import annotations
@@ -15,11 +16,8 @@ import dataclasses
 import html
 import io
 import json
-import os
 import re
-import shutil
 from dataclasses import dataclass
-from html.parser import HTMLParser
 from pathlib import Path
 from typing import Any
 
@@ -27,41 +25,47 @@ import numpy as np
 import pytest
 
 from optimization.app.cli import main
-from optimization.app.report.cycle import cycle_dwells_s, cycle_motion, write_cycle_report
-from optimization.app.report.cycle_figures import cycle_tables, vertical_ends
+from optimization.app.report import ReportError, write_report
+from optimization.app.report.cycle import cycle_dwells_s, cycle_motion
+from optimization.app.report.cycle_figures import vertical_ends
+from optimization.app.report.cycle_tables import cycle_tables
 from optimization.core.motion import sample_times
 from optimization.cycle.arch import ArchMotion
-from optimization.cycle.plan import CycleResult, plan_cycle
+from optimization.cycle.plan import CycleResult
 from optimization.cycle.thermal import FixKind, ThermalFix
 from optimization.result import result_document
+from optimization.solve import Solution, solve
 from scara import Scara
+from scara.kinematics import tip_points
+from tests.optimization.report.pages import (
+    BOUNDS_JS,
+    RESOURCE_URL,
+    SHOTS,
+    assert_nothing_remote,
+    chromium,
+    fmt,
+    open_page,
+    outer,
+    parse,
+    scene_commands,
+    scene_document,
+    seek,
+)
 from tpp import load_scenario
 from tpp.cspace.checker import prisms_of
-from tpp.cspace.planner import tip_points
 
 ROOT = Path(__file__).resolve().parents[2]
 STANDARD = ROOT / "examples" / "scenarios" / "cycle_standard.json"
 #: The standard cycle has no obstacle; this one has a block between the stations.
 LOW_BLOCK = ROOT / "examples" / "scenarios" / "cycle_low_block.json"
-
-URL_ATTRIBUTES = {"src", "href", "srcset", "action", "poster", "data", "formaction", "background"}
-REMOTE = ("http:", "https:", "ws:", "wss:", "ftp:", "//")
-RESOURCE_URL = re.compile(
-    r"""(?:https?|wss?)://[^\s"'`<>()]*\.(?:js|mjs|css|json|glb|gltf|png|jpe?g|hdr|ktx2|wasm|bin|obj)\b"""
-)
-COMMAND = re.compile(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)')
-STATIONS_SCRIPT = re.compile(
-    r'<script id="report-stations">\s*for \(const cmd of (\[.*?\])\) viewer', re.S
-)
 THERMAL = "Thermal check: RMS effort over the repeated cycle"
-#: msgpack extension code of a Float32Array in Meshcat's protocol.
-FLOAT32 = 0x17
 
 
 @dataclass(frozen=True)
 class Report:
-    """A cycle planned, its result document, and the report written from them."""
+    """A cycle solved, its result document, and the report written from the solution."""
 
+    solution: Solution
     result: CycleResult
     robot: Scara
     doc: dict[str, Any]
@@ -72,11 +76,13 @@ class Report:
 
 def _report(scenario: Path, directory: Path) -> Report:
     robot = Scara()
-    result = plan_cycle(load_scenario(scenario), robot=robot)
-    doc = result_document(result, robot=robot, dt_s=0.01, total_s=0.0)
+    solution = solve(load_scenario(scenario), robot=robot)
+    assert solution.cycle is not None
+    doc = result_document(solution, robot=robot, dt_s=0.01)
     path = directory / "cycle.html"
-    written = write_cycle_report(result, robot, path, doc)
-    return Report(result, robot, doc, path, written, path.read_text(encoding="utf-8"))
+    written = write_report(solution, path, robot=robot)
+    page = path.read_text(encoding="utf-8")
+    return Report(solution, solution.cycle, robot, doc, path, written, page)
 
 
 @pytest.fixture(scope="module")
@@ -84,98 +90,14 @@ def report(tmp_path_factory) -> Report:
     return _report(STANDARD, tmp_path_factory.mktemp("cycle_report"))
 
 
-class _Tags(HTMLParser):
-    """Every tag with its attributes and every table's text by caption."""
-
-    def __init__(self) -> None:
-        super().__init__(convert_charrefs=True)
-        self.tags: list[tuple[str, dict[str, str | None]]] = []
-        self.styles: list[str] = []
-        self.tables: dict[str, list[list[str]]] = {}
-        self._style = False
-        self._caption: str | None = None
-        self._table: list[list[str]] | None = None
-        self._cell: list[str] | None = None
-
-    def handle_starttag(self, tag, attrs):
-        attributes = dict(attrs)
-        self.tags.append((tag, attributes))
-        self._style = tag == "style"
-        if tag == "iframe" and attributes.get("srcdoc"):
-            inner = _Tags()
-            inner.feed(attributes["srcdoc"])
-            self.tags.extend(inner.tags)
-            self.styles.extend(inner.styles)
-        if tag == "table":
-            self._table = []
-        elif tag == "caption":
-            self._caption = ""
-        elif tag == "tr" and self._table is not None:
-            self._table.append([])
-        elif tag in ("td", "th"):
-            self._cell = []
-
-    def handle_endtag(self, tag):
-        self._style = False
-        if tag in ("td", "th") and self._cell is not None and self._table:
-            self._table[-1].append("".join(self._cell))
-            self._cell = None
-        elif tag == "table" and self._table is not None:
-            self.tables[self._caption or ""] = self._table
-            self._table, self._caption = None, None
-
-    def handle_data(self, data):
-        if self._style:
-            self.styles.append(data)
-        if self._cell is not None:
-            self._cell.append(data)
-        elif self._caption is not None and self._table is not None:
-            self._caption += data
-
-
-def _parse(page: str) -> _Tags:
-    parser = _Tags()
-    parser.feed(page)
-    return parser
-
-
-def _outer(page: str) -> str:
-    """The page without the iframe's document (what this toolkit writes around Meshcat's)."""
-    return re.sub(r'srcdoc="[^"]*"', 'srcdoc=""', page)
-
-
-def _scene(page: str) -> str:
-    """The iframe's document, Meshcat's static page."""
-    found = re.search(r'srcdoc="([^"]*)"', page)
-    assert found is not None
-    return html.unescape(found.group(1))
-
-
-def _commands(page: str) -> list[dict[str, Any]]:
-    """Meshcat's commands in the scene, decoded (Float32Arrays as ``(N,) float32`` arrays)."""
-    import msgpack
-
-    def ext(code: int, data: bytes) -> Any:
-        if code == FLOAT32:
-            return np.frombuffer(data, dtype="<f4")
-        return msgpack.ExtType(code, data)
-
-    return [
-        msgpack.unpackb(base64.b64decode(b), ext_hook=ext, strict_map_key=False)
-        for b in COMMAND.findall(_scene(page))
-    ]
-
-
 def _line(page: str, path: str) -> np.ndarray:
     """The vertices ``(N, 3)`` of the line object that the scene sets at ``path``."""
-    (command,) = [c for c in _commands(page) if c["type"] == "set_object" and c["path"] == path]
+    (command,) = [
+        c for c in scene_commands(page) if c["type"] == "set_object" and c["path"] == path
+    ]
     (geometry,) = command["object"]["geometries"]
     position = geometry["data"]["attributes"]["position"]
     return np.asarray(position["array"], dtype=float).reshape(-1, position["itemSize"])
-
-
-def _fmt(x: float) -> str:
-    return f"{x:.4g}"
 
 
 def _segment_distances(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
@@ -198,32 +120,21 @@ def test_the_report_is_one_whole_html_file(report):
     assert sorted(p.name for p in report.path.parent.iterdir()) == ["cycle.html"]
     assert report.page.startswith("<!DOCTYPE html>")
     assert report.page.rstrip().endswith("</html>")
-    assert "MeshCat" in _scene(report.page)  # three.js and Meshcat's viewer are inlined
+    assert "MeshCat" in scene_document(report.page)  # three.js and Meshcat's viewer are inlined
 
 
 def test_no_tag_or_style_references_a_remote_resource(report):
-    tags = _parse(report.page)
-    assert sum(t == "iframe" for t, _ in tags.tags) == 1
-    for tag, attrs in tags.tags:
-        for name, value in attrs.items():
-            if name in URL_ATTRIBUTES and value:
-                assert not value.strip().lower().startswith(REMOTE), f"<{tag} {name}={value!r}>"
-        assert tag != "link", f"external <link> {attrs}"
-        if tag == "script":
-            assert not attrs.get("src"), f"<script src={attrs['src']!r}>"
-    for css in tags.styles:
-        assert "@import" not in css
-        assert "url(" not in css or "url(data:" in css
+    assert_nothing_remote(report.page)
 
 
 def test_no_address_to_fetch_anywhere_in_the_page(report):
     assert RESOURCE_URL.findall(html.unescape(report.page)) == []
     assert "cdn." not in html.unescape(report.page)
-    assert re.findall(r"(?:https?|wss?)://", _outer(report.page)) == []
+    assert re.findall(r"(?:https?|wss?)://", outer(report.page)) == []
 
 
 def test_one_timeline_per_leg_and_the_cycle_figures_are_inline_pngs(report):
-    imgs = [a for t, a in _parse(_outer(report.page)).tags if t == "img"]
+    imgs = [a for t, a in parse(outer(report.page)).tags if t == "img"]
     for a in imgs:
         src = a["src"] or ""
         assert src.startswith("data:image/png;base64,")
@@ -240,12 +151,12 @@ def test_one_timeline_per_leg_and_the_cycle_figures_are_inline_pngs(report):
 
 
 def test_the_thermal_table_holds_the_rms_efforts_against_the_rated_ones(report):
-    rows = _parse(_outer(report.page)).tables[THERMAL]
+    rows = parse(outer(report.page)).tables[THERMAL]
     assert rows[0] == ["joint", "RMS effort", "rated continuous", "RMS / rated", "verdict"]
     thermal = report.result.thermal
     assert [r[0] for r in rows[1:]] == ["joint 1 [N m]", "joint 2 [N m]", "joint 3 [N]"]
     for j, row in enumerate(rows[1:]):
-        assert row[1:4] == [_fmt(thermal.rms[j]), _fmt(thermal.rated[j]), _fmt(thermal.ratio[j])]
+        assert row[1:4] == [fmt(thermal.rms[j]), fmt(thermal.rated[j]), fmt(thermal.ratio[j])]
         assert row[4] == ("ok" if thermal.rms[j] <= thermal.rated[j] else "exceeded")
     # The standard cycle, uncorrected, overheats joint 1 (the example is there to show it).
     assert not thermal.ok
@@ -253,31 +164,31 @@ def test_the_thermal_table_holds_the_rms_efforts_against_the_rated_ones(report):
 
 
 def test_the_cycle_table_holds_the_cycle_time_and_the_dwell(report):
-    cycle = dict(_parse(_outer(report.page)).tables["Cycle"][1:])
+    cycle = dict(parse(outer(report.page)).tables["Cycle"][1:])
     result = report.result
-    assert cycle["cycle time [s]"] == _fmt(result.cycle_time_s)
-    assert cycle["dwell [s]"] == _fmt(report.doc["dwell_s"])
-    assert cycle["moving [s]"] == _fmt(sum(lm.duration_s for lm in result.legs))
+    assert cycle["cycle time [s]"] == fmt(result.cycle_time_s)
+    assert cycle["dwell [s]"] == fmt(report.doc["dwell_s"])
+    assert cycle["moving [s]"] == fmt(sum(lm.duration_s for lm in result.legs))
     assert cycle["legs"] == str(len(result.legs))
     assert cycle["RMS efforts within rated"] == ("ok" if result.thermal.ok else "exceeded")
-    stations = _parse(_outer(report.page)).tables["Stations"]
+    stations = parse(outer(report.page)).tables["Stations"]
     assert [r[0] for r in stations[1:]] == [s.id for s in result.scenario.cycle.stations]
 
 
 def test_the_legs_table_holds_each_legs_shares_from_the_result_document(report):
-    rows = _parse(_outer(report.page)).tables["Legs: where the time goes (% of each leg)"]
+    rows = parse(outer(report.page)).tables["Legs: where the time goes (% of each leg)"]
     header = rows[0]
     assert len(rows) - 1 == len(report.result.legs)
     for lm, leg_doc, row in zip(report.result.legs, report.doc["legs"], rows[1:], strict=True):
         cell = dict(zip(header, row, strict=True))
         act = leg_doc["activity"]
         assert cell["route"] == f"{lm.leg.start.id} to {lm.leg.end.id}"
-        assert cell["duration [s]"] == _fmt(lm.duration_s)
-        assert cell["payload [kg]"] == _fmt(lm.leg.payload_kg)
-        assert cell["traverse height [m]"] == _fmt(lm.plan.tip_z_m)
-        assert cell["blend"] == _fmt(lm.blend)
+        assert cell["duration [s]"] == fmt(lm.duration_s)
+        assert cell["payload [kg]"] == fmt(lm.leg.payload_kg)
+        assert cell["traverse height [m]"] == fmt(lm.plan.tip_z_m)
+        assert cell["blend"] == fmt(lm.blend)
         for kind in ("velocity", "acceleration", "jerk", "torque", "clearance"):
-            assert cell[f"{kind} [%]"] == _fmt(100.0 * act[kind]["share"])
+            assert cell[f"{kind} [%]"] == fmt(100.0 * act[kind]["share"])
         assert cell["first to relax"] == (act["first_to_relax"] or "none")
 
 
@@ -310,12 +221,22 @@ def test_the_scene_draws_the_whole_cycles_tool_path_through_the_legs_tip_positio
 
 
 def test_the_scene_marks_every_station_where_the_legs_meet(report):
-    found = STATIONS_SCRIPT.search(_scene(report.page))
-    assert found is not None
-    commands = json.loads(found.group(1))
-    placed = {c["path"]: c["matrix"][12:15] for c in commands if c["type"] == "set_transform"}
+    commands = scene_commands(report.page)
+    placed = {
+        c["path"]: list(c["matrix"][12:15])
+        for c in commands
+        if c["type"] == "set_transform" and c["path"].startswith("/report/stations/")
+    }
+    marked = [
+        c["path"]
+        for c in commands
+        if c["type"] == "set_object" and c["path"].startswith("/report/stations/")
+    ]
     stations = report.result.scenario.cycle.stations
-    assert sorted(placed) == sorted(f"/report/stations/{s.id}" for s in stations)
+    assert sorted(placed) == sorted(marked) == sorted(f"/report/stations/{s.id}" for s in stations)
+    # The stations take the place of the single motion's start and goal.
+    drawn = {c["path"] for c in commands if c["type"] == "set_object"}
+    assert "/report/start" not in drawn and "/report/goal" not in drawn
     for s in stations:
         np.testing.assert_allclose(placed[f"/report/stations/{s.id}"], s.point, atol=1e-12)
     ends = {lm.leg.end.id: tip_points(report.robot, lm.plan.q[-1:])[0] for lm in report.result.legs}
@@ -352,11 +273,11 @@ def test_a_thermal_dwell_rests_where_the_least_weight_is_held_and_is_tabled(repo
     assert [lm.leg.payload_kg for lm in result.legs] == [1.0, 0.0]
     assert dwells == pytest.approx([0.1 + extra, 0.1], abs=1e-12)
     assert cycle_motion(fixed, dwells).duration_s == pytest.approx(fixed.cycle_time_s, abs=1e-12)
-    cycle = dict(_parse(cycle_tables(fixed, dwells)[0]).tables["Cycle"][1:])
+    cycle = dict(parse(cycle_tables(fixed, dwells)[0]).tables["Cycle"][1:])
     assert cycle["thermal remedy"] == "dwell"
-    assert cycle["extra dwell [s]"] == _fmt(extra)
-    assert cycle["dwell [s]"] == _fmt(0.2 + extra)
-    assert cycle["cycle time [s]"] == _fmt(result.cycle_time_s + extra)
+    assert cycle["extra dwell [s]"] == fmt(extra)
+    assert cycle["dwell [s]"] == fmt(0.2 + extra)
+    assert cycle["cycle time [s]"] == fmt(result.cycle_time_s + extra)
 
 
 def test_the_vertical_ends_are_the_arch_motions_own(report):
@@ -369,11 +290,12 @@ def test_the_vertical_ends_are_the_arch_motions_own(report):
         assert ends.duration_s == motion.duration_s
 
 
-def test_a_document_of_another_cycle_is_refused(report, tmp_path):
-    doc = dict(report.doc, legs=report.doc["legs"][:1])
+def test_a_cycle_solution_without_its_legs_is_refused(report, tmp_path):
     target = tmp_path / "refused.html"
-    with pytest.raises(ValueError, match="1 legs in the result document, 2 in the cycle"):
-        write_cycle_report(report.result, report.robot, target, doc)
+    for cycle in (None, dataclasses.replace(report.result, legs=())):
+        refused = dataclasses.replace(report.solution, cycle=cycle)
+        with pytest.raises(ReportError, match="cycle: a cycle report needs the planned legs"):
+            write_report(refused, target, robot=report.robot)
     assert not target.exists()
 
 
@@ -386,26 +308,13 @@ def test_the_cli_writes_the_result_and_the_report(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cycle.html", "cycle.json"]
     doc = json.loads(out.read_text(encoding="utf-8"))
     text = page.read_text(encoding="utf-8")
-    cycle = dict(_parse(_outer(text)).tables["Cycle"][1:])
-    assert cycle["cycle time [s]"] == _fmt(doc["cycle_time_s"])
-    rows = _parse(_outer(text)).tables[THERMAL]
-    assert [r[1] for r in rows[1:]] == [_fmt(x) for x in doc["thermal"]["rms"]]
+    cycle = dict(parse(outer(text)).tables["Cycle"][1:])
+    assert cycle["cycle time [s]"] == fmt(doc["cycle_time_s"])
+    rows = parse(outer(text)).tables[THERMAL]
+    assert [r[1] for r in rows[1:]] == [fmt(x) for x in doc["thermal"]["rms"]]
 
 
 # -- in the browser ------------------------------------------------------------------------
-
-CHROMIUM = os.environ.get("SCARA_TPP_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
-SHOTS = Path(os.environ.get("SCARA_TPP_SCREENSHOTS", "/tmp/scara-tpp-report-shots")) / "cycle"
 
 _TREE_JS = """() => {
   const node = (p) => viewer.scene_tree.find(p);
@@ -416,79 +325,29 @@ _TREE_JS = """() => {
     obstacles: keys(['report', 'obstacles']),
     stations: keys(['report', 'stations']),
     arm: keys(['drake', 'visualizer', 'scara3d']),
-    start_visible: node(['report', 'start']).object.visible,
-    goal_visible: node(['report', 'goal']).object.visible,
     tip: tip && tip.geometry ? Array.from(tip.geometry.attributes.position.array) : [],
     duration: viewer.animator.duration,
   };
-}"""
-#: The world-frame (Drake's z up) bounding box of a scene node's geometry, [lo, hi].
-_BOUNDS_JS = """(path) => {
-  const root = viewer.scene_tree.object;
-  root.updateMatrixWorld(true);
-  const inv = root.matrixWorld.clone().invert();
-  const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-  viewer.scene_tree.find(path).object.traverse((o) => {
-    if (!o.geometry) return;
-    o.geometry.computeBoundingBox();
-    const box = o.geometry.boundingBox.clone().applyMatrix4(o.matrixWorld).applyMatrix4(inv);
-    const a = box.min.toArray(), b = box.max.toArray();
-    for (let i = 0; i < 3; i++) { lo[i] = Math.min(lo[i], a[i]); hi[i] = Math.max(hi[i], b[i]); }
-  });
-  return [lo, hi];
 }"""
 
 
 @pytest.fixture(scope="module")
 def browser():
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        pytest.fail("the Python package 'playwright' is missing: pip install 'playwright>=1.40'")
-    if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)) and not shutil.which(
-        CHROMIUM
-    ):
-        pytest.fail(
-            f"Chromium not found at {CHROMIUM}: apt-get update && apt-get install -y chromium "
-            "(or set SCARA_TPP_CHROMIUM)"
-        )
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
+    with chromium() as b:
+        yield b
 
 
 @pytest.mark.browser
 def test_the_report_of_a_cycle_with_an_obstacle_loads_offline_with_its_scene(browser, tmp_path):
     low = _report(LOW_BLOCK, tmp_path)
-    page = browser.new_page(viewport={"width": 1300, "height": 900})
-    requests: list[str] = []
-    blocked: list[str] = []
-    websockets: list[str] = []
-    errors: list[str] = []
-
-    def route(r):
-        if r.request.url.startswith(("file://", "data:", "about:", "blob:")):
-            r.continue_()
-        else:
-            blocked.append(r.request.url)
-            r.abort()
-
-    page.route("**/*", route)
-    page.on("request", lambda r: requests.append(r.url))
-    page.on("websocket", lambda ws: websockets.append(ws.url))
-    page.on("pageerror", lambda e: errors.append(f"pageerror: {e}"))
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    ready = (
+        "() => window.viewer && viewer.animator && viewer.animator.duration > 0"
+        " && viewer.scene_tree.find(['report', 'tip_path']).children['<object>']"
+    )
+    v = open_page(browser, low.path, ready, shots=SHOTS / "cycle")
+    page, frame = v.page, v.frame
+    requests, blocked, websockets, errors = v.requests, v.blocked, v.websockets, v.errors
     try:
-        page.goto(low.path.as_uri(), wait_until="load")
-        frame = page.frame_locator("#scene").owner.element_handle().content_frame()
-        frame.wait_for_function(
-            "() => window.viewer && viewer.animator && viewer.animator.duration > 0"
-            " && viewer.scene_tree.find(['report', 'tip_path']).children['<object>']",
-            timeout=30_000,
-        )
         page.wait_for_timeout(500)
         assert {u.split(":", 1)[0] for u in requests} <= {"file", "data", "about", "blob"}
         assert blocked == [] and websockets == [] and errors == []
@@ -499,13 +358,13 @@ def test_the_report_of_a_cycle_with_an_obstacle_loads_offline_with_its_scene(bro
         # The block stands on the table to its height.
         (prism,) = prisms_of(low.result.scenario)
         assert tree["obstacles"] == ["obstacle0"]
-        lo, hi = frame.evaluate(_BOUNDS_JS, ["report", "obstacles", "obstacle0"])
+        lo, hi = frame.evaluate(BOUNDS_JS, ["report", "obstacles", "obstacle0"])
         corners = prism.vertices()
         np.testing.assert_allclose(lo, [*corners.min(axis=0), 0.0], atol=1e-6)
         np.testing.assert_allclose(hi, [*corners.max(axis=0), prism.height_m], atol=1e-6)
         # The stations replace the single motion's start and goal.
         assert tree["stations"] == sorted(s.id for s in low.result.scenario.cycle.stations)
-        assert tree["start_visible"] is False and tree["goal_visible"] is False
+        assert "start" not in tree["report"] and "goal" not in tree["report"]
         # The tool path in the browser is the one in the page's data, the whole cycle's.
         tip = np.asarray(tree["tip"]).reshape(-1, 3)
         np.testing.assert_allclose(tip, _line(low.page, "/report/tip_path"), atol=0.0)
@@ -515,20 +374,15 @@ def test_the_report_of_a_cycle_with_an_obstacle_loads_offline_with_its_scene(bro
         # Mid-dwell at the second station, the arm's tool stands on it.
         first = low.result.legs[0]
         t = first.duration_s + first.leg.end.dwell_s / 2
-        frame.evaluate(
-            "(t) => { const a = viewer.animator; a.pause(); a.seek(t); a.display_progress(t);"
-            " viewer.render(); }",
-            t,
-        )
-        page.wait_for_timeout(300)
+        seek(v, t)
         quill = frame.evaluate(
             "() => viewer.scene_tree.find(['drake', 'visualizer', 'scara3d', 'quill'])"
             ".object.position.toArray()"
         )
         np.testing.assert_allclose(quill, first.leg.end.point, atol=1e-4)
-        SHOTS.mkdir(parents=True, exist_ok=True)
-        page.screenshot(path=str(SHOTS / "page.png"), full_page=True)
-        scene_png = page.locator("#scene").screenshot(path=str(SHOTS / "scene.png"))
+        v.shots.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(v.shots / "page.png"), full_page=True)
+        scene_png = page.locator("#scene").screenshot(path=str(v.shots / "scene.png"))
         from PIL import Image
 
         pixels = np.asarray(Image.open(io.BytesIO(scene_png)).convert("RGB"), dtype=float)

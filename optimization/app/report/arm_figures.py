@@ -1,25 +1,21 @@
-"""The version-2 report's content besides the 3D view: its figures and its tables.
+"""The whole arm's figures besides the joints: the configuration-space map and each body's
+clearance against time.
 
-Figures: the configuration-space map (:func:`configuration_figure`), each body's clearance
-against time (:func:`clearance_figure`, from :func:`clearance_samples`) and the joints against
-time (:func:`joint_figure`), made with :class:`matplotlib.figure.Figure` directly (no pyplot, no
-global state) and embedded as base64 PNGs (:func:`optimization.app.report.figures.png_base64`).
-Tables: HTML fragments of the plan, the certificate, the limits and the run (metrics, solver,
-timing), assembled into the page by :mod:`optimization.app.report.arm`.
+:func:`configuration_figure` draws the chosen layer's free configurations over (theta1, theta2)
+with the planned joint path and the trajectory; :func:`clearance_figure` each moving body's
+clearance (from :func:`clearance_samples`) with its certified bound dashed. Made with
+:class:`matplotlib.figure.Figure` directly (no pyplot, no global state).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from optimization.app.report.page import html_table
-from optimization.app.report.shapes import GOAL_RGB, START_RGB, TRACE_RGB, path_color, path_label
 from optimization.core.certificate import Certificate
 from optimization.core.motion import sample_times
 from optimization.core.outcome import Outcome
@@ -27,30 +23,19 @@ from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances
 from tpp.cspace.planner import ArmPlan
 
+from .content import ReportError
+from .shapes import BODY_RGB, GOAL_RGB, START_RGB, TRACE_RGB, path_color
+
 __all__ = [
-    "BODY_RGB",
     "ClearanceSamples",
-    "certificate_tables",
+    "certificate_of",
     "clearance_figure",
     "clearance_samples",
     "configuration_figure",
-    "elbows_text",
-    "joint_figure",
-    "limits_tables",
-    "plan_tables",
-    "run_tables",
 ]
 
 Array = NDArray[np.float64]
 
-#: Line colours of the moving bodies, those of their URDF materials (link 1 blue, link 2
-#: orange, quill dark grey).
-BODY_RGB: dict[str, tuple[float, float, float]] = {
-    "link1": (0.2, 0.4, 0.8),
-    "link2": (0.95, 0.55, 0.1),
-    "quill": (0.2, 0.2, 0.2),
-}
-_JOINT_RGB = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17))
 _DEG = 180.0 / math.pi
 _MM = 1000.0
 
@@ -97,7 +82,7 @@ def clearance_samples(
     -------
     ClearanceSamples
     """
-    step = _certificate(optimized).dt_s if dt_s is None else dt_s
+    step = certificate_of(optimized).dt_s if dt_s is None else dt_s
     t = sample_times(optimized.duration_s, step)
     q = optimized.certified_motion.evaluate(t)[0]
     dist = body_distances(robot, q, prisms)
@@ -116,7 +101,7 @@ def configuration_figure(plan: ArmPlan, optimized: Outcome | None) -> Any:
     grid = space.grid
     rows, cols = grid.shape
     t1_lo, t2_lo = grid.origin
-    res = grid.resolution_m  # radians on a configuration-space grid
+    res = grid.cell  # radians on a configuration-space grid
     extent = (
         t1_lo * _DEG,
         (t1_lo + cols * res) * _DEG,
@@ -172,7 +157,7 @@ def clearance_figure(samples: ClearanceSamples, optimized: Outcome) -> Any:
 
     fig = Figure(figsize=(8.4, 4.4), layout="constrained")
     ax = fig.add_subplot()
-    bound = _certificate(optimized).group("clearance_m")
+    bound = certificate_of(optimized).group("clearance_m")
     for name in MOVING_BODIES:
         c = samples.clearance_m[name]
         if not np.all(np.isfinite(c)):
@@ -196,141 +181,14 @@ def clearance_figure(samples: ClearanceSamples, optimized: Outcome) -> Any:
     return fig
 
 
-def joint_figure(optimized: Outcome) -> Any:
-    """theta1 and theta2 [deg] and d3 [m] against time along the certified trajectory."""
-    from matplotlib.figure import Figure
+def certificate_of(optimized: Outcome) -> Certificate:
+    """The outcome's certificate.
 
-    t = sample_times(optimized.duration_s, 0.005)
-    q = optimized.certified_motion.evaluate(t)[0]
-    fig = Figure(figsize=(7.2, 5.6), layout="constrained")
-    top, bottom = fig.subplots(2, 1, sharex=True)
-    for j in range(2):
-        top.plot(t, q[:, j] * _DEG, color=_JOINT_RGB[j], lw=1.4, label=f"theta{j + 1}")
-    top.set_ylabel("angle [deg]")
-    top.legend(loc="best", fontsize=8)
-    bottom.plot(t, q[:, 2], color=_JOINT_RGB[2], lw=1.4, label="d3 (down from the top)")
-    bottom.set_ylabel("d3 [m] (down)")
-    bottom.invert_yaxis()  # +d3 lowers the quill: down on the page too
-    bottom.legend(loc="best", fontsize=8)
-    bottom.set_xlabel("time [s]")
-    for ax in (top, bottom):
-        ax.grid(True, lw=0.3, alpha=0.5)
-    fig.suptitle(f"Joints along the trajectory ({optimized.duration_s:.3f} s)", fontsize=10)
-    return fig
-
-
-# -- tables -------------------------------------------------------------------------------
-
-
-def elbows_text(elbows: Sequence[int]) -> str:
-    """The elbow signs at start and goal, ``"+1 / -1"``."""
-    return f"{elbows[0]:+d} / {elbows[1]:+d}"
-
-
-def plan_tables(plan: ArmPlan) -> list[str]:
-    """The plan and the layers and elbow branches the planner considered."""
-    rows: list[tuple[str, Any]] = [
-        ("method", path_label(plan.method.value)),
-        ("alpha [0.01 rad]", plan.alpha),
-        ("traverse height of the tool tip [m]", plan.tip_z_m),
-        ("elbows (start / goal)", elbows_text(plan.elbows)),
-        ("waypoints", int(plan.q.shape[0])),
-        ("tool-tip path length [m]", plan.length),
-        ("configuration-space cell [deg]", math.degrees(plan.resolution_rad)),
-    ]
-    out = [html_table("Plan", rows, ("item", "value"))]
-    cands = []
-    for c in plan.candidates:
-        tried, found = c.tried, c.planned
-        chosen = abs(c.tip_z_m - plan.tip_z_m) < 1e-12 and c.elbows == plan.elbows
-        cands.append(
-            (
-                c.tip_z_m,
-                elbows_text(c.elbows or ()),
-                ("path" if found else "no path") if tried else "not tried (bound)",
-                c.length if found else None,
-                c.estimated_s if found else None,
-                "yes" if chosen else "",
-            )
-        )
-    header = ("tip z [m]", "elbows", "outcome", "joint length [rad]", "estimate [s]", "chosen")
-    out.append(html_table("Traverse heights and elbows considered", cands, header))
-    return out
-
-
-def _certificate(optimized: Outcome) -> Certificate:
+    Raises
+    ------
+    ReportError
+        If it has none.
+    """
     if optimized.certificate is None:
-        raise ValueError("the outcome has no certificate")
+        raise ReportError("outcome: the outcome has no certificate")
     return optimized.certificate
-
-
-def certificate_tables(optimized: Outcome, samples: ClearanceSamples | None) -> list[str]:
-    """The certificate: its verdict, the clearance per body and the limit ratios."""
-    cert = _certificate(optimized)
-    bounds, at_samples = cert.group("clearance_m"), cert.group("sampled_clearance_m")
-    rows: list[tuple[str, Any]] = [
-        ("certified", cert.ok),
-        ("route", optimized.route_name),
-        ("status", optimized.status.value),
-        ("duration [s]", optimized.duration_s),
-        ("sampling step [s]", cert.dt_s),
-        ("samples", cert.num_points),
-    ]
-    rows += [("reason", r) for r in cert.failures]
-    rows += [("note", n) for n in optimized.notes]
-    out = [html_table("Certificate", rows, ("item", "value"))]
-    clear = []
-    for name in MOVING_BODIES:
-        sampled = None
-        if samples is not None and np.all(np.isfinite(samples.clearance_m[name])):
-            sampled = float(np.min(samples.clearance_m[name])) * _MM
-        bound = bounds[name]
-        clear.append(
-            (
-                name,
-                bound * _MM if math.isfinite(bound) else None,
-                at_samples[name] * _MM if math.isfinite(at_samples[name]) else None,
-                sampled,
-            )
-        )
-    header = ("body", "certified bound [mm]", "smallest at the samples [mm]", "in the figure [mm]")
-    out.append(html_table("Clearance per body (beyond the safety margin)", clear, header))
-    ratios = [(name, *(100.0 * r for r in values)) for name, values in cert.ratios.items()]
-    header = ("quantity", "joint 1 [%]", "joint 2 [%]", "joint 3 [%]")
-    out.append(html_table("Largest bound over the motion, % of the limit", ratios, header))
-    return out
-
-
-def limits_tables(optimized: Outcome) -> list[str]:
-    """The three joints' limits and the payload."""
-    lim = optimized.limits
-    rows = [
-        ("velocity [rad/s, rad/s, m/s]", *lim.velocity),
-        ("acceleration [rad/s², rad/s², m/s²]", *lim.acceleration),
-        ("jerk [rad/s³, rad/s³, m/s³]", *lim.jerk),
-        ("effort [N m, N m, N]", *lim.effort),
-    ]
-    table = html_table("Limits", rows, ("quantity", "joint 1", "joint 2", "joint 3"))
-    payload = html_table(
-        "Load", [("payload at the tool tip [kg]", lim.payload_kg)], ("item", "value")
-    )
-    return [table, payload]
-
-
-def run_tables(plan: ArmPlan, optimized: Outcome | None, doc: dict[str, Any]) -> list[str]:
-    """Metrics, solver, and every wall-clock time (the one table that changes run to run)."""
-    metrics = [(k, v) for k, v in doc.get("metrics", {}).items() if k != "compute_time_s"]
-    timing: list[tuple[str, Any]] = [("planner (compute)", plan.compute_time_s)]
-    solver: list[tuple[str, Any]] = []
-    if optimized is not None and optimized.solver is not None:
-        info = optimized.solver
-        solver += [("name", info.name), ("status", info.status)]
-        solver += [("control_points", info.num_control_points), ("order", info.order)]
-        solver += list(info.extra.items())
-        timing.append(("solve_time_s", info.solve_time_s))
-    timing += list(doc.get("timing", {}).items())
-    return [
-        html_table("Metrics", metrics, ("metric", "value")),
-        html_table("Solver", solver, ("item", "value")),
-        html_table("Timing [s]", timing, ("stage", "time [s]")),
-    ]

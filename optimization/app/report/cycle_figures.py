@@ -1,18 +1,16 @@
-"""The cycle report's content besides the 3D view: the legs' timelines and the tables.
+"""A cycle's figures: each leg's timeline and the whole cycle's strip.
 
-Figures (:class:`matplotlib.figure.Figure` directly, no pyplot; embedded by
-:func:`optimization.app.report.figures.png_base64`): per leg a timeline (:func:`leg_timeline_figure`)
-of the joints against time with the vertical depart and approach shaded and a strip of which
-limit is active when (:func:`optimization.cycle.activity.active_limits`), and the whole cycle's
-strip (:func:`cycle_strip_figure`): the legs and the dwells one after another, with the limits
-active along each leg. Tables: HTML fragments (:func:`optimization.app.report.page.html_table`) of
-the cycle, the thermal check, the stations, the legs and each leg's detail, assembled by
-:mod:`optimization.app.report.cycle`.
+Per leg a timeline (:func:`leg_timeline_figure`): the joints against time as every report shows
+them (:func:`.joints.plot_rows`), the vertical depart and approach shaded (:func:`vertical_ends`),
+and a strip of which limit is active when (:func:`optimization.cycle.activity.active_limits`);
+and the whole cycle's strip (:func:`cycle_strip_figure`): the legs and the dwells one after
+another, with the limits active along each leg. Made with :class:`matplotlib.figure.Figure`
+directly (no pyplot, no global state).
 """
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -20,24 +18,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optimization.app.report.arm_figures import ClearanceSamples, certificate_tables
-from optimization.app.report.page import html_table
 from optimization.core.motion import Motion
 from optimization.cycle.activity import Activity, LimitKind
 from optimization.cycle.legs import LegMotion
 from optimization.cycle.plan import CycleResult
 from scara.bodies import MOVING_BODIES
 
-__all__ = [
-    "KIND_RGB",
-    "VerticalEnds",
-    "cycle_strip_figure",
-    "cycle_tables",
-    "leg_tables",
-    "leg_timeline_figure",
-    "legs_table",
-    "vertical_ends",
-]
+from .joints import arm_rows, plot_rows
+from .shapes import JOINT_RGB
+
+__all__ = ["KIND_RGB", "VerticalEnds", "cycle_strip_figure", "leg_timeline_figure", "vertical_ends"]
 
 Array = NDArray[np.float64]
 
@@ -49,12 +39,10 @@ KIND_RGB: dict[LimitKind, tuple[float, float, float]] = {
     LimitKind.TORQUE: (0.84, 0.15, 0.16),
     LimitKind.CLEARANCE: (0.17, 0.63, 0.17),
 }
-_JOINT_RGB = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17))
 _JOINTS = ("theta1", "theta2", "d3")
 _DEPART_RGBA = (0.3, 0.6, 0.95, 0.18)
 _APPROACH_RGBA = (0.95, 0.6, 0.2, 0.2)
 _DWELL_RGB = (0.75, 0.75, 0.75)
-_DEG = 180.0 / math.pi
 #: Joints 1-2 rest while within this of their end values [rad] and this fast [rad/s].
 _REST_RAD = 1e-9
 _REST_RAD_S = 1e-12
@@ -163,15 +151,10 @@ def leg_timeline_figure(index: int, lm: LegMotion, activity: Activity) -> Any:
     summary = activity.summary()
     fig = Figure(figsize=(8.4, 7.0), layout="constrained")
     top, mid, strip = fig.subplots(3, 1, sharex=True, height_ratios=(3.0, 2.0, 3.2))
-    for j in range(2):
-        top.plot(t, q[:, j] * _DEG, color=_JOINT_RGB[j], lw=1.4, label=_JOINTS[j])
-    top.set_ylabel("angle [deg]")
-    mid.plot(t, q[:, 2], color=_JOINT_RGB[2], lw=1.4, label="d3 (down from the top)")
-    mid.set_ylabel("d3 [m] (down)")
-    mid.invert_yaxis()  # +d3 lowers the quill: down on the page too
+    rows = [dataclasses.replace(row, legend=False) for row in arm_rows(q)]
+    plot_rows((top, mid), t, rows, fontsize=7)
     for ax in (top, mid):
         _shade_ends(ax, ends)
-        ax.grid(True, lw=0.3, alpha=0.5)
     handles, _ = top.get_legend_handles_labels()
     handles += [
         Patch(color=_DEPART_RGBA, label=f"vertical depart ({ends.depart_s:.3f} s)"),
@@ -190,7 +173,7 @@ def leg_timeline_figure(index: int, lm: LegMotion, activity: Activity) -> Any:
         for j in range(mask.shape[1]):
             bars = _runs(t, mask[:, j])
             if bars:
-                strip.broken_barh(bars, (y0 + 0.1 + 0.27 * j, 0.24), color=_JOINT_RGB[j], lw=0)
+                strip.broken_barh(bars, (y0 + 0.1 + 0.27 * j, 0.24), color=JOINT_RGB[j], lw=0)
     strip.set_yticks(
         [len(kinds) - 1 - r + 0.5 for r in range(len(kinds))],
         [f"{k.value} {100.0 * summary.kinds[k].share:.0f}%" for k in kinds],
@@ -202,7 +185,7 @@ def leg_timeline_figure(index: int, lm: LegMotion, activity: Activity) -> Any:
     strip.legend(
         handles=[
             *(
-                Patch(color=_JOINT_RGB[j], label=f"{_JOINTS[j]} / {b}")
+                Patch(color=JOINT_RGB[j], label=f"{_JOINTS[j]} / {b}")
                 for j, b in enumerate(MOVING_BODIES)
             )
         ],
@@ -285,145 +268,3 @@ def cycle_strip_figure(
         fontsize=10,
     )
     return fig
-
-
-# -- tables -------------------------------------------------------------------------------
-
-
-def _percent(value: Any) -> float | None:
-    return None if value is None else 100.0 * float(value)
-
-
-def cycle_tables(result: CycleResult, dwells_s: Sequence[float]) -> list[str]:
-    """The cycle (times, thermal verdict and remedy), the thermal check per joint, the
-    stations."""
-    scenario = result.scenario
-    thermal = result.thermal
-    rows: list[tuple[str, Any]] = [
-        ("cycle time [s]", result.cycle_time_s),
-        ("moving [s]", sum(lm.duration_s for lm in result.legs)),
-        ("dwell [s]", float(sum(dwells_s))),
-        ("legs", len(result.legs)),
-        ("closed", scenario.cycle.closed),
-        ("RMS efforts within rated", "ok" if thermal.ok else "exceeded"),
-        ("largest RMS / rated", float(np.max(thermal.ratio))),
-    ]
-    if result.fix is not None:
-        rows += [
-            ("thermal remedy", result.fix.kind.value),
-            ("slow-down factor", result.fix.scale),
-            ("extra dwell [s]", result.fix.extra_dwell_s),
-        ]
-    out = [html_table("Cycle", rows, ("item", "value"))]
-    units = ("N m", "N m", "N")
-    joints = [
-        (
-            f"joint {j + 1} [{units[j]}]",
-            float(thermal.rms[j]),
-            float(thermal.rated[j]),
-            float(thermal.ratio[j]),
-            "ok" if thermal.rms[j] <= thermal.rated[j] else "exceeded",
-        )
-        for j in range(3)
-    ]
-    thermal_header = ("joint", "RMS effort", "rated continuous", "RMS / rated", "verdict")
-    caption = "Thermal check: RMS effort over the repeated cycle"
-    out.append(html_table(caption, joints, thermal_header))
-    stations = [(s.id, *s.point, s.dwell_s, s.payload_after_kg) for s in scenario.cycle.stations]
-    station_header = ("station", "x [m]", "y [m]", "z [m]", "dwell [s]", "payload after [kg]")
-    out.append(html_table("Stations", stations, station_header))
-    return out
-
-
-def legs_table(result: CycleResult, doc: dict[str, Any], dwells_s: Sequence[float]) -> str:
-    """One row per leg: times, payload, route, blend, traverse height, the active-limit shares
-    (from the result document's ``activity`` blocks) and the first to relax."""
-    rows = []
-    for k, (lm, leg_doc, dwell) in enumerate(zip(result.legs, doc["legs"], dwells_s, strict=True)):
-        act = leg_doc["activity"]
-        rows.append(
-            (
-                k + 1,
-                f"{lm.leg.start.id} to {lm.leg.end.id}",
-                lm.leg.payload_kg,
-                lm.duration_s,
-                dwell,
-                lm.optimized.route_name,
-                lm.blend,
-                lm.plan.tip_z_m,
-                *(_percent(act[kind.value]["share"]) for kind in LimitKind),
-                _percent(act["none"]),
-                act["first_to_relax"] or "none",
-            )
-        )
-    header = (
-        "leg",
-        "route",
-        "payload [kg]",
-        "duration [s]",
-        "dwell after [s]",
-        "motion",
-        "blend",
-        "traverse height [m]",
-        *(f"{kind.value} [%]" for kind in LimitKind),
-        "none [%]",
-        "first to relax",
-    )
-    return html_table("Legs: where the time goes (% of each leg)", rows, header)
-
-
-def leg_tables(
-    index: int, lm: LegMotion, leg_doc: dict[str, Any], samples: ClearanceSamples | None
-) -> list[str]:
-    """A leg's detail: its vertical ends, the shares per joint (body) from its result
-    document's ``activity``, the traverse heights tried, and its certificate with the
-    clearance ``samples`` (:func:`optimization.app.report.arm_figures.certificate_tables`)."""
-    name = f"Leg {index + 1} ({lm.leg.start.id} to {lm.leg.end.id})"
-    ends = vertical_ends(lm.optimized.certified_motion)
-    rows: list[tuple[str, Any]] = [
-        ("duration [s]", lm.duration_s),
-        ("payload [kg]", lm.leg.payload_kg),
-        ("vertical depart [s]", ends.depart_s),
-        ("vertical approach [s]", ends.duration_s - ends.approach_s),
-        (
-            "depart, approach, lift [m]",
-            f"{lm.leg.depart_m:g}, {lm.leg.approach_m:g}, {lm.leg.lift_m:g}",
-        ),
-        ("traverse height [m]", lm.plan.tip_z_m),
-        ("elbows (start / end)", f"{lm.plan.elbows[0]:+d} / {lm.plan.elbows[1]:+d}"),
-        ("waypoints", int(lm.plan.q.shape[0])),
-        ("tool-tip path length [m]", lm.plan.length),
-    ]
-    out = [html_table(name, rows, ("item", "value"))]
-    act = leg_doc["activity"]
-    shares = []
-    for kind in LimitKind:
-        entry = act[kind.value]
-        parts = entry["bodies"].values() if kind is LimitKind.CLEARANCE else entry["joints"]
-        shares.append(
-            (kind.value, _percent(entry["share"]), entry["seconds"], *map(_percent, parts))
-        )
-    header = (
-        "limit",
-        "share [%]",
-        "time [s]",
-        "theta1 / link1 [%]",
-        "theta2 / link2 [%]",
-        "d3 / quill [%]",
-    )
-    out.append(html_table(f"{name}: active limits", shares, header))
-    cands = [
-        (
-            c.tip_z_m,
-            c.planned,
-            c.estimated_s if math.isfinite(c.estimated_s) else None,
-            c.certified_s,
-            c.blend,
-            "yes" if abs(c.tip_z_m - lm.plan.tip_z_m) < 1e-9 else "",
-        )
-        for c in lm.candidates
-    ]
-    header = ("tip z [m]", "path", "estimate [s]", "certified [s]", "blend", "chosen")
-    out.append(html_table(f"{name}: traverse heights tried", cands, header))
-    out += certificate_tables(lm.optimized, samples)
-    return out

@@ -1,8 +1,12 @@
-"""The 3D view: Drake's Meshcat scene of the map and the robot animated along the trajectory.
+"""The scene recorder of every report: a headless Meshcat, the robot animated, a static page.
 
-:func:`meshcat_scene_html` returns Meshcat's static HTML (three.js inlined by
-``Meshcat.StaticHtml``), which the page shows in an ``<iframe srcdoc>``. Drake is imported only
-inside the functions, so importing the package stays cheap.
+:func:`record_scene` starts a fresh ``Meshcat`` server (localhost, a free port), builds the
+robot's plant with the part's ``add_robot``, lets the part draw its static scene and say which
+frames to show (:class:`Frames`), records them, and returns ``Meshcat.StaticHtml`` with every CDN
+address stripped, releasing the server before it returns. The drawing helpers below (:func:`at`,
+:func:`rgba`, :func:`draw_table`, :func:`draw_line`, :func:`draw_ball`, :func:`aim_camera`) are
+the shapes both parts put in their scenes. Drake is imported only inside the functions, so
+importing the package stays cheap.
 """
 
 from __future__ import annotations
@@ -12,49 +16,41 @@ import gc
 import logging
 import math
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
-from scara import ik_path
-from tpp.plane.geometry import ObstacleField
+from optimization.core.motion import Motion
 
-from .data import ReportData, ReportTrajectory
-from .shapes import (
-    CORRIDOR_RGBA,
-    GOAL_RGB,
-    MARGIN_RGBA,
-    OBSTACLE_RGB,
-    ROADMAP_RGB,
-    START_RGB,
-    TRACE_RGB,
-    WORKSPACE_RGB,
-    extruded_mesh,
-    flat_mesh,
-    map_box,
-    path_color,
-    polygon_obstacles,
-    ribbon,
-    rings,
-    roadmap_points,
-    workspace_region,
-)
+from .shapes import TABLE_RGB
 
-__all__ = ["ANIMATION_FPS", "ARM_OPACITY", "OBSTACLE_HEIGHT_M", "meshcat_scene_html"]
+__all__ = [
+    "ANIMATION_FPS",
+    "ARM_OPACITY",
+    "CDN_RE",
+    "Frames",
+    "Stage",
+    "aim_camera",
+    "at",
+    "draw_ball",
+    "draw_line",
+    "draw_table",
+    "motion_frames",
+    "quiet_drake",
+    "record_scene",
+    "rgba",
+]
 
-logger = logging.getLogger(__name__)
+Array = NDArray[np.float64]
 
-#: Height of the obstacle solids on the table [m]; paths are drawn just above them.
-OBSTACLE_HEIGHT_M = 0.20
-#: Opacity of links 1 and 2 in the 3D view (see-through, so the paths under them show).
+#: Opacity of see-through links in the 3D view (so that the paths under them show).
 ARM_OPACITY = 0.6
 #: Frame rate of the recorded animation [1/s].
 ANIMATION_FPS = 30.0
-_TABLE_RGB = (0.93, 0.93, 0.9)
-# Meshcat's WebXR controller models load from a CDN; only used in a VR session, stripped here.
+#: Meshcat's WebXR controller models load from a CDN; only used in a VR session, stripped here.
 CDN_RE = re.compile(r"""https?://cdn\.[^"'`\s]*""")
 
 
@@ -70,20 +66,70 @@ def quiet_drake() -> Iterator[None]:
         drake_logger.setLevel(level)
 
 
-def meshcat_scene_html(data: ReportData) -> str:
-    """Return Meshcat's static HTML of the scene, the robot animated along the trajectory.
+@dataclass(frozen=True)
+class Stage:
+    """What a part draws on: the Meshcat server, the robot's plant and its context (for poses)."""
 
-    A fresh ``Meshcat`` server (localhost, a free port) is made for each call and released
-    before returning, so repeated reports in one process do not accumulate servers. The page
-    references nothing on the network: three.js is inlined by ``StaticHtml`` and the WebXR
-    controller CDN address is stripped.
+    meshcat: Any
+    plant: Any
+    plant_context: Any
+
+
+@dataclass(frozen=True)
+class Frames:
+    """The robot's positions to show.
+
+    Attributes
+    ----------
+    positions : (F, P) ndarray
+        The plant's positions at each frame (``F = 1`` for a still scene).
+    times : (F,) ndarray or None
+        Frame times [s] from 0; None: one still pose, not recorded.
+    """
+
+    positions: Array
+    times: Array | None = None
+
+
+def motion_frames(motion: Motion, fps: float = ANIMATION_FPS) -> tuple[Array, Array]:
+    """Frame times ``(F,)`` [s] every ``1 / fps`` and the motion's joints ``(F, n)`` there; the
+    last frame is at or after the end and shows the final pose."""
+    duration = motion.duration_s
+    n = math.ceil(duration * fps - 1e-9)
+    times = np.arange(n + 1) / fps
+    q = motion.evaluate(np.minimum(times, duration))[0]
+    return times, np.asarray(q, dtype=float)
+
+
+def record_scene(
+    add_robot: Callable[[Any], tuple[Any, Any]],
+    draw: Callable[[Stage], Frames],
+    *,
+    see_through: Sequence[str] = (),
+) -> str:
+    """Return Meshcat's static HTML of a scene with the robot, recorded at the frames.
+
+    Parameters
+    ----------
+    add_robot : callable
+        ``builder -> (plant, scene_graph)``: adds the robot to a ``DiagramBuilder`` (finalized).
+    draw : callable
+        ``stage -> frames``: draws the static scene under ``/report`` and returns the frames.
+    see_through : sequence of str
+        Bodies drawn at :data:`ARM_OPACITY`.
+
+    Returns
+    -------
+    str
+        A page that references nothing on the network: three.js is inlined by ``StaticHtml``
+        and the WebXR controller CDN address is stripped.
     """
     from pydrake.geometry import Meshcat, MeshcatParams
 
     with quiet_drake():
         meshcat = Meshcat(MeshcatParams(host="localhost", port=None))
     try:
-        page = _record_scene(meshcat, data)
+        page = _record(meshcat, add_robot, draw, see_through)
     finally:
         # The diagram's visualizer shares the server; pydrake's keep-alive links put the two
         # in a reference cycle, which only the cycle collector frees. Collect now, so that the
@@ -93,15 +139,17 @@ def meshcat_scene_html(data: ReportData) -> str:
     return CDN_RE.sub("", page)
 
 
-def _record_scene(meshcat: Any, data: ReportData) -> str:
-    """Draw the scene, record the robot along the trajectory, return the static HTML."""
+def _record(
+    meshcat: Any,
+    add_robot: Callable[[Any], tuple[Any, Any]],
+    draw: Callable[[Stage], Frames],
+    see_through: Sequence[str],
+) -> str:
     from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
     from pydrake.systems.framework import DiagramBuilder
 
-    from scara.drake_model import TOOL_FRAME, add_scara
-
     builder = DiagramBuilder()
-    plant, scene_graph = add_scara(builder, data.robot)
+    plant, scene_graph = add_robot(builder)
     params = MeshcatVisualizerParams()
     params.publish_period = 1.0 / ANIMATION_FPS
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
@@ -110,170 +158,81 @@ def _record_scene(meshcat: Any, data: ReportData) -> str:
     plant_context = plant.GetMyMutableContextFromRoot(context)
     vis_context = visualizer.GetMyContextFromRoot(context)
 
-    # Lower the quill so that the tool tip runs just above the obstacles' tops.
-    tool_z0 = plant.GetFrameByName(TOOL_FRAME).CalcPoseInWorld(plant_context).translation()[2]
-    d3 = float(np.clip(tool_z0 - OBSTACLE_HEIGHT_M - 0.01, 0.0, data.robot.d3_max_m))
-    path_z = max(tool_z0 - d3 - 0.006, OBSTACLE_HEIGHT_M + 0.002)
-
-    _draw_static_scene(meshcat, data, path_z)
-    traj = data.trajectory
-    if traj is None:
-        plant.SetPositions(plant_context, [*_start_pose(data), d3])
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    frames = draw(Stage(meshcat, plant, plant_context))
+    if frames.times is None:
+        plant.SetPositions(plant_context, _vec(frames.positions[0]))
         visualizer.ForcedPublish(vis_context)
     else:
-        times, q = _sample_frames(traj, ANIMATION_FPS)
         visualizer.StartRecording(False)
-        for tk, qk in zip(times, q, strict=True):
+        for tk, qk in zip(frames.times, frames.positions, strict=True):
             context.SetTime(float(tk))
-            plant.SetPositions(plant_context, [qk[0], qk[1], d3])
+            plant.SetPositions(plant_context, _vec(qk))
             visualizer.ForcedPublish(vis_context)
         visualizer.StopRecording()
         visualizer.PublishRecording()
-    # See-through arms so that the paths and the tool under them stay visible from above. The
-    # property goes on each geometry's own path: on a parent it would be replayed by StaticHtml
-    # before the children exist and have no effect.
+    # The property goes on each geometry's own path: on a parent it would be replayed by
+    # StaticHtml before the children exist and have no effect.
     inspector = scene_graph.model_inspector()
-    for link in ("link1", "link2"):
+    for link in see_through:
         body = plant.GetBodyByName(link)
         frame_id = plant.GetBodyFrameIdOrThrow(body.index())
+        model = plant.GetModelInstanceName(body.model_instance())
         for geometry_id in inspector.GetGeometries(frame_id, Role.kIllustration):
             name = inspector.GetName(geometry_id).replace("::", "/")
-            model = plant.GetModelInstanceName(body.model_instance())
             path = f"/drake/{params.prefix}/{model}/{link}/{name}"
             meshcat.SetProperty(path, "modulated_opacity", ARM_OPACITY)
     return str(meshcat.StaticHtml())
 
 
-def _start_pose(data: ReportData) -> NDArray[np.float64]:
-    """Joint angles at the start of the primary path (elbow branch of the whole path)."""
-    try:
-        return ik_path(data.robot, data.paths[data.primary])[0]
-    except ValueError:
-        logger.warning("the primary path is not reachable on one elbow branch; robot drawn at q=0")
-        return np.zeros(2)
+def _vec(x: Any) -> Any:
+    """A float array for pydrake calls (their stubs type arrays loosely)."""
+    return np.asarray(x, dtype=float)
 
 
-def _sample_frames(
-    traj: ReportTrajectory, fps: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Animation frame times ``(F,)`` and joint angles ``(F, 2)``, the last at the final pose."""
-    t0 = traj.t[0]
-    n = math.ceil(traj.duration_s * fps - 1e-9)
-    times = np.arange(n + 1) / fps
-    ts = np.minimum(t0 + times, traj.t[-1])
-    q = np.stack([np.interp(ts, traj.t, traj.q[:, j]) for j in range(2)], axis=1)
-    return times, q
-
-
-def _draw_static_scene(meshcat: Any, data: ReportData, path_z: float) -> None:
-    """Table, obstacles, margins, workspace, roadmap, corridor, paths, start, goal, camera."""
-    from pydrake.geometry import Box, Cylinder, Rgba, Sphere
-    from pydrake.perception import PointCloud
-
-    scenario = data.scenario
-    margin = scenario.safety_margin_m
-    h = OBSTACLE_HEIGHT_M
-    meshcat.SetProperty("/Grid", "visible", False)
-    meshcat.SetProperty("/Axes", "visible", False)
-
-    def rgba(rgb: Sequence[float], a: float = 1.0) -> Any:
-        return Rgba(rgb[0], rgb[1], rgb[2], a)
-
-    # Table under the map and the robot's base.
-    map_rect = map_box(scenario)
-    x0, y0, x1, y1 = shapely.union(map_rect, shapely.Point(0, 0).buffer(0.1)).bounds
-    pad = 0.05
-    meshcat.SetObject(
-        "/report/table", Box(x1 - x0 + 2 * pad, y1 - y0 + 2 * pad, 0.01), rgba(_TABLE_RGB)
-    )
-    meshcat.SetTransform("/report/table", _at((x0 + x1) / 2, (y0 + y1) / 2, -0.005))
-
-    field_ = ObstacleField.from_scenario(scenario)
-    for k, (center, radius) in enumerate(zip(field_.centers, field_.radii, strict=True)):
-        meshcat.SetObject(f"/report/obstacles/circle{k}", Cylinder(radius, h), rgba(OBSTACLE_RGB))
-        meshcat.SetTransform(f"/report/obstacles/circle{k}", _at(center[0], center[1], h / 2))
-        meshcat.SetObject(
-            f"/report/margins/circle{k}",
-            Cylinder(radius + margin, 0.9 * h),
-            rgba(*_split(MARGIN_RGBA)),
-        )
-        meshcat.SetTransform(f"/report/margins/circle{k}", _at(center[0], center[1], 0.45 * h))
-    for k, poly in enumerate(polygon_obstacles(field_)):
-        v, f = extruded_mesh(poly, 0.0, h)
-        meshcat.SetTriangleMesh(f"/report/obstacles/polygon{k}", v, f, rgba(OBSTACLE_RGB))
-        v, f = extruded_mesh(poly.buffer(margin), 0.0, 0.9 * h)
-        meshcat.SetTriangleMesh(f"/report/margins/polygon{k}", v, f, rgba(*_split(MARGIN_RGBA)))
-
-    # Workspace outline on the table and the map rectangle.
-    for k, ring in enumerate(rings(workspace_region(data.robot, scenario))):
-        pts = np.hstack([ring, np.full((ring.shape[0], 1), 0.002)])
-        meshcat.SetLine(
-            f"/report/workspace/ring{k}", np.asfortranarray(pts.T), 2.0, rgba(WORKSPACE_RGB)
-        )
-    ring = np.asarray(map_rect.exterior.coords)
-    pts = np.hstack([ring, np.full((ring.shape[0], 1), 0.001)])
-    meshcat.SetLine("/report/workspace/map", np.asfortranarray(pts.T), 1.0, rgba((0.4, 0.4, 0.4)))
-
-    points = roadmap_points(data)
-    if points.shape[0]:
-        cloud = PointCloud(points.shape[0])  # xyz only
-        cloud.mutable_xyzs()[:] = np.vstack([points.T, np.full(points.shape[0], path_z - 0.002)])
-        meshcat.SetObject("/report/roadmap", cloud, 0.008, rgba(ROADMAP_RGB))
-
-    if data.corridor is not None:
-        centers, radii = data.corridor
-        disks = shapely.union_all(shapely.buffer(shapely.points(centers), radii))
-        v, f = flat_mesh(disks, path_z - 0.001)
-        meshcat.SetTriangleMesh("/report/corridor/area", v, f, rgba(*_split(CORRIDOR_RGBA)))
-        angles = np.linspace(0.0, 2.0 * np.pi, 33)
-        circ = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        rims = centers[:, None, :] + radii[:, None, None] * circ[None, :, :]  # (K, 33, 2)
-        start = rims[:, :-1].reshape(-1, 2)
-        end = rims[:, 1:].reshape(-1, 2)
-        zc = np.full((start.shape[0], 1), path_z - 0.0008)
-        meshcat.SetLineSegments(
-            "/report/corridor/rims",
-            np.asfortranarray(np.hstack([start, zc]).T),
-            np.asfortranarray(np.hstack([end, zc]).T),
-            1.0,
-            rgba((0.75, 0.55, 0.0)),
-        )
-
-    # Paths as flat ribbons (WebGL draws lines one pixel wide), stacked 0.5 mm apart.
-    for k, (name, path) in enumerate(data.paths.items()):
-        width = 0.005 if name == data.primary else 0.0035
-        v, f = flat_mesh(ribbon(path, width), path_z + 0.0005 * (len(data.paths) - k))
-        meshcat.SetTriangleMesh(f"/report/paths/{_safe(name)}", v, f, rgba(path_color(name, k)))
-    if data.trajectory is not None:
-        v, f = flat_mesh(ribbon(data.trajectory.ee, 0.002), path_z + 0.0005 * (len(data.paths) + 1))
-        meshcat.SetTriangleMesh("/report/executed", v, f, rgba(TRACE_RGB))
-
-    for name, p, rgb in (("start", scenario.start, START_RGB), ("goal", scenario.goal, GOAL_RGB)):
-        meshcat.SetObject(f"/report/{name}", Sphere(0.01), rgba(rgb))
-        meshcat.SetTransform(f"/report/{name}", _at(p[0], p[1], path_z))
-
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    span = max(x1 - x0, y1 - y0)
-    # A narrow field of view from above the front edge: the whole table, little distortion.
-    meshcat.SetCamera(type(meshcat).PerspectiveCamera(fov=40.0, aspect=2.0))
-    meshcat.SetCameraPose(
-        [cx + 0.15 * span, cy - 0.8 * span, 1.5 * span + 0.2], [cx, cy, OBSTACLE_HEIGHT_M / 2]
-    )
-
-
-def _at(x: float, y: float, z: float) -> Any:
-    """A pure translation to ``(x, y, z)`` [m]."""
+def at(x: float, y: float, z: float) -> Any:
+    """A pure translation to ``(x, y, z)`` [m] (a ``RigidTransform``)."""
     from pydrake.math import RigidTransform
 
-    p: Any = np.array([x, y, z], dtype=float)
-    return RigidTransform(p)
+    return RigidTransform(_vec([x, y, z]))
 
 
-def _split(rgba: tuple[float, float, float, float]) -> tuple[tuple[float, float, float], float]:
-    """``(r, g, b, a)`` as ``((r, g, b), a)``, the arguments of ``rgba(rgb, a)``."""
-    return rgba[:3], rgba[3]
+def rgba(rgb: Sequence[float], a: float = 1.0) -> Any:
+    """Drake's ``Rgba`` of ``(r, g, b)`` in ``[0, 1]`` and opacity ``a``."""
+    from pydrake.geometry import Rgba
+
+    return Rgba(rgb[0], rgb[1], rgb[2], a)
 
 
-def _safe(name: str) -> str:
-    """``name`` as one Meshcat path element: anything but letters, digits, ``_-`` to ``_``."""
-    return re.sub(r"[^A-Za-z0-9_-]", "_", name)
+def draw_table(meshcat: Any, bounds: tuple[float, float, float, float], pad_m: float) -> None:
+    """A table top 1 cm thick under ``bounds`` ``(x0, y0, x1, y1)`` [m] grown by ``pad_m``,
+    its top at ``z = 0``: ``/report/table``."""
+    from pydrake.geometry import Box
+
+    x0, y0, x1, y1 = bounds
+    box = Box(x1 - x0 + 2 * pad_m, y1 - y0 + 2 * pad_m, 0.01)
+    meshcat.SetObject("/report/table", box, rgba(TABLE_RGB))
+    meshcat.SetTransform("/report/table", at((x0 + x1) / 2, (y0 + y1) / 2, -0.005))
+
+
+def draw_line(meshcat: Any, path: str, points: Array, width: float, rgb: Sequence[float]) -> None:
+    """A polyline through ``points`` ``(N, 3)`` [m], ``width`` pixels wide, at ``path``."""
+    meshcat.SetLine(path, np.asfortranarray(np.asarray(points, dtype=float).T), width, rgba(rgb))
+
+
+def draw_ball(
+    meshcat: Any, path: str, point: Sequence[float], radius_m: float, rgb: Sequence[float]
+) -> None:
+    """A ball of ``radius_m`` centred at ``point`` ``(x, y, z)`` [m], at ``path``."""
+    from pydrake.geometry import Sphere
+
+    meshcat.SetObject(path, Sphere(radius_m), rgba(rgb))
+    meshcat.SetTransform(path, at(float(point[0]), float(point[1]), float(point[2])))
+
+
+def aim_camera(meshcat: Any, eye: Sequence[float], target: Sequence[float]) -> None:
+    """A narrow (40 degree) perspective camera at ``eye`` looking at ``target`` [m]: the whole
+    table with little distortion."""
+    meshcat.SetCamera(type(meshcat).PerspectiveCamera(fov=40.0, aspect=2.0))
+    meshcat.SetCameraPose(list(eye), list(target))

@@ -1,4 +1,4 @@
-"""Geometry and colours shared by the 3D view and the map figure.
+"""Geometry and colours shared by every report's 3D view and figures.
 
 Shapes are shapely geometries in metres on the map's plane; meshes are Drake's layout (vertices
 ``(3, V)``, faces ``(3, F)``, Fortran order). Colours are ``(r, g, b)`` or ``(r, g, b, a)`` in
@@ -16,20 +16,24 @@ import shapely
 from numpy.typing import NDArray
 
 from scara import Scara, fk
+from scara.bodies import Prism, PrismKind
 from tpp.core.grid import Grid
 from tpp.plane.geometry import ObstacleField
-from tpp.problem.scenario import Scenario
-
-from .data import ReportData
+from tpp.problem.scene import Scene
 
 __all__ = [
+    "BASE_RGB",
+    "BODY_RGB",
     "CORRIDOR_RGBA",
     "GOAL_RGB",
+    "JOINT_RGB",
     "MARGIN_RGBA",
     "OBSTACLE_RGB",
     "PATH_COLORS",
     "ROADMAP_RGB",
     "START_RGB",
+    "STATION_RGB",
+    "TABLE_RGB",
     "TRACE_RGB",
     "WORKSPACE_RGB",
     "extruded_mesh",
@@ -37,6 +41,7 @@ __all__ = [
     "map_box",
     "path_color",
     "path_label",
+    "plan_view",
     "polygon_obstacles",
     "ribbon",
     "rings",
@@ -68,15 +73,28 @@ WORKSPACE_RGB = (0.15, 0.3, 0.55)
 TRACE_RGB = (0.05, 0.05, 0.05)
 START_RGB = (0.1, 0.85, 0.1)
 GOAL_RGB = (0.9, 0.1, 0.1)
+TABLE_RGB = (0.93, 0.93, 0.9)
+BASE_RGB = (0.6, 0.6, 0.62)
+#: Colours of the moving bodies, those of their URDF materials (link 1 blue, link 2 orange,
+#: quill dark grey).
+BODY_RGB: Mapping[str, tuple[float, float, float]] = {
+    "link1": (0.2, 0.4, 0.8),
+    "link2": (0.95, 0.55, 0.1),
+    "quill": (0.2, 0.2, 0.2),
+}
+#: Line colours of joints 1, 2 and 3 in the figures.
+JOINT_RGB = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17))
+#: Colours of a cycle's station markers, in the cycle's order (repeated past the fifth).
+STATION_RGB = (START_RGB, GOAL_RGB, (0.2, 0.35, 0.9), (0.85, 0.6, 0.0), (0.6, 0.2, 0.7))
 
 
-def map_box(scenario: Scenario) -> Any:
+def map_box(scenario: Scene) -> Any:
     """The map rectangle, a shapely polygon [m]."""
     ox, oy = scenario.map.origin
     return shapely.box(ox, oy, ox + scenario.map.size[0], oy + scenario.map.size[1])
 
 
-def workspace_region(robot: Scara, scenario: Scenario) -> Any:
+def workspace_region(robot: Scara, scenario: Scene) -> Any:
     """Return the reachable workspace clipped to the map rectangle, a shapely geometry.
 
     The workspace is the forward-kinematics image of the joint box on either elbow branch: for
@@ -172,11 +190,22 @@ def ribbon(points: NDArray[np.float64], width_m: float) -> Any:
     return shapely.simplify(geom, 5e-5).buffer(width_m / 2, quad_segs=4)
 
 
-def roadmap_points(data: ReportData) -> NDArray[np.float64]:
-    """Centres ``(M, 2)`` [m] of the roadmap cells (row 0 at the bottom)."""
-    if data.roadmap is None:
+def plan_view(prism: Prism) -> Any:
+    """A prism's plan-view shape, a shapely polygon [m]."""
+    if prism.kind is PrismKind.CIRCLE:
+        return shapely.Point(prism.center_m).buffer(prism.radius_m, quad_segs=16)
+    return shapely.Polygon(prism.vertices())
+
+
+def roadmap_points(scenario: Scene, roadmap: NDArray[np.bool_] | None) -> NDArray[np.float64]:
+    """Centres ``(M, 2)`` [m] of the roadmap cells on ``scenario.map``'s grid.
+
+    Row 0 of ``roadmap`` is at the *bottom* (smallest y): cell ``(r, c)`` has its centre at
+    ``x = origin_x + (c + 0.5) res``, ``y = origin_y + (r + 0.5) res``.
+    """
+    if roadmap is None:
         return np.zeros((0, 2))
-    return Grid.from_map(data.scenario.map).cell_to_world(np.argwhere(data.roadmap))
+    return Grid.from_map(scenario.map).cell_to_world(np.argwhere(roadmap))
 
 
 def path_color(name: str, index: int) -> tuple[float, float, float]:

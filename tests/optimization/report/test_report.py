@@ -1,4 +1,4 @@
-"""The HTML report: self-contained, complete, atomic, and its inputs validated."""
+"""The HTML report of a plane solution: self-contained, complete, atomic, and its input checked."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ import dataclasses
 import html
 import os
 import time
-from html.parser import HTMLParser
 from importlib import resources
 from pathlib import Path
 
@@ -18,84 +17,46 @@ import shapely
 
 import optimization.app.report
 from optimization.app.report import (
-    ReportData,
     ReportError,
-    ReportTrajectory,
-    meshcat_scene_html,
     render_html,
-    synthetic_report_data,
+    synthetic_scenario,
+    synthetic_solution,
     workspace_region,
     write_report,
 )
-from optimization.app.report import page as page_module
+from optimization.app.report import plane_scene as plane_scene_module
 from optimization.app.report import scene as scene_module
 from optimization.app.report import shapes as shapes_module
-from optimization.app.report.synthetic import synthetic_scenario, synthetic_trajectory
+from optimization.app.report import writer as writer_module
+from optimization.app.report.plane_view import plane_view
+from optimization.app.report.synthetic import synthetic_outcome
+from optimization.core.limits import JointLimits
+from optimization.core.outcome import Detour, Status
+from optimization.plane.corridor import DiskCorridor
+from optimization.result import result_document
 from scara import Scara
+from tests.optimization.report.pages import assert_nothing_remote, fmt, parse
+from tpp import plan
+from tpp.core.plan import Method
 from tpp.problem import files as files_module
 
 ROBOT = Scara()
 
-URL_ATTRIBUTES = {"src", "href", "srcset", "action", "poster", "data", "formaction", "background"}
-REMOTE = ("http:", "https:", "ws:", "wss:", "ftp:", "//")
 
-
-class _Tags(HTMLParser):
-    """Collects every tag with its attributes; iframe ``srcdoc`` documents are parsed too."""
-
-    def __init__(self) -> None:
-        super().__init__(convert_charrefs=True)
-        self.tags: list[tuple[str, dict[str, str | None]]] = []
-        self.styles: list[str] = []
-        self._in_style = False
-
-    def handle_starttag(self, tag, attrs):
-        attributes = dict(attrs)
-        self.tags.append((tag, attributes))
-        self._in_style = tag == "style"
-        if tag == "iframe" and attributes.get("srcdoc"):
-            inner = _Tags()
-            inner.feed(attributes["srcdoc"])
-            self.tags.extend(inner.tags)
-            self.styles.extend(inner.styles)
-
-    def handle_endtag(self, tag):
-        self._in_style = False
-
-    def handle_data(self, data):
-        if self._in_style:
-            self.styles.append(data)
-
-
-def _parse(page: str) -> _Tags:
-    parser = _Tags()
-    parser.feed(page)
-    return parser
+@pytest.fixture(scope="module")
+def solution():
+    return synthetic_solution(duration_s=3.0)
 
 
 @pytest.fixture(scope="module")
-def data():
-    return synthetic_report_data(duration_s=3.0)
-
-
-@pytest.fixture(scope="module")
-def page(data):
-    return render_html(data)
+def page(solution):
+    return render_html(solution)
 
 
 def test_no_tag_references_a_remote_resource(page):
-    tags = _parse(page)
-    assert any(t == "iframe" for t, _ in tags.tags)
-    assert sum(t == "script" for t, _ in tags.tags) >= 3  # ours and Meshcat's, inside the frame
-    for tag, attrs in tags.tags:
-        for name, value in attrs.items():
-            if name in URL_ATTRIBUTES and value:
-                assert not value.strip().lower().startswith(REMOTE), f"<{tag} {name}={value!r}>"
-        if tag == "link":
-            pytest.fail(f"external <link> {attrs}")
-    for css in tags.styles:
-        assert "@import" not in css
-        assert "url(" not in css or "url(data:" in css
+    assert_nothing_remote(page)
+    # Ours and Meshcat's, inside the frame.
+    assert sum(t == "script" for t, _ in parse(page).tags) >= 3
 
 
 def test_meshcat_cdn_address_is_stripped(page):
@@ -104,59 +65,74 @@ def test_meshcat_cdn_address_is_stripped(page):
 
 
 def test_three_js_is_inlined_not_loaded(page):
-    tags = _parse(page)
+    tags = parse(page)
     srcs = [a.get("src") for t, a in tags.tags if t == "script" and a.get("src")]
     assert srcs == []
     assert "MeshCat" in html.unescape(page)
 
 
 def test_both_figures_are_inline_pngs(page):
-    imgs = [a for t, a in _parse(page).tags if t == "img"]
+    imgs = [a for t, a in parse(page).tags if t == "img"]
     pngs = [a["src"] for a in imgs if (a.get("src") or "").startswith("data:image/png;base64,")]
     assert len(pngs) == 2
     for src in pngs:
         assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_metrics_certificate_solver_and_timing_are_tabled(page, data):
-    for key in (*data.metrics, *data.certificate, *data.solver, *data.timing):
+def test_metrics_certificate_solver_and_timing_are_tabled(page, solution):
+    doc = result_document(solution, robot=ROBOT)
+    opt = doc["optimization"]
+    trajectory_metrics = [f"trajectory {k}" for k in doc["trajectory"]["metrics"]]
+    run = ["status", "route", "solver status", "name", "attempts", "control_points", "order"]
+    for key in (
+        *doc["metrics"],
+        *trajectory_metrics,
+        "certified",
+        *opt["certificate"]["margins"],
+        *run,
+        *doc["parameters"],
+        *doc["timing"],
+    ):
         assert f"<td>{key}</td>" in page
+    for key, value in doc["metrics"].items():
+        assert f"<td>{key}</td><td>{fmt(value)}</td>" in page
+    for key, value in doc["timing"].items():
+        assert f"<td>{key}</td><td>{fmt(value)}</td>" in page
     assert "<td>SNOPT</td>" in page
     assert "% of limit" in page
     assert page.count("<table>") >= 6
 
 
 def test_path_only_report_has_the_map_and_no_joint_figure(tmp_path):
-    d = synthetic_report_data(with_trajectory=False)
-    out = write_report(d, tmp_path / "r.html")
+    out = write_report(synthetic_solution(with_trajectory=False), tmp_path / "r.html")
     page = out.read_text(encoding="utf-8")
-    assert sum(t == "img" for t, _ in _parse(page).tags) == 1
+    assert sum(t == "img" for t, _ in parse(page).tags) == 1
     assert "path-only" in page.lower()
     assert 'id="time"' not in page
 
 
-def test_write_returns_the_absolute_path_and_leaves_no_temp_file(tmp_path, data, monkeypatch):
+def test_write_returns_the_absolute_path_and_leaves_no_temp_file(tmp_path, solution, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    out = write_report(data, "report.html")
+    out = write_report(solution, "report.html")
     assert out == tmp_path / "report.html"
     assert out.is_absolute()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report.html"]
     assert out.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
 
 
-def test_missing_directory_raises_and_writes_nothing(tmp_path, data):
+def test_missing_directory_raises_and_writes_nothing(tmp_path, solution):
     with pytest.raises(FileNotFoundError):
-        write_report(data, tmp_path / "no" / "such" / "dir" / "r.html")
+        write_report(solution, tmp_path / "no" / "such" / "dir" / "r.html")
     assert list(tmp_path.iterdir()) == []
 
 
-def test_parent_that_is_a_file_raises(tmp_path, data):
+def test_parent_that_is_a_file_raises(tmp_path, solution):
     (tmp_path / "file").write_text("x")
     with pytest.raises(NotADirectoryError):
-        write_report(data, tmp_path / "file" / "r.html")
+        write_report(solution, tmp_path / "file" / "r.html")
 
 
-def test_failure_while_writing_keeps_the_old_file_and_no_partial(tmp_path, data, monkeypatch):
+def test_failure_while_writing_keeps_the_old_file_and_no_partial(tmp_path, solution, monkeypatch):
     target = tmp_path / "r.html"
     target.write_text("old report")
     real_fdopen = os.fdopen
@@ -180,18 +156,18 @@ def test_failure_while_writing_keeps_the_old_file_and_no_partial(tmp_path, data,
 
     monkeypatch.setattr(files_module.os, "fdopen", Full)
     with pytest.raises(OSError, match="No space"):
-        write_report(data, target)
+        write_report(solution, target)
     assert target.read_text() == "old report"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]
 
 
-def test_failure_of_the_final_rename_removes_the_temp_file(tmp_path, data, monkeypatch):
+def test_failure_of_the_final_rename_removes_the_temp_file(tmp_path, solution, monkeypatch):
     def refuse(src, dst):
         raise PermissionError(13, "Permission denied", str(dst))
 
     monkeypatch.setattr(files_module.os, "replace", refuse)
     with pytest.raises(PermissionError):
-        write_report(data, tmp_path / "r.html")
+        write_report(solution, tmp_path / "r.html")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -229,63 +205,94 @@ def _settled(condition, *, timeout_s: float = 10.0) -> bool:
     return True
 
 
-def test_repeated_scenes_do_not_leak_meshcat_servers(data):
-    meshcat_scene_html(data)  # warm up: imports, Drake's own threads
+def test_repeated_scenes_do_not_leak_meshcat_servers(solution):
+    view = plane_view(solution, ROBOT)
+    plane_scene_module.plane_scene_html(view)  # warm up: imports, Drake's own threads
     assert _listening_ports() == set()
     threads = _threads()
-    pages = [meshcat_scene_html(data) for _ in range(3)]
+    pages = [plane_scene_module.plane_scene_html(view) for _ in range(3)]
     assert _listening_ports() == set()
     assert _settled(lambda: _threads() <= threads), f"{_threads()} threads, {threads} before"
     assert len({len(p) for p in pages}) == 1  # each page is the same scene, nothing piles up
 
 
-def test_input_arrays_are_not_modified(data):
-    before = {k: v.copy() for k, v in data.paths.items()}
-    q = data.trajectory.q.copy()
-    render_html(data)
-    for k, v in data.paths.items():
-        np.testing.assert_array_equal(v, before[k])
-    np.testing.assert_array_equal(data.trajectory.q, q)
+def test_input_arrays_are_not_modified(solution):
+    planned, outcome = solution.planned, solution.outcome
+    points, roadmap = planned.points.copy(), planned.roadmap.copy()
+    q = outcome.trajectory.q.copy()
+    centers = outcome.corridor.centers.copy()
+    render_html(solution)
+    np.testing.assert_array_equal(planned.points, points)
+    np.testing.assert_array_equal(planned.roadmap, roadmap)
+    np.testing.assert_array_equal(outcome.trajectory.q, q)
+    np.testing.assert_array_equal(outcome.corridor.centers, centers)
 
 
-def test_primary_path_is_listed_first_and_must_exist(data):
-    d = dataclasses.replace(data, primary="prm")
-    assert next(iter(d.paths)) == "prm"
-    with pytest.raises(ReportError, match="primary 'rrt'"):
-        dataclasses.replace(data, primary="rrt")
+def _with_plan(solution, **changes):
+    return dataclasses.replace(solution, planned=dataclasses.replace(solution.planned, **changes))
+
+
+def test_primary_path_is_listed_first_and_a_plan_is_needed(solution):
+    view = plane_view(_with_plan(solution, method=Method.PRM, seed=0), ROBOT)
+    assert list(view.paths) == ["prm", "tpp", "tpp-star"]
+    assert view.primary == "prm"
+    np.testing.assert_array_equal(view.paths["prm"], solution.planned.points)
+    with pytest.raises(ReportError, match="planned"):
+        render_html(dataclasses.replace(solution, planned=None))
 
 
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ({"paths": {"tpp": np.zeros((3, 3))}}, r"paths\['tpp'\] must have shape \(N, 2\)"),
-        ({"paths": {"tpp": [[0.1, np.nan]]}}, "non-finite"),
+        ({"points": np.zeros((3, 3))}, r"planned.points must have shape \(N, 2\)"),
+        ({"points": np.array([[0.15, 0.15], [0.1, np.nan]])}, "non-finite"),
+        ({"points": np.zeros((0, 2))}, "planned.points is empty"),
         ({"roadmap": np.zeros((60, 61), dtype=bool)}, "roadmap must be a bool array"),
         ({"roadmap": np.zeros((60, 60))}, "roadmap must be a bool array"),
-        ({"corridor": (np.zeros((3, 2)), np.ones(2))}, r"corridor radii must have shape \(3\)"),
-        ({"corridor": (np.zeros((1, 2)), np.zeros(1))}, "corridor radii must be > 0"),
-        ({"limits": {"velocity": (1, 1), "acceleration": (1, 1), "jerk": (1, 1)}}, "'torque'"),
     ],
 )
-def test_bad_input_is_rejected_with_the_field_named(data, change, message):
-    fields = {"paths": data.paths, "primary": "tpp", **change}
+def test_a_bad_plan_is_rejected_with_the_field_named(solution, change, message):
     with pytest.raises(ReportError, match=message):
-        dataclasses.replace(data, **fields)
+        render_html(_with_plan(solution, **change))
 
 
-def test_trajectory_shapes_and_times_are_checked():
-    traj = synthetic_trajectory(synthetic_scenario(), duration_s=1.0)
-    with pytest.raises(ReportError, match=r"trajectory.tau must have shape \(1001, 2\)"):
-        dataclasses.replace(traj, tau=traj.tau[:-1])
-    with pytest.raises(ReportError, match="increasing"):
-        dataclasses.replace(traj, t=traj.t[::-1].copy())
-    assert isinstance(traj, ReportTrajectory)
+def test_a_bad_outcome_is_rejected_with_the_field_named(solution):
+    thin = DiskCorridor(np.array([[0.15, 0.15]]), np.zeros(1))
+    with pytest.raises(ReportError, match="corridor radii must be > 0"):
+        render_html(
+            dataclasses.replace(
+                solution, outcome=dataclasses.replace(solution.outcome, corridor=thin)
+            )
+        )
+    failed = dataclasses.replace(solution.outcome, status=Status.FAILED, route=None, motion=None)
+    with pytest.raises(ReportError, match="no certified motion"):
+        render_html(dataclasses.replace(solution, outcome=failed))
+
+
+def test_the_synthetic_outcome_is_sampled_every_millisecond():
+    outcome = synthetic_outcome(synthetic_scenario(), duration_s=1.0)
+    traj = outcome.trajectory
+    assert traj.t.shape == (1001,) and traj.q.shape == traj.tau.shape == traj.ee.shape == (1001, 2)
+    assert np.all(np.diff(traj.t) > 0)
     assert traj.duration_s == pytest.approx(1.0)
+    np.testing.assert_allclose(traj.qd[[0, -1]], 0.0, atol=1e-12)
+    assert outcome.certificate.ok
 
 
-def test_default_limits_are_the_robot_limits(data):
-    d = dataclasses.replace(data, limits=None)
-    assert d.limits == {k: tuple(v) for k, v in ROBOT.limits_dict().items()}
+def test_the_limits_tabled_are_the_robot_limits(page, solution):
+    limits = JointLimits.plane(ROBOT)
+    np.testing.assert_array_equal(solution.outcome.limits.velocity, limits.velocity)
+    for key, bound, unit in (
+        ("velocity", limits.velocity, "rad/s"),
+        ("acceleration", limits.acceleration, "rad/s²"),
+        ("jerk", limits.jerk, "rad/s³"),
+        ("torque", limits.effort, "N m"),
+    ):
+        for j in range(2):
+            row = f"<tr><td>{key} joint {j + 1} [{unit}]</td><td>"
+            at = page.index(row)
+            cells = page[at : page.index("</tr>", at)].split("</td><td>")
+            assert cells[2] == fmt(bound[j]), (key, j)
 
 
 def test_roadmap_row_zero_is_the_bottom_of_the_map():
@@ -293,10 +300,7 @@ def test_roadmap_row_zero_is_the_bottom_of_the_map():
     grid = np.zeros(scenario.map.shape, dtype=bool)
     grid[0, 2] = True  # bottom row, third column
     grid[59, 0] = True  # top row
-    d = ReportData(
-        scenario=scenario, robot=ROBOT, paths={"tpp": [[0.15, 0.15]]}, primary="tpp", roadmap=grid
-    )
-    pts = shapes_module.roadmap_points(d)
+    pts = shapes_module.roadmap_points(scenario, grid)
     np.testing.assert_allclose(
         sorted(map(tuple, pts)), [(0.005, 0.595), (0.025, 0.005)], atol=1e-12
     )
@@ -330,61 +334,34 @@ def test_workspace_leaves_out_the_wedge_behind_the_base():
 
 
 def test_animation_frames_end_at_the_final_pose():
-    traj = synthetic_trajectory(synthetic_scenario(), duration_s=1.01)
-    times, q = scene_module._sample_frames(traj, 30.0)
+    motion = synthetic_outcome(synthetic_scenario(), duration_s=1.01).motion
+    times, q = scene_module.motion_frames(motion, 30.0)
     np.testing.assert_allclose(np.diff(times), 1.0 / 30.0)
-    assert times[-1] >= traj.duration_s
-    np.testing.assert_allclose(q[-1], traj.q[-1])
-    np.testing.assert_allclose(q[0], traj.q[0])
+    assert times[-1] >= motion.duration_s
+    np.testing.assert_allclose(q[-1], motion.evaluate([motion.duration_s])[0][0])
+    np.testing.assert_allclose(q[0], motion.evaluate([0.0])[0][0])
 
 
-def _result_json(data: ReportData) -> dict:
-    """``data`` written as a result file (interface.md, version 1) would hold it."""
-    traj = data.trajectory
-    return {
-        "version": 1,
-        "status": "ok",
-        "method": "tpp",
-        "parameters": {"alpha": 1.0},
-        "path": {"points": data.paths["tpp"].tolist(), "length": 0.35},
-        "trajectory": {
-            "dt": 0.001,
-            "duration": traj.duration_s,
-            **{n: getattr(traj, n).tolist() for n in ("t", "q", "qd", "qdd", "qddd", "tau", "ee")},
-        },
-        "limits": {k: list(v) for k, v in data.limits.items()},
-        "metrics": dict(data.metrics),
-        "timing": dict(data.timing),
-    }
+def test_the_other_classes_and_a_detour_are_drawn_and_tabled(solution):
+    scenario = solution.scenario
+    planned = plan(scenario, "tpp", robot=ROBOT, alternatives=3)
+    assert len(planned.alternatives) >= 2
+    view = plane_view(dataclasses.replace(solution, planned=planned, outcome=None), ROBOT)
+    others = [f"class {a.signature}" for a in planned.alternatives[1:]]
+    assert [k for k in view.paths if k.startswith("class ")] == others
+    page = render_html(dataclasses.replace(solution, planned=planned, outcome=None))
+    assert "Homotopy classes and elbow branches" in page
+    for a in planned.alternatives:
+        assert f"<td>{a.signature}</td>" in page
+    assert sum(t == "img" for t, _ in parse(page).tags) == 1
 
-
-def test_from_result_json_reads_the_interface_result_file(data):
-    doc = _result_json(data)
-    d = ReportData.from_result_json(
-        data.scenario, doc, other_paths={"prm": data.paths["prm"]}, roadmap=data.roadmap
+    detour = Detour(0.01, np.array([[0.15, 0.15], [0.20, 0.10], [0.42, 0.33]]))
+    detoured = dataclasses.replace(
+        solution, outcome=dataclasses.replace(solution.outcome, detour=detour)
     )
-    assert list(d.paths) == ["tpp", "prm"]
-    assert d.primary == "tpp"
-    np.testing.assert_array_equal(d.trajectory.q, data.trajectory.q)
-    assert d.limits == data.limits
-    assert d.solver == {"status": "ok", "alpha": 1.0}
-    assert dict(d.metrics) == dict(data.metrics)
-    path_only = {k: v for k, v in doc.items() if k not in ("trajectory", "limits")}
-    assert ReportData.from_result_json(data.scenario, path_only).trajectory is None
-
-
-def test_from_result_json_names_what_is_missing(data):
-    doc = _result_json(data)
-    with pytest.raises(ReportError, match="'path'"):
-        ReportData.from_result_json(data.scenario, {k: v for k, v in doc.items() if k != "path"})
-    del doc["trajectory"]["qddd"]
-    with pytest.raises(ReportError, match="qddd"):
-        ReportData.from_result_json(data.scenario, doc)
-
-
-def test_an_empty_path_is_rejected(data):
-    with pytest.raises(ReportError, match=r"paths\['tpp'\] is empty"):
-        dataclasses.replace(data, paths={"tpp": np.zeros((0, 2))})
+    view = plane_view(detoured, ROBOT)
+    np.testing.assert_array_equal(view.paths["detour"], detour.points)
+    assert "<td>detour extra margin m</td><td>0.01</td>" in render_html(detoured)
 
 
 def test_the_package_exports_its_public_names():
@@ -393,12 +370,12 @@ def test_the_package_exports_its_public_names():
         "ARM_OPACITY",
         "OBSTACLE_HEIGHT_M",
         "PATH_COLORS",
-        "ReportData",
+        "ReportContent",
         "ReportError",
-        "ReportTrajectory",
-        "meshcat_scene_html",
         "render_html",
-        "synthetic_report_data",
+        "report_content",
+        "synthetic_scenario",
+        "synthetic_solution",
         "workspace_region",
         "write_report",
     }
@@ -415,27 +392,29 @@ def test_the_page_embeds_the_static_css_and_script_verbatim(page):
     assert page.count(f"<script>\n{script}</script>") == 1
 
 
-def test_write_report_goes_through_the_atomic_writer(tmp_path, data, monkeypatch):
+def test_write_report_goes_through_the_atomic_writer(tmp_path, solution, monkeypatch):
     calls = []
 
     def record(path, text):
         calls.append((path, text))
         return files_module.write_atomic(path, text)
 
-    monkeypatch.setattr(page_module, "render_html", lambda d: "<!DOCTYPE html><p>page</p>")
-    monkeypatch.setattr(page_module, "write_atomic", record)
-    out = write_report(data, tmp_path / "r.html")
+    monkeypatch.setattr(
+        writer_module, "render_html", lambda s, robot=None: "<!DOCTYPE html><p>page</p>"
+    )
+    monkeypatch.setattr(writer_module, "write_atomic", record)
+    out = write_report(solution, tmp_path / "r.html")
     assert calls == [(tmp_path / "r.html", "<!DOCTYPE html><p>page</p>")]
     assert out == tmp_path / "r.html"
     assert out.read_text(encoding="utf-8") == "<!DOCTYPE html><p>page</p>"
 
 
-def test_synthetic_data_defaults_to_a_five_second_move():
-    d = synthetic_report_data()
-    assert d.trajectory is not None
-    assert d.trajectory.duration_s == pytest.approx(5.0)
-    assert d.trajectory.t.size == 5001
-    assert list(d.paths) == ["tpp", "tpp-star", "prm"]
-    path_only = synthetic_report_data(with_trajectory=False)
-    assert path_only.trajectory is None
-    assert path_only.certificate is None
+def test_synthetic_solution_defaults_to_a_five_second_move():
+    s = synthetic_solution()
+    assert s.outcome is not None
+    assert s.outcome.duration_s == pytest.approx(5.0)
+    assert s.outcome.trajectory.t.size == 5001
+    assert list(plane_view(s, ROBOT).paths) == ["tpp", "tpp-star", "prm"]
+    path_only = synthetic_solution(with_trajectory=False)
+    assert path_only.outcome is None
+    assert path_only.planned is not None
