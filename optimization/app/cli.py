@@ -8,29 +8,23 @@ to ``--out`` or ``--html`` unless the whole run succeeds, and files are replaced
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import NoReturn
+
+from optimization.app.usage import (
+    EXIT_FAILED,
+    EXIT_NO_PATH,
+    EXIT_OK,
+    EXIT_USAGE,
+    Parser,
+    UsageError,
+    finite,
+)
 
 __all__ = ["main"]
-
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_NO_PATH = 0, 1, 2, 3
-
-
-class UsageError(Exception):
-    """A user mistake on the command line (exit 2)."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports a mistake as one ``error:`` line and exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        raise UsageError(message)
-
 
 _PLAN_EXAMPLES = """examples:
   scara-tpp plan examples/scenarios/default.json --method tpp --out result.json
@@ -55,25 +49,10 @@ _BENCH_EXAMPLES = """examples:
 """
 
 
-def _finite(kind: type, *, low: float | None = None, strict: bool = False) -> Any:
-    def convert(text: str) -> Any:
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a {kind.__name__}, got {text!r}") from None
-        if isinstance(value, float) and not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
-        if low is not None and (value <= low if strict else value < low):
-            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low}, got {text}")
-        return value
-
-    return convert
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The command-line parser (exposed for documentation and tests)."""
     fmt = argparse.RawDescriptionHelpFormatter
-    parser = _Parser(
+    parser = Parser(
         prog="scara-tpp",
         description="Plan collision-free, smooth, torque-feasible SCARA motions (TPP, TPP*, PRM).",
         formatter_class=fmt,
@@ -90,12 +69,14 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
         epilog=_PLAN_EXAMPLES,
     )
-    p.add_argument("scenario", metavar="SCENARIO.json", help="scenario file (JSON, version 1)")
+    p.add_argument(
+        "scenario", metavar="SCENARIO.json", help="scenario file (JSON, version 1 or 2, cycles)"
+    )
     p.add_argument("--method", choices=["tpp", "tpp-star", "prm"], default="tpp")
     p.add_argument(
-        "--alpha", type=_finite(float, low=0.0), default=None, help="TPP relaxation (>= 0)"
+        "--alpha", type=finite(float, low=0.0), default=None, help="TPP relaxation (>= 0)"
     )
-    p.add_argument("--seed", type=_finite(int, low=0), default=0, help="PRM seed (default 0)")
+    p.add_argument("--seed", type=finite(int, low=0), default=0, help="PRM seed (default 0)")
     p.add_argument(
         "--waypoints",
         choices=["shortcut", "paper", "raw"],
@@ -104,7 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--alternatives",
-        type=_finite(int, low=1),
+        type=finite(int, low=1),
         default=None,
         metavar="K",
         help="up to K paths in distinct homotopy classes, listed in the result (default 1; "
@@ -141,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--dt",
-        type=_finite(float, low=0.0, strict=True),
+        type=finite(float, low=0.0, strict=True),
         default=0.01,
         metavar="SECONDS",
         help="trajectory sample period in the result (default 0.01; certified at 0.001)",
@@ -158,8 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
         epilog=_SCEN_EXAMPLES,
     )
-    s.add_argument("--count", type=_finite(int, low=0), required=True)
-    s.add_argument("--seed", type=_finite(int, low=0), required=True)
+    s.add_argument("--count", type=finite(int, low=0), required=True)
+    s.add_argument("--seed", type=finite(int, low=0), required=True)
     s.add_argument("--out", metavar="DIR", required=True, help="directory (created if missing)")
     s.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
@@ -188,10 +169,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="which benchmark (default all: the full experiment)",
     )
     b.add_argument(
-        "--count", type=_finite(int, low=1), default=100, help="scenarios (all, plan, optimize)"
+        "--count", type=finite(int, low=1), default=100, help="scenarios (all, plan, optimize)"
     )
-    b.add_argument("--seed", type=_finite(int, low=0), default=2023, help="generator seed")
-    b.add_argument("--runs", type=_finite(int, low=1), default=7, help="repeats (report)")
+    b.add_argument("--seed", type=finite(int, low=0), default=2023, help="generator seed")
+    b.add_argument("--runs", type=finite(int, low=1), default=7, help="repeats (report)")
     b.add_argument(
         "--out", metavar="DIR", help="output directory (all: default bench-out; golden: required)"
     )
@@ -200,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     b.add_argument(
         "--workers",
-        type=_finite(int, low=1),
+        type=finite(int, low=1),
         metavar="N",
         help="all: run the tasks in a pool of N processes (default 1: in this process)",
     )
@@ -216,175 +197,6 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--no-peers", action="store_true", help="all: leave out OMPL, ruckig, naive")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
-
-
-def _check_writable(option: str, target: str | None) -> Path | None:
-    if target is None:
-        return None
-    path = Path(target)
-    parent = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise UsageError(f"{option}: {target} is a directory")
-    if not parent.is_dir():
-        raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise UsageError(f"{option}: directory {str(parent)!r} is not writable")
-    if path.exists() and not os.access(path, os.W_OK):
-        raise UsageError(f"{option}: {target} is not writable")
-    return path
-
-
-def _sides(items: Sequence[str]) -> dict[str, str]:
-    """``--pass ID:SIDE`` options as ``{id: side}``."""
-    out: dict[str, str] = {}
-    for item in items:
-        ident, sep, side = item.rpartition(":")
-        side = side.strip().lower()
-        if not sep or not ident or side not in ("left", "right"):
-            raise UsageError(f"--pass: expected ID:left or ID:right, got {item!r}")
-        if out.setdefault(ident, side) != side:
-            raise UsageError(f"--pass: {ident} given on both sides")
-    return out
-
-
-def _plan(args: argparse.Namespace) -> int:
-    from optimization.result import dumps_result, result_document
-    from scara import Scara
-    from tpp import DEFAULT_ALPHA, NoPathError, load_scenario, plan
-    from tpp.problem.files import write_atomic
-    from tpp.problem.scenario3d import Scenario3D
-
-    out = _check_writable("--out", args.out)
-    html = _check_writable("--html", args.html)
-    if args.alpha is not None and args.method != "tpp":
-        raise UsageError(f"--alpha: only applies to --method tpp, not {args.method}")
-    alpha = DEFAULT_ALPHA if args.alpha is None else args.alpha
-    timed = args.objective == "time"
-    if timed and args.no_optimize:
-        raise UsageError("--objective: time needs the trajectory; drop --no-optimize")
-    sides = _sides(args.passes)
-    alternatives = args.alternatives if args.alternatives is not None else (5 if timed else 1)
-    t_start = time.perf_counter()
-    scenario = load_scenario(args.scenario)
-    if isinstance(scenario, Scenario3D):
-        from optimization.app.cli3d import OptionError, plan_arm_command
-
-        try:
-            return plan_arm_command(args, scenario, out, html, t_start)
-        except OptionError as exc:
-            raise UsageError(str(exc)) from None
-    robot = Scara()
-    try:
-        result = plan(
-            scenario,
-            args.method,
-            alpha=alpha,
-            seed=args.seed,
-            waypoints=args.waypoints,
-            robot=robot,
-            alternatives=alternatives,
-            required=args.klass,
-            sides=sides,
-        )
-    except NoPathError:
-        raise
-    except ValueError as exc:
-        given = [o for o, v in (("--class", args.klass), ("--pass", sides)) if v]
-        raise UsageError(f"{'/'.join(given) or '--alternatives'}: {exc}") from None
-    t_plan = time.perf_counter() - t_start
-    optimized = None
-    candidates: tuple[Any, ...] = ()
-    if timed:
-        from optimization.plane.objective import fastest_motion
-
-        fastest = fastest_motion(scenario, result, robot=robot, dt_s=args.dt)
-        optimized, result, candidates = fastest.optimized, fastest.planned, fastest.candidates
-    elif not args.no_optimize:
-        from optimization.plane.pipeline import optimize
-
-        optimized = optimize(scenario, result.points, robot=robot, dt_s=args.dt)
-    doc = result_document(
-        result,
-        robot=robot,
-        optimized=optimized,
-        plan_s=t_plan,
-        total_s=time.perf_counter() - t_start,
-        candidates=candidates,
-    )
-    if timed:
-        doc["parameters"]["objective"] = "time"
-    text = dumps_result(doc)
-    if html is not None:
-        from optimization.app.report import write_report
-
-        write_report(_report_data(scenario, robot, result, optimized, doc, args.seed), html)
-    if out is not None:
-        write_atomic(out, text)
-    if not args.quiet:
-        line = (
-            f"{args.method}: {result.points.shape[0]} points, {result.length:.4f} m, "
-            f"planned in {result.compute_time_s * 1e3:.1f} ms"
-        )
-        if result.signature is not None:
-            line += f", class {result.signature}"
-        if optimized is not None:
-            line += f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}]"
-        print(line)
-        for k, alt in enumerate(doc.get("alternatives", ())):
-            timing = ""
-            if "elbow" in alt:
-                est, cert = alt["estimated_duration"], alt["certified_duration"]
-                timing = f", elbow {alt['elbow']:+d}, estimate " + (
-                    f"{est:.3f} s" if est is not None else "-"
-                )
-                timing += f", certified {cert:.3f} s" if cert is not None else ""
-                timing += " (chosen)" if alt["chosen"] else ""
-            label = "candidate" if "elbow" in alt else "class"
-            print(f"  {label} {k}: {alt['signature']}, {alt['length']:.4f} m{timing}")
-        for label, path in (("result", out), ("report", html)):
-            if path is not None:
-                print(f"{label}: {path}")
-    return EXIT_OK
-
-
-def _report_data(
-    scenario: Any, robot: Any, result: Any, optimized: Any, doc: dict[str, Any], seed: int
-) -> Any:
-    """The report's inputs: the result, the other two planners' paths, roadmap and corridor."""
-    from optimization.app.report import ReportData
-    from optimization.result.plane import optimization_json
-    from tpp import Method, PlanStatus, plan_path
-
-    others = {}
-    for method in Method:
-        if method is not result.method:
-            other = plan_path(scenario, method, seed=seed, robot=robot, space=result.space)
-            if other.status is PlanStatus.OK:
-                others[method.value] = other.points
-    corridor = certificate = solver = None
-    if optimized is not None:
-        corridor = (optimized.corridor.centers, optimized.corridor.radii)
-        if optimized.detour is not None:  # the trajectory follows a re-planned path
-            others["detour"] = optimized.detour.points
-        summary = optimization_json(optimized)
-        cert = summary["certificate"] or {}
-        certificate = {"certified": bool(cert.get("ok", False)), **(cert.get("margins") or {})}
-        info = dict(summary["solver"] or {})
-        solver = {"solver status": info.pop("status", "-"), **info}
-        solver.update(status=summary["status"], route=summary["route"])
-        if optimized.detour is not None:
-            solver["detour extra margin m"] = optimized.detour.extra_margin_m
-    return ReportData.from_result_json(
-        scenario,
-        doc,
-        robot=robot,
-        other_paths=others,
-        roadmap=result.roadmap,
-        corridor=corridor,
-        certificate=certificate,
-        solver=solver,
-        title=f"{scenario.name or 'scenario'}: {result.method.value}",
-    )
 
 
 def _scenarios(args: argparse.Namespace) -> int:
@@ -466,7 +278,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
         if args.command == "plan":
-            return _plan(args)
+            from optimization.app.plan_command import plan_command
+
+            return plan_command(args)
         if args.command == "scenarios":
             return _scenarios(args)
         return _bench(args)

@@ -13,7 +13,7 @@ against three references, each per leg and summed:
 
 - **sequential**: what a plain controller program does: up, across, down, each from rest to
   rest (joint 3's time-optimal S-curve, :mod:`optimization.cycle.scurve`; across, the straight
-  joint-space move at the traverse height timed rest to rest, :func:`optimization.arm.timing.
+  joint-space move at the traverse height timed rest to rest, :func:`optimization.core.timing.
   polyline_motion`), certified like the cycle;
 - **horizontal only**: the same stations at one height, the leg's traverse height, as if the Z
   moves cost nothing, planned and certified by the toolkit itself
@@ -137,8 +137,6 @@ def _references(scenario: CycleScenario, legs: list, robot: Scara) -> tuple[floa
     bound = bound_function(robot)
     sequential = horizontal = lower = 0.0
     prisms = prisms_of(scenario)
-    lo = np.asarray(scenario.map.origin, dtype=float)
-    hi = lo + np.asarray(scenario.map.size, dtype=float)
     for lm in legs:
         leg = lm.leg
         limits = JointLimits.arm(robot, leg.payload_kg)
@@ -153,15 +151,13 @@ def _references(scenario: CycleScenario, legs: list, robot: Scara) -> tuple[floa
         )
         cert = arm_certificate(
             seq,
-            robot,
-            limits,
-            prisms,
-            scenario.safety_margin_m,
-            lo,
-            hi,
-            q[0],
-            q[-1],
+            scenario,
+            robot=robot,
+            limits=limits,
+            start=q[0],
+            goal=q[-1],
             keep_m=lm.keep_m,
+            prisms=prisms,
         )
         sequential += seq.duration_s if cert.ok else math.nan
         # Horizontal only: the stations at one height, the leg's traverse height (with the

@@ -1,14 +1,15 @@
 """``results.csv``: its columns (units in the names), writing, reading, the derived columns.
 
 One row per (scenario, experiment, method[, alpha, seed, samples, budget, resolution]); the
-``task`` column names the :class:`~optimization.app.bench.config.Task` that wrote it, so a resumed run
-skips the tasks whose rows are there. Columns are in a fixed order; an empty cell means "does not
-apply" (or a failure: see ``status``). Floats are written with ``repr`` (shortest round trip), so
-equal numbers give equal text.
+``task`` column names the :class:`~optimization.app.bench.config.Task` that wrote it, so a resumed
+run skips the tasks whose rows are there. Columns are in a fixed order; an empty cell means "does
+not apply" (or a failure: see ``status``). Floats are written with ``repr`` (shortest round trip),
+so equal numbers give equal text.
 
 Experiments (the ``experiment`` column):
 
-- ``optimum``: the exact Euclidean shortest path (:mod:`tpp.plane.visibility`), the reference length;
+- ``optimum``: the exact Euclidean shortest path (:mod:`tpp.plane.visibility`), the reference
+  length;
 - ``plan``: each planner with shortcut waypoints (length, points, plan time);
 - ``paper``: each planner with the paper's waypoints, the paper's table 4 metrics (1 s a point);
 - ``trajectory``: the optimisation stage on each planner's path (certified trajectory metrics);

@@ -1,0 +1,170 @@
+"""``scara-tpp plan``: one command for every problem.
+
+It reads the scenario (any version, cycles included), refuses the options its problem does not
+take (by name, exit 2), plans and optimises it with :func:`optimization.solve`, builds the result
+with :func:`optimization.result.result_document`, writes the report (``--html``) and the result
+(``--out``) only once everything is computed, and prints a summary line of the problem.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+from optimization.app.usage import EXIT_OK, UsageError, check_writable, sides
+from optimization.cycle.thermal import ThermalError
+from optimization.result import dumps_result, result_document
+from optimization.solve import Solution, solve
+from scara import Scara
+from tpp import CycleScenario, NoPathError, Scenario3D, load_scenario
+from tpp.problem.files import write_atomic
+from tpp.problem.scene import Scene
+
+__all__ = ["plan_command"]
+
+
+def _refuse(args: argparse.Namespace, scenario: Scene) -> None:
+    """The options that the scenario's problem does not take, by name."""
+    if isinstance(scenario, Scenario3D):
+        given = {
+            "--alternatives": args.alternatives is not None,
+            "--class": args.klass is not None,
+            "--pass": bool(args.passes),
+            "--objective": args.objective != "length",
+            "--waypoints": args.waypoints != "shortcut",
+        }
+        for option, used in given.items():
+            if used:
+                raise UsageError(f"{option}: not available for version-2 scenarios (the whole arm)")
+    if isinstance(scenario, CycleScenario):
+        if args.no_optimize:
+            raise UsageError("--no-optimize: a cycle is planned and timed leg by leg")
+    elif args.thermal != "report":
+        raise UsageError("--thermal: only for scenarios with a cycle")
+
+
+def plan_command(args: argparse.Namespace) -> int:
+    """Run ``scara-tpp plan`` (module docstring); return the exit status 0.
+
+    Raises
+    ------
+    UsageError
+        An option that does not apply, or a bad one (exit 2).
+    NoPathError
+        No collision-free path (exit 3).
+    CertificationError
+        No certified trajectory (exit 1).
+    """
+    out = check_writable("--out", args.out)
+    html = check_writable("--html", args.html)
+    if args.alpha is not None and args.method != "tpp":
+        raise UsageError(f"--alpha: only applies to --method tpp, not {args.method}")
+    if args.objective == "time" and args.no_optimize:
+        raise UsageError("--objective: time needs the trajectory; drop --no-optimize")
+    passes = sides(args.passes)
+    t_start = time.perf_counter()
+    scenario = load_scenario(args.scenario)
+    _refuse(args, scenario)
+    load_s = time.perf_counter() - t_start
+    robot = Scara()
+    try:
+        solution = solve(
+            scenario,
+            args.method,
+            robot=robot,
+            alpha=args.alpha,
+            seed=args.seed,
+            waypoints=args.waypoints,
+            alternatives=args.alternatives,
+            required=args.klass,
+            sides=passes,
+            objective=args.objective,
+            optimize_motion=not args.no_optimize,
+            thermal=args.thermal,
+            dt_s=args.dt,
+        )
+    except ThermalError as exc:
+        raise UsageError(f"--thermal: {exc}") from None
+    except NoPathError:
+        raise
+    except ValueError as exc:
+        given = [o for o, v in (("--class", args.klass), ("--pass", passes)) if v]
+        raise UsageError(f"{'/'.join(given) or '--alternatives'}: {exc}") from None
+    doc = result_document(
+        solution,
+        robot=robot,
+        dt_s=args.dt,
+        plan_s=load_s + solution.plan_s,
+        total_s=time.perf_counter() - t_start,
+    )
+    text = dumps_result(doc)
+    # Both files only once everything is computed; each is replaced atomically.
+    if html is not None:
+        from optimization.app.report import write_report
+
+        write_report(solution, html, robot=robot)
+    if out is not None:
+        write_atomic(out, text)
+    if not args.quiet:
+        print(_summary(args, solution, doc))
+        for label, path in (("result", out), ("report", html)):
+            if path is not None:
+                print(f"{label}: {path}")
+    return EXIT_OK
+
+
+def _summary(args: argparse.Namespace, solution: Solution, doc: dict[str, Any]) -> str:
+    """The lines printed on success: the problem's path and motion in a few figures."""
+    if solution.cycle is not None:
+        cycle = solution.cycle
+        legs = ", ".join(
+            f"{lm.leg.start.id}->{lm.leg.end.id} {lm.duration_s:.3f} s" for lm in cycle.legs
+        )
+        hot = "holds" if cycle.thermal.ok else "exceeded"
+        return (
+            f"cycle of {len(cycle.legs)} legs: {cycle.cycle_time_s:.3f} s ({legs}); "
+            f"RMS efforts {hot} (largest {max(cycle.thermal.ratio):.2f} x rated)"
+        )
+    planned, optimized = solution.planned, solution.outcome
+    assert planned is not None
+    if isinstance(solution.scenario, Scenario3D):
+        from tpp.cspace.planner import ArmPlan
+
+        assert isinstance(planned, ArmPlan)
+        line = (
+            f"{args.method} (arm): {planned.points.shape[0]} points, {planned.length:.4f} m, "
+            f"traverse at z = {planned.tip_z_m:.3f} m, elbows {planned.elbows[0]:+d}/"
+            f"{planned.elbows[1]:+d}, planned in {planned.compute_time_s * 1e3:.1f} ms"
+        )
+        if optimized is not None and optimized.certificate is not None:
+            clear = ", ".join(
+                f"{k} {v * 1e3:.1f} mm"
+                for k, v in optimized.certificate.group("clearance_m").items()
+            )
+            line += (
+                f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}], "
+                f"clearance {clear}"
+            )
+        return line
+    line = (
+        f"{args.method}: {planned.points.shape[0]} points, {planned.length:.4f} m, "
+        f"planned in {planned.compute_time_s * 1e3:.1f} ms"
+    )
+    if planned.signature is not None:
+        line += f", class {planned.signature}"
+    if optimized is not None:
+        line += f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}]"
+    lines = [line]
+    for k, alt in enumerate(doc.get("alternatives", ())):
+        timing = ""
+        if "elbow" in alt:
+            est, cert = alt["estimated_duration"], alt["certified_duration"]
+            timing = f", elbow {alt['elbow']:+d}, estimate " + (
+                f"{est:.3f} s" if est is not None else "-"
+            )
+            timing += f", certified {cert:.3f} s" if cert is not None else ""
+            timing += " (chosen)" if alt["chosen"] else ""
+        label = "candidate" if "elbow" in alt else "class"
+        lines.append(f"  {label} {k}: {alt['signature']}, {alt['length']:.4f} m{timing}")
+    return "\n".join(lines)
