@@ -13,7 +13,7 @@ from scara.dynamics import (
     mechanical_power_w,
     paper_torques,
 )
-from scara.kinematics import fk, ik, ik_path, jacobian, jacobian_dot, reachable
+from scara.kinematics import fk, ik, ik_path, jacobian, jacobian_dot, reachable, tip_points
 from scara.robot import Scara, ScaraError, UnreachableError
 
 __all__ = [
@@ -33,4 +33,5 @@ __all__ = [
     "mechanical_power_w",
     "paper_torques",
     "reachable",
+    "tip_points",
 ]

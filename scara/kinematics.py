@@ -18,6 +18,7 @@ __all__ = [
     "jacobian",
     "jacobian_dot",
     "reachable",
+    "tip_points",
 ]
 
 #: Tolerance on joint limits and reach used by IK and the reachability test [rad] / [m].
@@ -190,3 +191,10 @@ def ik_path(robot: Scara, points: ArrayLike, *, elbow: int | None = None) -> NDA
         detail = ", ".join(f"elbow {b:+d} fails at index {i}" for b, i in first_bad.items())
         raise UnreachableError(f"no elbow branch reaches the whole path ({detail})")
     return best
+
+
+def tip_points(robot: Scara, q: ArrayLike) -> NDArray[np.float64]:
+    """The tool tip ``[x, y, z]`` at joint configurations ``(N, 3)`` ``[theta1, theta2, d3]``
+    [m]: the plan-view position by :func:`fk`, the height ``bodies.tip_height_m - d3``."""
+    qq = np.asarray(q, dtype=float)
+    return np.column_stack([fk(robot, qq[:, :2]), robot.z_tip(qq[:, 2])])

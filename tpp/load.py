@@ -124,7 +124,8 @@ def load_scenario(
 
 
 def dump_scenario(scenario: Scene, path: str | os.PathLike[str]) -> None:
-    """Write ``scenario`` as JSON of its version, atomically (:func:`tpp.problem.files.write_atomic`).
+    """Write ``scenario`` as JSON of its version, atomically
+    (:func:`tpp.problem.files.write_atomic`).
 
     ``map_image`` is written as the relative path it holds; the image itself is not copied, so
     write next to it for :func:`load_scenario` to find it. ``occupancy`` without ``map_image`` is

@@ -1,8 +1,8 @@
 """A chain of joint-space boxes proven free around the planned motion: the arm's corridor.
 
 Each box is ``[theta1_lo, theta1_hi] x [theta2_lo, theta2_hi] x [0, d3_hi]``. Raising the quill
-only frees the arm (:mod:`tpp.cspace.checker`), so the box is free when its angle rectangle is free with the
-quill at ``d3_hi``; that is proven by cutting the rectangle into cells of at most
+only frees the arm (:mod:`tpp.cspace.checker`), so the box is free when its angle rectangle is free
+with the quill at ``d3_hi``; that is proven by cutting the rectangle into cells of at most
 ``PROOF_CELL_RAD`` and checking, at each cell's centre, that every body's clearance (and the
 tool tip's distance inside the map) exceeds how far the cell lets it move
 (:meth:`tpp.cspace.checker.ArmChecker.rooms` against the speed bounds; exact, conservative). Every

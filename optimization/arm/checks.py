@@ -41,6 +41,8 @@ from optimization.core.motion import Motion
 from scara import Scara
 from scara.bodies import MOVING_BODIES, Prism, body_distances, lipschitz_bounds
 from scara.kinematics import fk
+from tpp.cspace.checker import prisms_of
+from tpp.problem.scenario3d import Scenario3D
 from tpp.tolerances import ENDPOINT_TOL, GEOMETRIC_TOL_M, HARD_TOL_M, JOINT_TOL, VERTICAL_TOL_M
 
 __all__ = [
@@ -222,26 +224,29 @@ class VerticalEnds:
 
 def arm_certificate(
     motion: Motion,
+    scenario: Scenario3D,
+    *,
     robot: Scara,
     limits: JointLimits,
-    prisms: Sequence[Prism],
-    margin_m: float,
-    map_lo: Array,
-    map_hi: Array,
     start: Array,
     goal: Array,
-    *,
     dt_s: float = 1e-3,
     keep_m: tuple[float, float] | None = None,
+    prisms: Sequence[Prism] | None = None,
 ) -> Certificate:
-    """The certificate of a motion of the whole arm (``q = [theta1, theta2, d3]``): the
-    toolkit's one certificate (:func:`optimization.core.certificate.certify`) with the bodies'
-    clearances, the tip over the map and the joint box bounded on every interval, the ends, and a
-    leg's vertical depart and approach (``keep_m``). Never raises on a violation."""
+    """The certificate of a motion of the whole arm (``q = [theta1, theta2, d3]``) from ``start``
+    to ``goal`` in ``scenario``: the toolkit's one certificate
+    (:func:`optimization.core.certificate.certify`) with the bodies' clearances, the tip over the
+    map and the joint box bounded on every interval, the ends, and a leg's vertical depart and
+    approach (``keep_m``). ``prisms``: the scenario's solids, when already built
+    (:func:`tpp.cspace.checker.prisms_of`). Never raises on a violation."""
+    lo = np.asarray(scenario.map.origin, dtype=float)
+    hi = lo + np.asarray(scenario.map.size, dtype=float)
+    solids = tuple(prisms) if prisms is not None else prisms_of(scenario)
     parts: list[IntervalCheck] = [
         JointBox.of(robot),
-        BodyClearance(robot, tuple(prisms), margin_m),
-        TipInMap(robot, np.asarray(map_lo, dtype=float), np.asarray(map_hi, dtype=float)),
+        BodyClearance(robot, solids, scenario.safety_margin_m),
+        TipInMap(robot, lo, hi),
     ]
     sampled: list[JointEnds | VerticalEnds] = [JointEnds(np.asarray(start), np.asarray(goal))]
     if keep_m is not None:

@@ -2,11 +2,11 @@
 
 ``optimize_arm(scenario, plan)`` builds the slow, always-free motion first and then tries to
 beat it; it returns the fastest motion that its certificate
-(:func:`optimization.arm.certify.arm_certificate`) accepts:
+(:func:`optimization.arm.checks.arm_certificate`) accepts:
 
 1. **the polyline** (``polyline_toppra``): the planner's joint-space waypoints followed exactly,
    from rest to rest on each straight segment, each timed by smoothed toppra and rescaled to its
-   binding limit (:func:`optimization.arm.timing.time_line`): free by construction (every
+   binding limit (:func:`optimization.core.timing.time_line`): free by construction (every
    segment was proven free by the planner), but it stops at every vertex;
 2. **KTO seeded by the blended polyline** (``kto_sampled``,
    :func:`optimization.arm.refine.refine_sampled`): the polyline with its corners blended inside
@@ -80,8 +80,6 @@ def optimize_arm(
     robot = robot or Scara()
     limits = JointLimits.arm(robot, scenario.payload_kg)
     prisms = prisms_of(scenario)
-    lo = np.asarray(scenario.map.origin, dtype=float)
-    hi = lo + np.asarray(scenario.map.size, dtype=float)
     start, goal = plan.q[0], plan.q[-1]
     clock = Clock()
     notes: list[str] = []
@@ -90,16 +88,14 @@ def optimize_arm(
         with clock.stage("certify"):
             return arm_certificate(
                 motion,
-                robot,
-                limits,
-                prisms,
-                scenario.safety_margin_m,
-                lo,
-                hi,
-                start,
-                goal,
+                scenario,
+                robot=robot,
+                limits=limits,
+                start=start,
+                goal=goal,
                 dt_s=certify_dt_s,
                 keep_m=keep_m,
+                prisms=prisms,
             )
 
     def outcome(

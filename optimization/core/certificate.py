@@ -147,16 +147,15 @@ class Certificate:
         return {f.key: f.value for f in self.findings if f.group == name}
 
 
-def _effort_name(robot: Scara, joint: int) -> str:
-    """``torque`` for the revolute joints 1-2, ``force`` for joint 3."""
+def _label(name: str, joint: int) -> str:
+    """How messages name a rate of a joint: the effort is the torque of the revolute joints 1-2
+    and the force of joint 3."""
+    if name != "effort":
+        return name
     return "torque" if joint < 2 else "force"
 
 
-def _label(name: str, joint: int, robot: Scara) -> str:
-    return _effort_name(robot, joint) if name == "effort" else name
-
-
-def _rates_at_samples(s: Samples, limits: JointLimits, robot: Scara) -> list[Finding]:
+def _rates_at_samples(s: Samples, limits: JointLimits) -> list[Finding]:
     """The rate limits at the samples: the slack of each, and a failure past the tolerance."""
     out = []
     for name, x in (
@@ -172,7 +171,7 @@ def _rates_at_samples(s: Samples, limits: JointLimits, robot: Scara) -> list[Fin
         failure = None
         if slack < -RATE_RTOL:
             failure = (
-                f"{_label(name, int(worst[1]), robot)} of joint {worst[1] + 1} is "
+                f"{_label(name, int(worst[1]))} of joint {worst[1] + 1} is "
                 f"{abs(float(x[worst])):.6g} at t = {s.t[worst[0]]:.4f} s, over its limit "
                 f"{lim[worst[1]]:.6g}"
             )
@@ -225,90 +224,100 @@ def certify(
     max_refine : int, keyword-only
         Halvings of an interval whose bound breaks a limit while its ends keep it.
     """
-    failures: list[str] = []
-    checks: list[str] = []
-    findings: list[Finding] = []
-
-    def note(found: Finding) -> None:
-        findings.append(found)
-        if found.failure is not None:
-            checks.append(found.check)
-            failures.append(found.failure)
-
+    record = _Record()
     duration = motion.duration_s
     if not (math.isfinite(duration) and duration / dt_s <= max_samples):
-        note(
-            Finding(
-                "duration",
-                "duration",
-                math.nan,
-                f"duration {duration!r} s needs more than {max_samples} samples",
-            )
-        )
-        return Certificate(
-            False, tuple(failures), tuple(checks), float(dt_s), float(duration), 0, 0,
-            tuple(findings), {}, {}, 0,
-        )  # fmt: skip
+        why = f"duration {duration!r} s needs more than {max_samples} samples"
+        record.note(Finding("duration", "duration", math.nan, why))
+        return record.certificate(dt_s, duration, 0, 0, {}, {}, 0)
     t = sample_times(duration, dt_s)
     grid = np.union1d(t, np.clip(motion.breakpoints_s(), 0.0, duration))
     points = sample_motion(motion, robot, limits, grid, interval_parts)
     finite = all(np.all(np.isfinite(x)) for x in (points.q, points.qd, points.qdd, points.qddd))
     samples = points.take(np.searchsorted(grid, t))
     if not finite:
-        note(Finding("finite", "finite", math.nan, "the motion has non-finite samples"))
-        clean = {
-            k: np.nan_to_num(getattr(samples, k), nan=1e9, posinf=1e9, neginf=-1e9)
-            for k in ("q", "qd", "qdd", "qddd")
-        }
-        samples = dataclasses.replace(samples, **clean)
+        record.note(Finding("finite", "finite", math.nan, "the motion has non-finite samples"))
+        samples = dataclasses.replace(
+            samples,
+            **{
+                k: np.nan_to_num(getattr(samples, k), nan=1e9, posinf=1e9, neginf=-1e9)
+                for k in ("q", "qd", "qdd", "qddd")
+            },
+        )
     if sample_efforts is not None:
         effort = np.asarray(sample_efforts(samples.q, samples.qd, samples.qdd), dtype=float)
         samples = dataclasses.replace(samples, effort=effort)
-    for found in _rates_at_samples(samples, limits, robot):
-        note(found)
+    for found in _rates_at_samples(samples, limits):
+        record.note(found)
+    intervals = None
     ratios: dict[str, tuple[float, ...]] = {}
     worst: dict[str, float] = {}
-    count = 0
     if finite:
         intervals = bound_intervals(
             motion, robot, limits, points, interval_parts, max_refine=max_refine
         )
-        count = intervals.intervals
         ratios, worst = _rate_ratios(intervals, limits)
-        for name in QUANTITIES:
-            j = int(np.argmax(ratios[name]))
-            if ratios[name][j] > 1.0 + RATE_RTOL and name not in checks:
-                checks.append(name)
-                failures.append(
-                    f"{_label(name, j, robot)} of joint {j + 1} may reach {ratios[name][j]:.9g} "
-                    f"x its limit between samples near t = {worst[name]:.4f} s"
-                )
+        record.rates_between(ratios, worst)
     for part in sampled_parts:
         for found in part.check(samples, points):
-            note(found)
-    if finite:
+            record.note(found)
+    if intervals is not None:
         for interval_part in interval_parts:
             for found in interval_part.findings(intervals):
-                note(found)
+                record.note(found)
     rest = float(max(np.abs(samples.qd[[0, -1]]).max(), np.abs(samples.qdd[[0, -1]]).max()))
-    note(
-        Finding(
-            "rest",
-            "rest",
-            rest,
-            f"not at rest at an end: |qd| or |qdd| = {rest:.3g}" if rest > REST_TOL else None,
+    failure = f"not at rest at an end: |qd| or |qdd| = {rest:.3g}" if rest > REST_TOL else None
+    record.note(Finding("rest", "rest", rest, failure))
+    count = intervals.intervals if intervals is not None else 0
+    return record.certificate(dt_s, duration, t.size, grid.size, ratios, worst, count)
+
+
+class _Record:
+    """The findings of one certification, the failed checks and their messages, in order."""
+
+    def __init__(self) -> None:
+        self.findings: list[Finding] = []
+        self.checks: list[str] = []
+        self.failures: list[str] = []
+
+    def note(self, found: Finding) -> None:
+        self.findings.append(found)
+        if found.failure is not None:
+            self.checks.append(found.check)
+            self.failures.append(found.failure)
+
+    def rates_between(self, ratios: dict[str, tuple[float, ...]], worst: dict[str, float]) -> None:
+        """A failure per rate whose bound between samples breaks its limit (unless the samples
+        already did)."""
+        for name in QUANTITIES:
+            j = int(np.argmax(ratios[name]))
+            if ratios[name][j] > 1.0 + RATE_RTOL and name not in self.checks:
+                self.checks.append(name)
+                self.failures.append(
+                    f"{_label(name, j)} of joint {j + 1} may reach {ratios[name][j]:.9g} x its "
+                    f"limit between samples near t = {worst[name]:.4f} s"
+                )
+
+    def certificate(
+        self,
+        dt_s: float,
+        duration_s: float,
+        num_samples: int,
+        num_points: int,
+        ratios: dict[str, tuple[float, ...]],
+        worst: dict[str, float],
+        intervals: int,
+    ) -> Certificate:
+        return Certificate(
+            ok=not self.failures,
+            failures=tuple(self.failures),
+            failed_checks=tuple(self.checks),
+            dt_s=float(dt_s),
+            duration_s=float(duration_s),
+            num_samples=int(num_samples),
+            num_points=int(num_points),
+            findings=tuple(self.findings),
+            ratios=ratios,
+            worst_time_s=worst,
+            intervals=int(intervals),
         )
-    )
-    return Certificate(
-        ok=not failures,
-        failures=tuple(failures),
-        failed_checks=tuple(checks),
-        dt_s=float(dt_s),
-        duration_s=float(duration),
-        num_samples=int(t.size),
-        num_points=int(grid.size),
-        findings=tuple(findings),
-        ratios=ratios,
-        worst_time_s=worst,
-        intervals=count,
-    )

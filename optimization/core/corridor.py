@@ -1,4 +1,5 @@
-"""What a corridor is, in every planning space: a chain of convex regions proven free, in path order.
+"""What a corridor is, in every planning space: a chain of convex regions proven free, in path
+order.
 
 Any motion that stays inside the chain is free and in the planner's homotopy class. The plane's
 corridor is a chain of disks of the tool point (:class:`optimization.plane.corridor.DiskCorridor`);

@@ -5,9 +5,9 @@ plant's inverse dynamics in AutoDiff over *all* control points: ~230 us per eval
 40 samples cost ~9 ms per SNOPT function call, most of a solve. This module evaluates the same
 rigid-body model (:func:`scara.inverse_dynamics`, equal to Drake's ``CalcInverseDynamics`` of the
 plant to rounding; a test checks it) at every sample at once with numpy and returns its exact
-gradient: ~0.1 ms per call for 40 samples. :func:`optimization.plane.refine.refine` uses it by default
-and Drake's own constraint on request (``refine(..., effort=Effort.DRAKE)``); the certificate
-always takes the torque from Drake.
+gradient: ~0.1 ms per call for 40 samples. :func:`optimization.plane.refine.refine` uses it by
+default and Drake's own constraint on request (``refine(..., effort=Effort.DRAKE)``); the
+certificate always takes the torque from Drake.
 
 With ``q(s) = sum_i B_i(s) P_i`` over the normalised time ``s`` and duration ``T``,
 ``qd = sum B_i'(s) P_i / T`` and ``qdd = sum B_i''(s) P_i / T^2``, and

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from optimization.core.limits import JointLimits, efforts
 from optimization.core.motion import Motion, sample_times
 from scara import Scara, fk
-from tpp.cspace.planner import tip_points
+from scara.kinematics import tip_points
 from tpp.metrics import motion_metrics
 
 __all__ = ["SampledTrajectory", "sample_trajectory", "trajectory_metrics"]

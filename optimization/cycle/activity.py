@@ -2,14 +2,15 @@
 
 For a commissioning engineer who wants to know what to relax first (a stronger motor, a faster
 axis, more room around an obstacle). The motion is sampled at ``t = k dt`` while ``t <
-duration``, plus ``t = duration`` (:func:`optimization.core.motion.sample_times`), and at each sample:
+duration``, plus ``t = duration`` (:func:`optimization.core.motion.sample_times`), and at each
+sample:
 
 - a **joint kind** (velocity, acceleration, jerk, torque) is *active on joint i* when
   ``|value_i| >= ratio * bound_i``, with ``value`` the analytic ``qd``, ``qdd``, ``qddd`` of the
-  motion, or the efforts ``[tau1, tau2, f3]`` of :func:`optimization.arm.timing.efforts` (with
+  motion, or the efforts ``[tau1, tau2, f3]`` of :func:`optimization.core.limits.efforts` (with
   the limits' payload; joint 3's force includes gravity, ``f3 = (m3 + payload) (d3_dd - g)``)
-  for ``"torque"``, and ``bound`` the matching field of :class:`~optimization.arm.timing.JointLimits`
-  (``effort`` for ``"torque"``);
+  for ``"torque"``, and ``bound`` the matching field of
+  :class:`~optimization.core.limits.JointLimits` (``effort`` for ``"torque"``);
 - ``"clearance"`` is *active on body b* (``link1``, ``link2``, ``quill``) when ``b``'s clearance,
   its signed distance to the nearest obstacle solid (:func:`scara.bodies.clearance`) minus
   ``margin_m``, is ``<= clearance_band_m``;
@@ -26,7 +27,7 @@ its velocity limit next to an obstacle counts for both), so they need not add up
 :class:`LimitKind`'s order on a tie), ``None`` when nothing is ever active.
 
 Samples are instants: a limit touched only between two samples is not seen (the certificate,
-:mod:`optimization.arm.certify`, is what bounds a motion between its samples).
+:mod:`optimization.arm.checks`, is what bounds a motion between its samples).
 """
 
 from __future__ import annotations
@@ -205,7 +206,8 @@ def active_limits(
     limits : JointLimits
         The bounds compared with, and the payload of the efforts.
     prisms : sequence of Prism
-        The obstacle solids (:func:`tpp.cspace.checker.prisms_of`); empty: clearance is never active.
+        The obstacle solids (:func:`tpp.cspace.checker.prisms_of`); empty: clearance is never
+        active.
     margin_m : float
         Safety margin subtracted from the distances [m], finite and ``>= 0``.
     dt_s : float, keyword-only

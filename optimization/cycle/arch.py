@@ -7,7 +7,7 @@ at hand-set heights. Here the overlap is computed. Given
   positions with the quill at the traverse height (planned and timed by the whole-arm pipeline
   on that height's map, :func:`optimization.arm.pipeline.optimize_arm`);
 - the **rise** and the **descent**: joint 3 alone from rest to rest, station height to traverse
-  height and back (:func:`optimization.arm.timing.time_line`, with the leg's payload),
+  height and back (:func:`optimization.core.timing.time_line`, with the leg's payload),
 
 :class:`ArchMotion` runs joint 3's rise from time 0 and starts joints 1-2 at the instant
 ``t_depart`` at which the rise has lifted the tool by ``depart_m`` (before it, joints 1-2 rest:
@@ -21,7 +21,7 @@ descent (before the approach) that overlaps the traverse: 1 hides as much as the
 Joints are independent in time here, so every limit of the parts holds for the whole (a
 SCARA's joint 3 does not load joints 1-2, and joint 3's force depends on its own acceleration
 only); what the overlap changes is where the arm is: it passes lower than the traverse height
-near the stations. The certificate decides that (:func:`optimization.arm.certify.arm_certificate`);
+near the stations. The certificate decides that (:func:`optimization.arm.checks.arm_certificate`);
 the leg's planner tries smaller ``blend`` when it fails (:mod:`optimization.cycle.legs`).
 """
 

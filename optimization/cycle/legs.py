@@ -6,10 +6,10 @@ straight up for ``depart_m``, arrives straight down over the last ``approach_m``
 least ``lift_m`` above the higher station. For each traverse height it allows
 (:func:`leg_heights`: the lowest, each obstacle top plus the margin above that, the top of the
 stroke), the planner of the whole arm finds the path between the stations' plan-view positions
-with the quill at that height (:func:`tpp.cspace.planner.plan_arm_path` on that layer alone); heights a
-little above each layer (:data:`EXTRA_HEIGHTS_M`, below the next layer) share its path, since a
-longer rise reaches the depart height sooner. Each is estimated as an arch (the traverse rest to
-rest per segment, the exact rise and descent), and for the best the whole-arm pipeline times
+with the quill at that height (:func:`tpp.cspace.planner.plan_arm_path` on that layer alone);
+heights a little above each layer (:data:`EXTRA_HEIGHTS_M`, below the next layer) share its path,
+since a longer rise reaches the depart height sooner. Each is estimated as an arch (the traverse
+rest to rest per segment, the exact rise and descent), and for the best the whole-arm pipeline times
 the traverse (:func:`optimization.arm.pipeline.optimize_arm`: KTO, toppra,
 certified); the arch motion (:mod:`optimization.cycle.arch`) then overlaps joint 3's rise and
 descent with it, as far as the depart and approach rules allow (``blend`` 1), or half as far,
@@ -41,18 +41,14 @@ from optimization.cycle.arch import ArchMotion, arch_motion, arch_timing
 from optimization.cycle.scurve import vertical_move
 from optimization.errors import CertificationError
 from scara import Scara
+from scara.kinematics import tip_points
 from tpp.core.plan import Candidate, Method, PlanStatus
 from tpp.cspace.checker import prisms_of
-from tpp.cspace.planner import (
-    DEFAULT_ALPHA_3D,
-    ArmPlan,
-    estimated_time_s,
-    layers_of,
-    plan_arm_path,
-    tip_points,
-)
+from tpp.cspace.estimate import estimated_time_s
+from tpp.cspace.planner import DEFAULT_ALPHA_3D, ArmPlan, layers_of, plan_arm_path
 from tpp.problem.cycle import CycleScenario, Leg
 from tpp.problem.scenario3d import Scenario3D
+from tpp.tolerances import SAME_POINT_TOL_M
 
 __all__ = ["BLENDS", "LegMotion", "leg_heights", "plan_leg"]
 
@@ -66,8 +62,6 @@ HEIGHTS_TIMED = 2
 HIGHER_GAIN = 0.005
 #: Heights tried above each layer (below the next one) [m].
 EXTRA_HEIGHTS_M = (0.01, 0.02, 0.04, 0.08)
-#: Heights closer than this are one [m].
-_SAME_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -100,10 +94,10 @@ def leg_heights(scenario: Scenario3D, leg: Leg, robot: Scara) -> list[float]:
     docstring) [m]; ``scenario`` is the leg's (:meth:`Scenario3D.leg_scenario`)."""
     top = float(robot.z_tip(0.0))
     floor = min(leg.floor_m, top)
-    heights = [z for z in layers_of(scenario, robot) if z >= floor - _SAME_M] + [floor]
+    heights = [z for z in layers_of(scenario, robot) if z >= floor - SAME_POINT_TOL_M] + [floor]
     out: list[float] = []
     for z in sorted(heights):
-        if not out or z - out[-1] > _SAME_M:
+        if not out or z - out[-1] > SAME_POINT_TOL_M:
             out.append(z)
     return out
 
@@ -129,23 +123,19 @@ class _Leg:
         self.limits = JointLimits.arm(robot, leg.payload_kg)
         self.keep = (leg.depart_m, leg.approach_m)
         self.prisms = prisms_of(scenario)
-        self.lo = np.asarray(scenario.map.origin, dtype=float)
-        self.hi = self.lo + np.asarray(scenario.map.size, dtype=float)
         self.dt = certify_dt_s
 
     def certify(self, motion: ArchMotion, q: Array) -> Certificate:
         return arm_certificate(
             motion,
-            self.robot,
-            self.limits,
-            self.prisms,
-            self.problem.safety_margin_m,
-            self.lo,
-            self.hi,
-            q[0],
-            q[-1],
+            self.problem,
+            robot=self.robot,
+            limits=self.limits,
+            start=q[0],
+            goal=q[-1],
             dt_s=self.dt,
             keep_m=self.keep,
+            prisms=self.prisms,
         )
 
     def estimate(self, q: Array, traverse: Array) -> float:
@@ -232,9 +222,9 @@ def plan_leg(
             continue
         # A longer rise reaches the depart height sooner (its S-curve keeps full jerk longer):
         # heights between this layer and the next share its path (raising only frees the arm).
-        above = structural[k + 1] if k + 1 < len(structural) else top + _SAME_M
+        above = structural[k + 1] if k + 1 < len(structural) else top + SAME_POINT_TOL_M
         extra = [] if heights is not None else [z + e for e in EXTRA_HEIGHTS_M]
-        for zz in [z, *[h for h in extra if h < above - _SAME_M and h <= top]]:
+        for zz in [z, *[h for h in extra if h < above - SAME_POINT_TOL_M and h <= top]]:
             d3 = float(robot.d3_of_z_tip(zz))
             at = dataclasses.replace(problem, start=(xa, ya, zz), goal=(xb, yb, zz))
             moved = dataclasses.replace(plan, q=plan.q.copy(), tip_z_m=zz)

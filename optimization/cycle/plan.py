@@ -22,8 +22,6 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from optimization.arm.checks import arm_certificate
 from optimization.core.limits import efforts
 from optimization.core.motion import ScaledMotion, sample_times
@@ -38,7 +36,6 @@ from optimization.cycle.thermal import (
 from optimization.errors import CertificationError
 from scara import Scara
 from tpp.core.plan import Method
-from tpp.cspace.checker import prisms_of
 from tpp.errors import NoPathError
 from tpp.problem.cycle import CycleScenario
 from tpp.problem.scenario3d import Scenario3D
@@ -100,18 +97,14 @@ def thermal_legs(
 def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) -> LegMotion:
     """``lm`` run ``factor`` times slower, re-certified."""
     motion = ScaledMotion(lm.optimized.certified_motion, factor)
-    lo = np.asarray(scenario.map.origin, dtype=float)
     q = lm.plan.q
     cert = arm_certificate(
         motion,
-        robot,
-        lm.optimized.limits,
-        prisms_of(scenario),
-        scenario.safety_margin_m,
-        lo,
-        lo + np.asarray(scenario.map.size, dtype=float),
-        q[0],
-        q[-1],
+        scenario,
+        robot=robot,
+        limits=lm.optimized.limits,
+        start=q[0],
+        goal=q[-1],
         keep_m=lm.keep_m,
     )
     if not cert.ok:

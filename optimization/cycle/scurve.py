@@ -15,7 +15,7 @@ The acceleration bound used is the smaller of joint 3's and what its force allow
 directions with the carried mass, ``F / m - g`` (lifting pushes against gravity:
 ``f3 = m (d3_dd - g)``); every bound is taken times :data:`FILL`. Between consecutive phase
 boundaries the jerk is constant, which is what the certificate's bounds between samples assume
-(:mod:`optimization.arm.certify`).
+(:mod:`optimization.arm.checks`).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ __all__ = ["FILL", "SCurveMotion", "s_curve_phases", "vertical_move"]
 Array = NDArray[np.float64]
 #: The share of each bound the S-curve uses: the certificate's bounds between samples exceed a
 #: limit that is reached exactly by up to half a sample interval's rate (as in
-#: :func:`optimization.arm.timing.rescale`).
+#: :func:`optimization.core.timing.rescale`).
 FILL = 1.0 - 1e-4
 
 

@@ -16,9 +16,9 @@ end)``, the last one closed); a dwell of zero length has no rows of its own.
 
 During a **move** row the values are the leg's motion at the leg's own time ``t - t_leg``
 (analytic derivatives), the efforts ``[tau1, tau2, f3]`` of
-:func:`optimization.arm.timing.efforts` with the leg's payload, and the tool tip
-:func:`tpp.cspace.planner.tip_points`. During a **dwell** the arm rests at the leg's end: velocities and
-accelerations are 0, ``tau1 = tau2 = 0`` (no gravity in the plane) and joint 3 holds the quill
+:func:`optimization.core.limits.efforts` with the leg's payload, and the tool tip
+:func:`tpp.cspace.planner.tip_points`. During a **dwell** the arm rests at the leg's end: velocities
+and accelerations are 0, ``tau1 = tau2 = 0`` (no gravity in the plane) and joint 3 holds the quill
 and what it carries, ``f3 = -(m3 + payload) g``, where the payload is the one the *next* leg
 carries (the station's pick or place has happened: it holds what it picked). After the last
 leg the next leg is the first when the cycle is closed (the last leg ends where the first
@@ -48,7 +48,7 @@ from optimization.core.limits import JointLimits, efforts
 from optimization.core.motion import Motion
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
-from tpp.cspace.planner import tip_points
+from scara.kinematics import tip_points
 
 __all__ = [
     "BOUNDARY_TOL_S",

@@ -1,8 +1,8 @@
 """Geometric joint paths for toppra: a smooth route through the corridor, and the exact polyline.
 
 - :func:`corridor_route`: the polyline start -> disk centres -> goal (inside the corridor by
-  construction, see :mod:`optimization.plane.corridor`) mapped to joint space by branch-consistent IK
-  and fitted by a least-squares quintic B-spline (an interpolating spline through raw IK samples
+  construction, see :mod:`optimization.plane.corridor`) mapped to joint space by branch-consistent
+  IK and fitted by a least-squares quintic B-spline (an interpolating spline through raw IK samples
   had a huge third derivative). The coarsest knot spacing (16 cm, halved as needed) whose fit
   stays in the corridor is kept: a smoother route has a smaller third derivative, which sets the
   jerk of the timed guess (one scenario's guess went from 8.2 s to 6.6 s between 2 cm and 8 cm

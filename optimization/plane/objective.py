@@ -6,7 +6,8 @@ takes the planner's best paths in distinct classes (``plan(..., alternatives=k)`
 than ``MAX_LENGTH_RATIO`` times the shortest are left out) and, for each, every elbow branch that
 reaches the whole path (and that the scenario allows), and
 
-1. estimates each candidate's duration cheaply with :func:`optimization.plane.pipeline.seed_duration`
+1. estimates each candidate's duration cheaply with
+:func:`optimization.plane.pipeline.seed_duration`
    (the corridor route timed by toppra, smoothed and rescaled: the motion the pipeline certifies
    as its fallback, so an estimate from above of what the pipeline returns);
 2. refines with the full pipeline (:func:`optimization.plane.pipeline.optimize`) the candidate of

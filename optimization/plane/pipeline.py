@@ -7,9 +7,10 @@
 3. :func:`~optimization.core.timing.time_optimal` (toppra) - the reference time-optimal duration,
    then the profile smoothed by two moving averages and rescaled to the binding limit: a
    jerk-bounded guess;
-4. :func:`~optimization.plane.refine.refine` (Drake KTO + SNOPT) seeded with that guess, then a uniform
-   time rescale to the binding limit;
-5. :func:`~optimization.plane.certify.certify` at 1 ms against the true geometry and the corridor.
+4. :func:`~optimization.plane.refine.refine` (Drake KTO + SNOPT) seeded with that guess, then a
+   uniform time rescale to the binding limit;
+5. :func:`~optimization.plane.checks.plane_certificate` at 1 ms against the true geometry and the
+   corridor.
 
 A trajectory that fails its certificate is never returned. Repairs, in order: the rescale again
 with more slack (when only a rate limit failed), a second KTO solve with 10 more control points
@@ -58,13 +59,11 @@ from tpp.core.plan import Method
 from tpp.plane.geometry import ObstacleField
 from tpp.plane.planner import plan_path
 from tpp.problem.scenario import Scenario
+from tpp.tolerances import SAME_POINT_TOL_M
 
 __all__ = ["DETOUR_EXTRA_MARGIN_M", "follow_polyline", "optimize", "seed_duration"]
 
 Array = NDArray[np.float64]
-
-#: Largest distance between the path's ends and the scenario's start and goal [m].
-_END_TOL_M = 1e-6
 
 
 def _through_corridor(run: Run, max_iterations: int) -> Outcome | None:
@@ -226,7 +225,7 @@ def _checked_path(path_points: ArrayLike, scenario: Scenario) -> Array:
         raise ValueError("path_points must be finite")
     for name, idx, want in (("start", 0, scenario.start), ("goal", -1, scenario.goal)):
         miss = float(np.linalg.norm(path[idx] - np.asarray(want)))
-        if miss > _END_TOL_M:
+        if miss > SAME_POINT_TOL_M:
             raise ValueError(
                 f"path_points[{idx}] = ({path[idx, 0]:.6g}, {path[idx, 1]:.6g}) is {miss:.3g} m "
                 f"from the scenario's {name} ({want[0]:.6g}, {want[1]:.6g})"

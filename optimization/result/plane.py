@@ -161,8 +161,8 @@ def plane_document(
         optimisation stage's ``optimize`` and ``parameterize`` (when ``optimized`` is given) and
         ``total``. Without them it has none.
     candidates : sequence of Candidate, keyword-only
-        What ``--objective time`` weighed (:func:`optimization.plane.objective.fastest_motion`); they
-        become the ``alternatives`` list. Without them, the planner's alternatives (when it was
+        What ``--objective time`` weighed (:func:`optimization.plane.objective.fastest_motion`);
+        they become the ``alternatives`` list. Without them, the planner's alternatives (when it was
         asked for some) are listed with their signatures.
 
     Returns

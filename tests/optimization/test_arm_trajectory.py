@@ -26,20 +26,9 @@ ROBOT = Scara()
 
 def _certify(scenario, motion, payload=0.0):
     limits = JointLimits.arm(ROBOT, payload)
-    lo = np.asarray(scenario.map.origin, dtype=float)
     q0 = motion.evaluate(np.zeros(1))[0][0]
     q1 = motion.evaluate(np.array([motion.duration_s]))[0][0]
-    return arm_certificate(
-        motion,
-        ROBOT,
-        limits,
-        prisms_of(scenario),
-        scenario.safety_margin_m,
-        lo,
-        lo + np.asarray(scenario.map.size),
-        q0,
-        q1,
-    )
+    return arm_certificate(motion, scenario, robot=ROBOT, limits=limits, start=q0, goal=q1)
 
 
 def test_the_effort_rate_bound_holds_on_random_motions():
@@ -91,7 +80,9 @@ def test_the_certificate_refuses_a_motion_run_too_fast():
     assert _certify(s, motion).ok
     fast = _certify(s, ScaledMotion(motion, 0.8))
     assert not fast.ok
-    assert any("velocity" in r or "jerk" in r or "torque" in r or "force" in r for r in fast.failures)
+    assert any(
+        "velocity" in r or "jerk" in r or "torque" in r or "force" in r for r in fast.failures
+    )
 
 
 @pytest.mark.parametrize("height", [0.04, 0.19])

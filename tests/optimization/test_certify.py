@@ -2,6 +2,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+
 from optimization.core.limits import JointLimits
 from optimization.core.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
 from optimization.core.timing import rescale, smoothed_law, time_optimal

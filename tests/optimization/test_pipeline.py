@@ -13,8 +13,8 @@ from optimization.core.motion import sample_times
 from optimization.core.samples import sample_trajectory, trajectory_metrics
 from optimization.errors import CertificationError
 from optimization.plane.checks import plane_certificate
-from optimization.result.plane import _trajectory_json, optimization_json
 from optimization.plane.refine import RefineResult, RefineStatus
+from optimization.result.plane import _trajectory_json, optimization_json
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from scara.drake_model import cached_drake_model
 from tests.optimization.cases import (

@@ -15,7 +15,9 @@ from tests.arm_scenes import column_under_link2, low_block, tall_under_link1
 from tpp import plan
 from tpp.core.plan import PlanStatus
 from tpp.cspace.checker import ArmChecker, prisms_of
-from tpp.cspace.planner import arm_space, estimated_time_s, layers_of, plan_arm_path
+from tpp.cspace.estimate import estimated_time_s
+from tpp.cspace.planner import layers_of, plan_arm_path
+from tpp.cspace.space import arm_space
 from tpp.generate.arm import random_scenarios3d
 
 ROBOT = Scara()

@@ -1,5 +1,5 @@
-"""Bridge cells in configuration space (:mod:`tpp.cspace.bridges`): necks narrower than a cell of the
-arm's grid are opened where the true geometry leaves them open, and nothing else changes."""
+"""Bridge cells in configuration space (:mod:`tpp.cspace.bridges`): necks narrower than a cell of
+the arm's grid are opened where the true geometry leaves them open, and nothing else changes."""
 
 from __future__ import annotations
 
@@ -19,8 +19,9 @@ from tpp.core.graph import connected_in_free_space
 from tpp.core.plan import PlanStatus
 from tpp.core.roadmap import grid_edges
 from tpp.cspace.bridges import neck_candidates
-from tpp.cspace.checker import ArmChecker, grid_angles, prisms_of
-from tpp.cspace.planner import DEFAULT_RESOLUTION_RAD, arm_space, layers_of, plan_arm_path
+from tpp.cspace.checker import ArmChecker, prisms_of
+from tpp.cspace.planner import layers_of, plan_arm_path
+from tpp.cspace.space import DEFAULT_RESOLUTION_RAD, arm_space, grid_angles
 from tpp.generate.arm import random_scenarios3d
 from tpp.problem.scenario import Rectangle
 from tpp.problem.scenario3d import Scenario3D
@@ -169,7 +170,7 @@ def test_bridge_nodes_are_free_points_of_their_cells_and_nothing_else_changes():
         np.testing.assert_array_equal(space.moved, bridges)
         # Every other cell is as it was: centre node, room to spare.
         np.testing.assert_array_equal(space.node_xy[~bridges], centres[~bridges])
-        np.testing.assert_array_equal(space.spare_m[~bridges], plain.spare_m[~bridges])
+        np.testing.assert_array_equal(space.spare[~bridges], plain.spare[~bridges])
         # Bridge nodes lie inside their cells and are free (exact distances, no buffer).
         nodes = space.node_xy[bridges]
         assert np.all(np.abs(nodes - centres[bridges]) < RES / 2.0)
@@ -178,7 +179,7 @@ def test_bridge_nodes_are_free_points_of_their_cells_and_nothing_else_changes():
             assert _clearance(s, q) >= 1e-5 - 1e-12  # the planner's buffer
             rad = checker.room_rad(checker.rooms(nodes))
             np.testing.assert_allclose(
-                space.spare_m[bridges], np.minimum(rad, math.sqrt(2.0) * RES), rtol=0, atol=0
+                space.spare[bridges], np.minimum(rad, math.sqrt(2.0) * RES), rtol=0, atol=0
             )
         # Deterministic.
         again = arm_space(s, ROBOT, d3)

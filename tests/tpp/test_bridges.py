@@ -88,7 +88,7 @@ def test_bridge_nodes_are_free_and_inside_their_cells() -> None:
         nodes = space.nodes(cells)
         assert space.checker.points_free(nodes).all()
         centres = space.grid.centers()[cells[:, 0], cells[:, 1]]
-        assert np.all(np.abs(nodes - centres) <= space.grid.resolution_m / 2 + 1e-12)
+        assert np.all(np.abs(nodes - centres) <= space.grid.cell / 2 + 1e-12)
         assert not space.checker.points_free(centres).any()  # the centres themselves are not
 
 

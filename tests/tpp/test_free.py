@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import ast
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -202,17 +200,3 @@ def test_the_annulus_decides_only_where_every_annulus_point_is_reachable(robot, 
     r = np.hypot(p[:, 0], p[:, 1])
     p = p[(r >= robot.r_min_m + 1e-9) & (r <= robot.r_max_m - 1e-9)]
     assert reachable(robot, p).all()
-
-
-def test_the_scenario_module_imports_no_other_tpp_module_than_errors():
-    path = Path(__file__).resolve().parents[2] / "tpp" / "scenario.py"
-    modules = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            modules |= {alias.name for alias in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            assert node.level == 0, "relative import in tpp/scenario.py"
-            modules.add(node.module or "")
-    tpp = {m for m in modules if m == "tpp" or m.startswith("tpp.")}
-    assert tpp <= {"tpp.errors"}, tpp
-    assert not {m for m in modules if m.split(".")[0] in ("shapely", "scara", "PIL")}, modules

@@ -4,17 +4,17 @@ The skeleton of the free cells (TPP*'s roadmap) is a retract of the free space: 
 paths has a representative on it, and it has few junctions. Its chains of two-neighbour cells are
 contracted into edges between junctions (each edge carries its length and its ray crossings,
 :meth:`tpp.core.homotopy.Holes.crossings`), start and goal are joined to it as for planning
-(:func:`tpp.core.graph.connections`), and an A* search runs over states ``(junction, crossing counts)``
-(Bhattacharya et al. 2012's H-augmented graph) with the straight-line distance to the goal as its
-heuristic. Goal states come out in order of their graph length, one per class; a state whose path
-has turned a full circle around a hole is never expanded, which keeps loops out. Each class's
+(:func:`tpp.core.graph.connections`), and an A* search runs over states ``(junction, crossing
+counts)`` (Bhattacharya et al. 2012's H-augmented graph) with the straight-line distance to the goal
+as its heuristic. Goal states come out in order of their graph length, one per class; a state whose
+path has turned a full circle around a hole is never expanded, which keeps loops out. Each class's
 skeleton path fixes the class's ray crossings; the class's path is then the shortest path on the
 TPP roadmap with those crossings (:class:`_Lifted`: Dijkstra on the roadmap lifted to layers of
-crossing counts), shortened by :func:`tpp.core.waypoints.shortcut` and :func:`tpp.core.waypoints.tighten`
-with the holes as guard, so it stays in its class while it is pulled taut (all classes in one
-batch), with one more round of tightening than the default path gets. A class whose roadmap
-path is missing starts from its skeleton path instead, pulled taut round after round
-(:func:`_taut`).
+crossing counts), shortened by :func:`tpp.core.waypoints.shortcut` and
+:func:`tpp.core.waypoints.tighten` with the holes as guard, so it stays in its class while it is
+pulled taut (all classes in one batch), with one more round of tightening than the default path
+gets. A class whose roadmap path is missing starts from its skeleton path instead, pulled taut round
+after round (:func:`_taut`).
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def _graph(
     (src, dst, w), cells = grid_edges(mask, space)
     xy = space.nodes(cells)
     n = xy.shape[0]
-    lattice = stride_mask(cells, space.grid.resolution_m)
+    lattice = stride_mask(cells, space.grid.cell)
     (si, sd), (gi, gd), direct = connections(
         start, goal, xy, space, lattice, np.ones(n, dtype=bool)
     )

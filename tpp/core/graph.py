@@ -20,8 +20,8 @@ from tpp.core.roadmap import Edges, grid_edges
 from tpp.core.space import FreeSpace
 
 __all__ = [
-    "CONNECT_RADIUS_M",
-    "LINK_LATTICE_M",
+    "CONNECT_RADIUS",
+    "LINK_LATTICE",
     "Blocker",
     "Link",
     "RoadmapGraph",
@@ -32,10 +32,12 @@ __all__ = [
     "stride_mask",
 ]
 
-#: Radius within which start and goal are joined to roadmap cells [m].
-CONNECT_RADIUS_M = 0.10
-#: Spacing of the roadmap cells that start and goal link to [m] (tightening does the rest).
-LINK_LATTICE_M = 0.01
+#: Radius within which start and goal are joined to roadmap cells, in the space's unit (0.1 m in
+#: the plane, 0.1 rad in configuration space).
+CONNECT_RADIUS = 0.10
+#: Spacing of the roadmap cells that start and goal link to, in the space's unit (tightening does
+#: the rest).
+LINK_LATTICE = 0.01
 
 Link = tuple[NDArray[np.intp], NDArray[np.float64]]
 
@@ -51,13 +53,13 @@ def connections(
     """Roadmap nodes that start and goal are joined to by free segments, with the lengths, and
     whether the straight segment from start to goal is free.
 
-    All lattice nodes within ``CONNECT_RADIUS_M`` that an end sees; if none of them is an
+    All lattice nodes within ``CONNECT_RADIUS`` that an end sees; if none of them is an
     ``anchor`` node, also the nearest visible anchor node however far. The anchor links do not
     depend on what else the roadmap holds. The segments are checked in one batch.
     """
     ends = (start, goal)
     dists = [np.linalg.norm(xy - p, axis=1) for p in ends]
-    near = [np.nonzero((d <= CONNECT_RADIUS_M) & lattice)[0] for d in dists]
+    near = [np.nonzero((d <= CONNECT_RADIUS) & lattice)[0] for d in dists]
     a = np.vstack(
         [np.repeat(start[None], near[0].size, 0), np.repeat(goal[None], near[1].size, 0), start]
     )
@@ -112,7 +114,7 @@ def graph_path(
         graph, directed = sparse.csr_matrix((v, (r, c)), shape=(n + 2, n + 2)), False
     # Dijkstra settles nodes in order of distance: a bound on the path length lets it stop early;
     # if the goal lies beyond the bound, search again without it.
-    bound = 3.0 * float(np.linalg.norm(goal - start)) + 2.0 * CONNECT_RADIUS_M
+    bound = 3.0 * float(np.linalg.norm(goal - start)) + 2.0 * CONNECT_RADIUS
     dist, pred = dijkstra(
         graph, directed=directed, indices=s_idx, return_predecessors=True, limit=bound
     )
@@ -151,15 +153,15 @@ def connected_in_free_space(
     """Whether start and goal are joined through the whole free grid (for PRM's status)."""
     edges, cells = grid_edges(space.free, space)
     xy = space.nodes(cells)
-    lattice = stride_mask(cells, space.grid.resolution_m)
+    lattice = stride_mask(cells, space.grid.cell)
     everything = np.ones(cells.shape[0], dtype=bool)
     from_start, to_goal, direct = connections(start, goal, xy, space, lattice, everything)
     return graph_path(edges, xy, start, goal, (from_start, to_goal), direct) is not None
 
 
-def stride_mask(cells: NDArray[np.intp], resolution_m: float) -> NDArray[np.bool_]:
+def stride_mask(cells: NDArray[np.intp], cell: float) -> NDArray[np.bool_]:
     """A fixed sub-lattice of about 1 cm spacing: the roadmap cells start and goal may link to."""
-    stride = max(1, round(LINK_LATTICE_M / resolution_m))
+    stride = max(1, round(LINK_LATTICE / cell))
     return np.asarray((cells[:, 0] % stride == 0) & (cells[:, 1] % stride == 0))
 
 
@@ -189,7 +191,7 @@ class RoadmapGraph:
     ) -> RoadmapGraph:
         edges, cells = grid_edges(roadmap, space)
         xy = space.nodes(cells)
-        lattice = stride_mask(cells, space.grid.resolution_m)
+        lattice = stride_mask(cells, space.grid.cell)
         # Links to the skeleton (``anchor``) do not depend on alpha, so a larger roadmap only
         # ever adds edges and the graph distance cannot grow with alpha.
         on_anchor = anchor[cells[:, 0], cells[:, 1]]

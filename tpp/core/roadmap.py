@@ -10,7 +10,7 @@ Definitions (``F`` the free cells, ``d(x)`` their clearance, ``res`` the cell si
 
       R(alpha) = S  U  { x in F : d(x) <= alpha * u * n(x) }
 
-  with the unit ``u = ALPHA_UNIT_M`` = 1 cm (the paper's cell) and ``n(x) = min(2, number of
+  with the unit ``u = ALPHA_UNIT`` = 1 cm (the paper's cell) and ``n(x) = min(2, number of
   distinct obstacles within the square window of half-width 2 alpha u around x)``; an obstacle
   is a connected component of the non-free cells (the region outside the map or the reach counts
   as one). A cell near one obstacle keeps its disk while its radius is at most ``alpha`` cm; in a
@@ -37,8 +37,9 @@ from tpp.core.space import FreeSpace
 __all__ = ["grid_edges", "grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
-#: The length unit of ``alpha`` [m]: the paper's 1 cm cell.
-ALPHA_UNIT_M = 0.01
+#: The length unit of ``alpha``, in the space's unit: the paper's 1 cm cell in the plane (0.01 m),
+#: 0.01 rad in configuration space.
+ALPHA_UNIT = 0.01
 
 
 def skeleton_roadmap(space: FreeSpace) -> NDArray[np.bool_]:
@@ -73,7 +74,7 @@ def tpp_roadmap(
     ----------
     space : FreeSpace
     alpha : float
-        Relaxation in units of ``ALPHA_UNIT_M`` (1 cm), ``>= 0``; 0 gives the TPP\\* skeleton,
+        Relaxation in units of ``ALPHA_UNIT`` (1 cm), ``>= 0``; 0 gives the TPP\\* skeleton,
         ``inf`` the whole free space.
     skeleton : (rows, cols) ndarray of bool, optional
         ``skeleton_roadmap(space)``, if already computed.
@@ -85,10 +86,10 @@ def tpp_roadmap(
         return s.copy()
     if math.isinf(alpha):
         return space.free.copy()
-    radius_m = alpha * ALPHA_UNIT_M
-    half = math.ceil(2.0 * radius_m / space.grid.resolution_m - 1e-9)
+    radius = alpha * ALPHA_UNIT
+    half = math.ceil(2.0 * radius / space.grid.cell - 1e-9)
     n = obstacle_count(space, min(half, max(space.free.shape)))
-    keep = space.free & (space.clearance_m <= radius_m * n)
+    keep = space.free & (space.clearance <= radius * n)
     return np.asarray(s | keep, dtype=bool)
 
 
@@ -111,7 +112,7 @@ def grid_edges(
         ``[row, col]`` of node ``i``.
     """
     rows, cols = mask.shape
-    resolution_m = space.grid.resolution_m
+    cell = space.grid.cell
     # The index map is padded by one cell, so that every neighbour lookup lands in it.
     index = np.full((rows + 2, cols + 2), -1, dtype=np.intp)
     cells = np.argwhere(mask)
@@ -121,13 +122,13 @@ def grid_edges(
     # Per-cell flags that make an edge need a closer look: its node is not the cell centre (the
     # edge's length differs), or it lies next to a joint-1 limit.
     odd = (space.moved | space.sector_tight)[cells[:, 0], cells[:, 1]]
-    room = space.spare_m[cells[:, 0], cells[:, 1]]
+    room = space.spare[cells[:, 0], cells[:, 1]]
     src: list[NDArray[np.intp]] = []
     dst: list[NDArray[np.intp]] = []
     wts: list[NDArray[np.float64]] = []
     looks: list[NDArray[np.bool_]] = []
-    diag = resolution_m * math.sqrt(2.0)
-    for dr, dc, step in ((0, 1, resolution_m), (1, 0, resolution_m), (1, 1, diag), (1, -1, diag)):
+    diag = cell * math.sqrt(2.0)
+    for dr, dc, step in ((0, 1, cell), (1, 0, cell), (1, 1, diag), (1, -1, diag)):
         # Cells in row-major order, each with its neighbour in this direction: the edges come
         # out sorted by their first cell.
         other = index.take(flat + (dr * (cols + 2) + dc))
@@ -148,7 +149,7 @@ def grid_edges(
         xa, xb = space.nodes(ca), space.nodes(cb)
         moved = space.moved[ca[:, 0], ca[:, 1]] | space.moved[cb[:, 0], cb[:, 1]]
         w[pick[moved]] = np.linalg.norm(xa[moved] - xb[moved], axis=1)
-        spare = space.spare_m[ca[:, 0], ca[:, 1]] + space.spare_m[cb[:, 0], cb[:, 1]]
+        spare = space.spare[ca[:, 0], ca[:, 1]] + space.spare[cb[:, 0], cb[:, 1]]
         tight = space.sector_tight[ca[:, 0], ca[:, 1]] | space.sector_tight[cb[:, 0], cb[:, 1]]
         test = np.nonzero((spare < w[pick]) | tight)[0]
         if test.size:

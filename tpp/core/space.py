@@ -49,7 +49,7 @@ class FreeSpace:
     ----------
     free : (rows, cols) ndarray of bool
         Cells the planner may use: their node point (``node_xy``) is free, exact geometry.
-    clearance_m : (rows, cols) ndarray of float
+    clearance : (rows, cols) ndarray of float
         Distance from each cell centre to the nearest non-free cell centre or the map border [m]
         (the Euclidean distance transform of ``free``; 0 on non-free cells). This is the raster
         distance that shapes the roadmap; exact distances come from ``checker``.
@@ -57,7 +57,7 @@ class FreeSpace:
     checker : PathChecker
         Exact point and segment tests: the tool point's :class:`~tpp.plane.free.FreeChecker`, or in
         configuration space the arm's :class:`~tpp.cspace.checker.ArmChecker`.
-    spare_m : (rows, cols) ndarray of float
+    spare : (rows, cols) ndarray of float
         Room to spare at each free cell's node [m] (module docstring); capped, 0 elsewhere.
     node_xy : (rows, cols, 2) ndarray of float
         The point that stands for each cell [m]: its centre, or for bridge cells and the free
@@ -73,18 +73,18 @@ class FreeSpace:
     free: NDArray[np.bool_]
     grid: Grid
     checker: PathChecker
-    spare_m: NDArray[np.float64]
+    spare: NDArray[np.float64]
     sector_tight: NDArray[np.bool_]
     node_xy: NDArray[np.float64]
     bridges: NDArray[np.bool_]
     moved: NDArray[np.bool_]
 
     @functools.cached_property
-    def clearance_m(self) -> NDArray[np.float64]:
+    def clearance(self) -> NDArray[np.float64]:
         """The raster clearance (see the class docstring), computed on first use [m]."""
         padded = np.pad(self.free, 1, constant_values=False)
         edt = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
-        return np.asarray(edt * self.grid.resolution_m, dtype=float)
+        return np.asarray(edt * self.grid.cell, dtype=float)
 
     def nodes(self, cells: NDArray[np.intp]) -> NDArray[np.float64]:
         """Node points ``(n, 2)`` [m] of ``[row, col]`` cells ``(n, 2)``."""

@@ -1,7 +1,7 @@
 """From a roadmap path to waypoints: collision-checked shortcutting, or the paper's spacing.
 
 Every segment these functions emit is checked against the true geometry with
-:class:`tpp.plane.free.PathChecker`. Given a :class:`ClassGuard` (:class:`tpp.core.homotopy.Holes`),
+:class:`tpp.core.space.PathChecker`. Given a :class:`ClassGuard` (:class:`tpp.core.homotopy.Holes`),
 :func:`shortcut` and :func:`tighten` also keep the path's homotopy class: a shortcut or a move is
 taken only when the old and the new piece enclose no hole.
 """
@@ -29,8 +29,9 @@ __all__ = [
     "tighten_many",
 ]
 
-#: The paper's neighbour radius between consecutive path points [m] (~13 points for ~43 cm).
-PAPER_NEIGHBOUR_RADIUS_M = 0.035
+#: The paper's neighbour radius between consecutive path points, in the space's unit (0.035 m:
+#: ~13 points for ~43 cm in the plane).
+PAPER_NEIGHBOUR_RADIUS = 0.035
 
 
 def path_length(points: NDArray[np.float64]) -> float:
@@ -39,7 +40,8 @@ def path_length(points: NDArray[np.float64]) -> float:
 
 
 class ClassGuard(Protocol):
-    """Keeps a path in its homotopy class while it is shortened (:class:`tpp.core.homotopy.Holes`)."""
+    """Keeps a path in its homotopy class while it is shortened
+    (:class:`tpp.core.homotopy.Holes`)."""
 
     def shortcut_mask(
         self, raw: NDArray[np.float64], i: int, later: NDArray[np.intp]
@@ -131,11 +133,11 @@ def _visible(
     return ok
 
 
-def densify(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
-    """Insert points so that no segment is longer than ``step_m`` (the vertices are kept)."""
+def densify(points: NDArray[np.float64], step: float) -> NDArray[np.float64]:
+    """Insert points so that no segment is longer than ``step`` (the vertices are kept)."""
     pieces = [points[:1]]
     for a, b in itertools.pairwise(points):
-        k = max(1, math.ceil(float(np.linalg.norm(b - a)) / step_m - 1e-9))
+        k = max(1, math.ceil(float(np.linalg.norm(b - a)) / step - 1e-9))
         pieces.append(a + np.outer(np.arange(1, k) / k, b - a))
         pieces.append(b[None])
     return np.vstack(pieces)
@@ -339,21 +341,21 @@ def paper_waypoints(
     raw: NDArray[np.float64],
     checker: PathChecker,
     *,
-    radius_m: float = PAPER_NEIGHBOUR_RADIUS_M,
+    radius: float = PAPER_NEIGHBOUR_RADIUS,
 ) -> NDArray[np.float64]:
     """Return the paper-style path points: roadmap nodes linked within a neighbour radius.
 
-    Long roadmap edges (start/goal links) are first split into pieces of at most ``radius_m``;
-    then from each kept point the next is the farthest later point within ``radius_m`` that it
+    Long roadmap edges (start/goal links) are first split into pieces of at most ``radius``;
+    then from each kept point the next is the farthest later point within ``radius`` that it
     sees. The goal is always last.
     """
-    raw = densify(raw, radius_m)
+    raw = densify(raw, radius)
     n = raw.shape[0]
     keep = [0]
     i = 0
     while i < n - 1:
         later = np.arange(i + 1, n)
-        near = np.linalg.norm(raw[later] - raw[i], axis=1) <= radius_m
+        near = np.linalg.norm(raw[later] - raw[i], axis=1) <= radius
         near[0] = True  # the next roadmap point is always a neighbour
         cand = later[near]
         ok = checker.segments_free(np.repeat(raw[i : i + 1], cand.size, axis=0), raw[cand])

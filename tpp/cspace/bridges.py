@@ -1,10 +1,12 @@
-"""Bridge cells of the configuration-space grid (:mod:`tpp.cspace.planner`): necks narrower than a cell.
+"""Bridge cells of the configuration-space grid (:mod:`tpp.cspace.planner`): necks narrower than a
+cell.
 
 A cell of the grid over ``(theta1, theta2)`` is free when the arm at its centre is free; a neck of
 the arm's free space narrower than a cell can hold no free centre although the true geometry leaves
-it open. The plane's :mod:`tpp.plane.bridges` finds such cells from the two shapes that make a neck; in
-configuration space the obstacles' images have no closed form, so the cells are found from the
-grid's rooms (:meth:`tpp.cspace.checker.ArmChecker.room_rad`, 1-Lipschitz in joint space) and probed exactly:
+it open. The plane's :mod:`tpp.plane.bridges` finds such cells from the two shapes that make a neck;
+in configuration space the obstacles' images have no closed form, so the cells are found from the
+grid's rooms (:meth:`tpp.cspace.checker.ArmChecker.room_rad`, 1-Lipschitz in joint space) and probed
+exactly:
 
 - **candidates**: cells whose centre is not free and whose room there is at least minus the
   half-diagonal (else no point of the cell is free), and that lie between free cells that are
@@ -23,8 +25,8 @@ grid's rooms (:meth:`tpp.cspace.checker.ArmChecker.room_rad`, 1-Lipschitz in joi
 
 The kept cells become free, their node is the found point and their room to spare the room there
 (capped as any cell's); no other cell changes. The graph treats their links as it treats any
-moved node's (:func:`tpp.core.roadmap.grid_edges`): proven by the rooms at the true node positions, or
-checked exactly, or dropped. Deterministic: fixed patterns, no randomness. Not found: necks more
+moved node's (:func:`tpp.core.roadmap.grid_edges`): proven by the rooms at the true node positions,
+or checked exactly, or dropped. Deterministic: fixed patterns, no randomness. Not found: necks more
 than ``_CHAIN`` cells long, and necks whose free part in a cell is missed by both probe levels.
 """
 

@@ -8,17 +8,17 @@ exact closed form of :mod:`scara.bodies`. The planner's tests keep ``PLAN_BUFFER
 than the margin, so that what it plans can be certified with bounds between samples.
 
 :class:`ArmChecker` holds those tests for one scenario at one quill position ``d3`` (one layer of
-the planner, :mod:`tpp.cspace.planner`), so that its points and segments are ``(theta1, theta2)`` and the
-planning machinery of the plane (:mod:`tpp.core.roadmap`, :mod:`tpp.core.graph`, :mod:`tpp.core.waypoints`)
-runs on it unchanged. A straight joint-space segment from ``a`` to ``b`` is **proven** free with
-the bodies' speed bounds (:func:`scara.bodies.lipschitz_bounds`): no point of body ``k`` moves more
-than ``D_k = L_k . |b - a|`` along it, so its clearance stays ``>= (c_k(a) + c_k(b) - D_k) / 2``;
-the tool tip moves at most ``(l1 + l2) |d theta1| + l2 |d theta2|``, which bounds its distance to
-the map's sides the same way, and the joint box is convex. A segment that the bound does not
-prove is first tested at points ``SAMPLE_STEP_RAD`` apart (refused if one is not free), and each
-piece between them that the bound does not prove is halved, and its halves tested the same way,
-down to ``MAX_SPLITS`` levels; it is refused when a point on it is not free or the levels run out
-(conservative, never optimistic).
+the planner, :mod:`tpp.cspace.planner`), so that its points and segments are ``(theta1, theta2)``
+and the planning machinery of the plane (:mod:`tpp.core.roadmap`, :mod:`tpp.core.graph`,
+:mod:`tpp.core.waypoints`) runs on it unchanged. A straight joint-space segment from ``a`` to ``b``
+is **proven** free with the bodies' speed bounds (:func:`scara.bodies.lipschitz_bounds`): no point
+of body ``k`` moves more than ``D_k = L_k . |b - a|`` along it, so its clearance stays ``>= (c_k(a)
++ c_k(b) - D_k) / 2``; the tool tip moves at most ``(l1 + l2) |d theta1| + l2 |d theta2|``, which
+bounds its distance to the map's sides the same way, and the joint box is convex. A segment that the
+bound does not prove is first tested at points ``SAMPLE_STEP_RAD`` apart (refused if one is not
+free), and each piece between them that the bound does not prove is halved, and its halves tested
+the same way, down to ``MAX_SPLITS`` levels; it is refused when a point on it is not free or the
+levels run out (conservative, never optimistic).
 
 Quill positions: the quill's distances depend on ``d3`` only through its bottom, the tool tip at
 ``z = 0.22 - d3``; raising it (a smaller ``d3``) never brings it closer to a prism that stands on
@@ -49,21 +49,16 @@ from scara.bodies import (
 from scara.kinematics import fk
 from tpp.problem.scenario import Circle, Obstacle, Rectangle, obstacle_name
 from tpp.problem.scenario3d import Scenario3D
-from tpp.tolerances import HARD_TOL_M
+from tpp.tolerances import HARD_TOL_M, PLAN_BUFFER_M
 
 __all__ = [
     "EXACT_WITHIN_M",
     "MAX_SPLITS",
-    "PLAN_BUFFER_M",
     "SAMPLE_STEP_RAD",
     "ArmChecker",
-    "grid_angles",
     "prisms_of",
 ]
 
-#: The planner keeps this much more than the safety margin [m]: a path that touches the margin
-#: exactly could not be certified by bounds between samples (:mod:`optimization.arm.certify`).
-PLAN_BUFFER_M = 1e-5
 #: Clearances are exact up to this much above the margin, lower bounds beyond [m].
 EXACT_WITHIN_M = 0.05
 #: Halvings of a segment piece that its bound does not prove free before it is refused.
@@ -257,7 +252,8 @@ class ArmChecker:
         norms = np.linalg.norm(self.speeds, axis=1)
         return np.asarray(np.min(rooms / norms, axis=1), dtype=float)
 
-    # Points, segments, polylines (the interface of tpp.plane.free.PathChecker) ---------------------
+    # Points, segments, polylines (the interface of tpp.core.space.PathChecker)
+    # ---------------------
     def points_free(self, points: ArrayLike) -> NDArray[np.bool_]:
         """Whether each configuration ``(..., 2)`` is free at this layer's ``d3``."""
         p = np.asarray(points, dtype=float)
@@ -345,20 +341,3 @@ class ArmChecker:
             f"{name} is inside the safety margin of {what} (distance {d:.6g} m < "
             f"{self.margin_m:.6g} m)"
         )
-
-
-def grid_angles(
-    robot: Scara, resolution_rad: float
-) -> tuple[tuple[int, int], tuple[float, float], float]:
-    """The configuration-space grid over the joint box: ``(rows, cols)`` (rows along theta2,
-    columns along theta1), its origin and its square cell [rad]; the cells fill the box as far as
-    whole cells go, centred in it."""
-    lo, hi = robot.q_lower(), robot.q_upper()
-    span = hi - lo
-    cells = np.maximum(1, np.floor(span / resolution_rad + 1e-9)).astype(int)
-    origin = lo + 0.5 * (span - cells * resolution_rad)
-    return (
-        (int(cells[1]), int(cells[0])),
-        (float(origin[0]), float(origin[1])),
-        float(resolution_rad),
-    )

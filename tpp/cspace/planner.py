@@ -2,14 +2,14 @@
 
 **Configuration space.** The planner works on a grid over ``(theta1, theta2)`` that fills the
 joint box (cells of ``resolution_rad``, default 2 degrees). A cell is free when the arm at its
-centre is free (:mod:`tpp.cspace.checker`: every body, the joint limits, the tool tip over the map), and
-its room to spare is how far in joint space the arm can move from it and stay free (the
+centre is free (:mod:`tpp.cspace.checker`: every body, the joint limits, the tool tip over the map),
+and its room to spare is how far in joint space the arm can move from it and stay free (the
 bodies' speed bounds, :meth:`tpp.cspace.checker.ArmChecker.room_rad`). That grid is a
 :class:`~tpp.plane.space.FreeSpace` like the plane's, so TPP, TPP\\* and PRM run on it unchanged:
 the same skeleton, the same ``alpha`` relaxation (in units of 0.01 rad here), the same graph with
 start and goal joined by free segments, the same shortcutting, and every edge and segment proven
-free by :class:`~tpp.cspace.checker.ArmChecker`. Two differences, both measured: grid edges that the cells'
-rooms do not prove free are dropped rather than checked (conservative; a proof costs far more
+free by :class:`~tpp.cspace.checker.ArmChecker`. Two differences, both measured: grid edges that the
+cells' rooms do not prove free are dropped rather than checked (conservative; a proof costs far more
 here than in the plane), and are proven one by one only when no grid finds a path without them;
 and the path is not tightened (that cuts corners into more vertices, and the polyline route of
 the trajectory stage stops at each: on 30 generated scenarios leaving it out shortens the
@@ -26,9 +26,9 @@ kinematics of the tool-tip points on each elbow branch the scenario allows, and 
 branch (through theta2 = 0) where the arm is free, unless the scenario fixes the elbow: then the
 map holds that branch only.
 
-**The Z axis: layered maps.** Raising the quill only ever frees the arm (:mod:`tpp.cspace.checker`), so the
-motion is planned as: rise at the start to a traverse height, move in the plane of the joints at
-that height, descend at the goal. Traverse heights (layers) are the higher end's height (no
+**The Z axis: layered maps.** Raising the quill only ever frees the arm (:mod:`tpp.cspace.checker`),
+so the motion is planned as: rise at the start to a traverse height, move in the plane of the joints
+at that height, descend at the goal. Traverse heights (layers) are the higher end's height (no
 extra lift: between the two ends' heights the vertical travel is the same whatever the height,
 and the highest is the freest), the height that clears each obstacle's top by the safety margin
 when that lies between it and the quill's top, and the top itself (tip at 0.22 m). On each layer
@@ -51,37 +51,26 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from scara import Scara, UnreachableError, ik
-from scara.kinematics import fk
+from scara.kinematics import tip_points
 from tpp.core.graph import RoadmapGraph, connections, stride_mask
-from tpp.core.grid import Grid
 from tpp.core.plan import Candidate, Method, PlanResult, PlanStatus
 from tpp.core.prm import prm_path
 from tpp.core.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
 from tpp.core.space import FreeSpace
 from tpp.core.waypoints import path_length, shortcut
-from tpp.cspace.bridges import arm_bridges
-from tpp.cspace.checker import ArmChecker, grid_angles
-from tpp.errors import NoPathError
+from tpp.cspace.checker import ArmChecker
+from tpp.cspace.estimate import estimated_time_s
+from tpp.cspace.space import DEFAULT_RESOLUTION_RAD, arm_space
 from tpp.problem.scenario3d import Scenario3D
+from tpp.tolerances import SAME_POINT_TOL_M
 
-__all__ = [
-    "DEFAULT_RESOLUTION_RAD",
-    "ArmPlan",
-    "arm_space",
-    "estimated_time_s",
-    "layers_of",
-    "plan_arm",
-    "plan_arm_path",
-]
+__all__ = ["DEFAULT_ALPHA_3D", "ArmPlan", "layers_of", "plan_arm_path"]
 
-#: Default cell of the configuration-space grid [rad] (2 degrees).
-DEFAULT_RESOLUTION_RAD = math.radians(2.0)
 #: The finest grid tried before there is said to be no path [rad] (1 degree).
 FINEST_RESOLUTION_RAD = math.radians(1.0)
 #: Default TPP relaxation on configuration-space maps (units of 0.01 rad).
@@ -92,8 +81,6 @@ PRM_RADIUS_RAD = 0.35
 #: Candidates per shortcut step (:func:`tpp.core.waypoints.shortcut`): a joint-space segment costs
 #: far more to prove than a segment in the plane.
 SHORTCUT_WINDOW = 16
-#: Heights closer than this are one layer [m].
-_SAME_LAYER_M = 1e-6
 #: A traverse height clears an obstacle's top by the margin plus this [m].
 _CLEAR_EXTRA_M = 1e-4
 
@@ -129,48 +116,6 @@ class ArmPlan(PlanResult):
         return (int(np.sign(self.q[0, 1]) or 1), int(np.sign(self.q[-1, 1]) or 1))
 
 
-def arm_space(
-    scenario: Scenario3D,
-    robot: Scara,
-    d3_m: float,
-    *,
-    resolution_rad: float = DEFAULT_RESOLUTION_RAD,
-    checker: ArmChecker | None = None,
-    links: dict[str, NDArray[np.float64]] | None = None,
-    make_bridges: bool = True,
-) -> FreeSpace:
-    """The configuration-space map of one layer (module docstring). ``links``: the links'
-    rooms at the grid's cells from another layer (they do not depend on d3); filled in when
-    empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.cspace.bridges`)."""
-    checker = (checker or ArmChecker.from_scenario(scenario, robot, d3_m)).at(d3_m)
-    shape, origin, res = grid_angles(robot, resolution_rad)
-    grid = Grid(shape=shape, resolution_m=res, origin=origin)
-    centers = grid.centers()
-    rooms = checker.rooms(centers.reshape(-1, 2), known=links)
-    if links is not None and not links:
-        links.update(link1=rooms[:, 0], link2=rooms[:, 1])
-    free = np.all(rooms >= 0.0, axis=1).reshape(shape)
-    room = checker.room_rad(rooms).reshape(shape)
-    bridges, node_xy = np.zeros(shape, dtype=bool), centers.copy()
-    if make_bridges:
-        found = arm_bridges(free, room, centers, checker, res)
-        at = (found.cells[:, 0], found.cells[:, 1])
-        bridges[at], node_xy[at], room[at] = True, found.nodes, found.room_rad
-    free = free | bridges
-    cap = math.sqrt(2.0) * res
-    spare = np.where(free, np.minimum(room, cap), 0.0)
-    return FreeSpace(
-        free=free,
-        grid=grid,
-        checker=checker,
-        spare_m=np.asarray(spare, dtype=float),
-        sector_tight=np.zeros(shape, dtype=bool),
-        node_xy=node_xy,
-        bridges=bridges,
-        moved=bridges.copy(),
-    )
-
-
 def layers_of(scenario: Scenario3D, robot: Scara) -> list[float]:
     """The traverse heights of the tool tip to try, lowest first (module docstring) [m]."""
     top = float(robot.z_tip(0.0))
@@ -187,42 +132,9 @@ def layers_of(scenario: Scenario3D, robot: Scara) -> list[float]:
             heights.append(z)
     out: list[float] = []
     for z in sorted(heights):
-        if not out or z - out[-1] > _SAME_LAYER_M:
+        if not out or z - out[-1] > SAME_POINT_TOL_M:
             out.append(z)
     return out
-
-
-#: The smoothing of a segment's time law adds three times this, or a quarter of the segment's
-#: time if less, to each segment (:func:`optimization.arm.timing.time_line`) [s].
-SMOOTHING_S = 0.1
-
-
-def _rest_to_rest_s(distance: float, v_max: float, a_max: float, j_max: float) -> float:
-    """Rest-to-rest time over ``distance`` with speed, acceleration and jerk bounds, estimated
-    as the trapezoid's time plus ``a / j`` for the jerk-limited ramps [s]."""
-    if distance <= 0.0:
-        return 0.0
-    if distance >= v_max * v_max / a_max:
-        trapezoid = distance / v_max + v_max / a_max
-    else:
-        trapezoid = 2.0 * math.sqrt(distance / a_max)
-    return trapezoid + a_max / j_max
-
-
-def estimated_time_s(robot: Scara, q: NDArray[np.float64]) -> float:
-    """The planner's estimate of the motion time along joint waypoints ``(N, 3)`` (module
-    docstring) [s]: each straight segment from rest to rest, the slowest joint deciding."""
-    v = np.array([*robot.velocity, robot.d3_velocity])
-    a = np.array([*robot.acceleration, robot.d3_acceleration])
-    j = np.array([*robot.jerk, robot.d3_jerk])
-    total = 0.0
-    for step in np.abs(np.diff(q, axis=0)):
-        seg = max(
-            _rest_to_rest_s(float(d), float(vk), float(ak), float(jk))
-            for d, vk, ak, jk in zip(step, v, a, j, strict=True)
-        )
-        total += seg + 3.0 * min(SMOOTHING_S, 0.25 * seg)
-    return total
 
 
 def _end_configurations(
@@ -377,19 +289,6 @@ def plan_arm_path(
     )
 
 
-def plan_arm(scenario: Scenario3D, method: Method | str = Method.TPP, **kwargs: Any) -> ArmPlan:
-    """As :func:`plan_arm_path`, raising :class:`~tpp.errors.NoPathError` when there is no path."""
-    result = plan_arm_path(scenario, method, **kwargs)
-    if result.status is not PlanStatus.OK:
-        raise NoPathError(result.message)
-    return result
-
-
-def tip_points(robot: Scara, q: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The tool tip ``[x, y, z]`` at joint configurations ``(N, 3)`` [m]."""
-    return np.column_stack([fk(robot, q[:, :2]), robot.z_tip(q[:, 2])])
-
-
 def _waypoints(
     path: NDArray[np.float64], d3_start: float, d3_layer: float, d3_goal: float
 ) -> NDArray[np.float64]:
@@ -450,7 +349,7 @@ class _Layer:
                 self._roadmap = (roadmap, skeleton)
                 edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
                 xy = space.nodes(cells)
-                lattice = stride_mask(cells, space.grid.resolution_m)
+                lattice = stride_mask(cells, space.grid.cell)
                 # Any roadmap node may take the ends' links (in the plane only the skeleton's,
                 # so that the links do not depend on alpha): the nearest visible one is close.
                 self._edges = (edges, xy, lattice, np.ones(cells.shape[0], dtype=bool))

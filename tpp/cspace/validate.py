@@ -88,8 +88,8 @@ def check_cycle_free(
     A station must be free on an allowed elbow branch (``first_elbow`` at the first station,
     either elsewhere), and its point raised by ``depart_m`` and by ``approach_m`` free on one of
     the branches that hold the station (the quill rises there without turning the arm). Raising
-    the tip never brings the quill closer to a prism on the table (:mod:`tpp.cspace.checker`), so today the
-    second test only guards against bodies for which that stops holding.
+    the tip never brings the quill closer to a prism on the table (:mod:`tpp.cspace.checker`), so
+    today the second test only guards against bodies for which that stops holding.
 
     Raises
     ------

@@ -1,9 +1,9 @@
 """Random pick-and-place cycles (version 2): table-3 maps with low obstacles and 2-4 stations.
 
 The map, margin and obstacle shapes are those of :mod:`tpp.generate.arm` (the paper's table 3,
-drawn by :func:`tpp.generate.plane.random_obstacle`, kept off the base column the same way), but every
-obstacle is low, its height uniform in ``LOW_HEIGHT_RANGE_M``, so that the arm can lift the tool
-over it and legs usually have a path (not always: a planner must say when one has none). The
+drawn by :func:`tpp.generate.plane.random_obstacle`, kept off the base column the same way), but
+every obstacle is low, its height uniform in ``LOW_HEIGHT_RANGE_M``, so that the arm can lift the
+tool over it and legs usually have a path (not always: a planner must say when one has none). The
 cycle draws ``depart_m`` and ``approach_m`` uniform in ``[0, 0.03]`` m and is closed with
 probability 3/4; its stations (a count uniform in ``stations``) are tool-tip points uniform in
 the map with z uniform in the quill's stroke below the highest depart, approach or lift, each a
@@ -11,7 +11,7 @@ free configuration on either elbow branch and at least ``MIN_STATION_DISTANCE_M`
 from every other station. Each station dwells uniform in ``[0, 0.3]`` s and, with probability
 3/4, sets a payload uniform in ``[0, 2]`` kg (else keeps what was carried). Everything comes from
 one ``numpy.random.Generator``, so a seed fixes the whole list, and every scenario is returned
-as :func:`tpp.problem.scenario3d_file.parse_scenario` reads its JSON.
+as :func:`tpp.load.parse_scenario` reads its JSON.
 """
 
 from __future__ import annotations

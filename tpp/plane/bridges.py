@@ -152,7 +152,7 @@ def bridge_cells(
     (rows, cols) ndarray of bool
         The bridge cells.
     """
-    res = checker.grid.resolution_m
+    res = checker.grid.cell
     bridges = np.zeros(free.shape, dtype=bool)
     # spare is 1-Lipschitz: a cell holds a free point only if its centre's spare is at least
     # minus its half-diagonal.

@@ -1,8 +1,8 @@
 """Free space of a scenario: a grid that honours the true geometry.
 
-"Free" is :mod:`tpp.plane.free`: a point in the map rectangle and the arm's reachable workspace (hard
-limits, tolerance 1e-6 m) at Euclidean distance >= ``safety_margin`` from every obstacle's true
-shape (``docs/formats.md``).
+"Free" is :mod:`tpp.plane.free`: a point in the map rectangle and the arm's reachable workspace
+(hard limits, tolerance 1e-6 m) at Euclidean distance >= ``safety_margin`` from every obstacle's
+true shape (``docs/formats.md``).
 
 A grid cell is free when its *centre* is free, tested exactly (no raster of the obstacles is
 involved). Each free cell also stores its room to spare, ``spare = min(distance to the obstacles
@@ -13,8 +13,8 @@ decide those). The few graph edges that fail this bound, or touch a cell near a 
 checked exactly and dropped when they fail. So every roadmap edge is free in the true geometry.
 
 A gap narrower than a cell can hold no free cell centre although the true geometry leaves it
-open; :mod:`tpp.plane.bridges` finds the cells across such necks and moves their nodes onto the neck's
-ridge (not on maps that a joint-1 limit crosses: the grid alone decides there). Segments that
+open; :mod:`tpp.plane.bridges` finds the cells across such necks and moves their nodes onto the
+neck's ridge (not on maps that a joint-1 limit crosses: the grid alone decides there). Segments that
 leave the grid (shortcuts, start/goal links, PRM edges) are checked exactly with
 :class:`~tpp.plane.free.FreeChecker`.
 """
@@ -61,7 +61,7 @@ def free_space(
         eight = np.ones((3, 3), dtype=bool)
         sector_tight = ~ndimage.binary_erosion(free, structure=eight, border_value=1)
     margin = scenario.safety_margin_m
-    cap = math.sqrt(2.0) * grid.resolution_m  # spares beyond a cell diagonal never matter
+    cap = math.sqrt(2.0) * grid.cell  # spares beyond a cell diagonal never matter
     dist, dist2 = checker.field.two_nearest_on_grid(
         centers[0, :, 0], centers[:, 0, 1], max_distance=margin + cap
     )
@@ -81,7 +81,7 @@ def free_space(
         free=free,
         grid=grid,
         checker=checker,
-        spare_m=np.asarray(spare, dtype=float),
+        spare=np.asarray(spare, dtype=float),
         sector_tight=np.asarray(sector_tight & free),
         node_xy=node_xy,
         bridges=bridges,

@@ -1,0 +1,88 @@
+"""The configuration-space map of one layer: the grid over ``(theta1, theta2)`` at one quill
+position, a :class:`~tpp.core.space.FreeSpace` like the plane's.
+
+The grid fills the joint box (cells of ``resolution_rad``, default 2 degrees, :func:`grid_angles`).
+A cell is free when the arm at its centre is free (:mod:`tpp.cspace.checker`: every body, the
+joint limits, the tool tip over the map), and its room to spare is how far in joint space the
+arm can move from it and stay free (the bodies' speed bounds,
+:meth:`tpp.cspace.checker.ArmChecker.room_rad`); necks narrower than a cell get bridge cells
+(:mod:`tpp.cspace.bridges`). Distances on this grid are in radians.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from scara import Scara
+from tpp.core.grid import Grid
+from tpp.core.space import FreeSpace
+from tpp.cspace.bridges import arm_bridges
+from tpp.cspace.checker import ArmChecker
+from tpp.problem.scenario3d import Scenario3D
+
+__all__ = ["DEFAULT_RESOLUTION_RAD", "arm_space", "grid_angles"]
+
+#: Default cell of the configuration-space grid [rad] (2 degrees).
+DEFAULT_RESOLUTION_RAD = math.radians(2.0)
+
+
+def grid_angles(
+    robot: Scara, resolution_rad: float
+) -> tuple[tuple[int, int], tuple[float, float], float]:
+    """The configuration-space grid over the joint box: ``(rows, cols)`` (rows along theta2,
+    columns along theta1), its origin and its square cell [rad]; the cells fill the box as far as
+    whole cells go, centred in it."""
+    lo, hi = robot.q_lower(), robot.q_upper()
+    span = hi - lo
+    cells = np.maximum(1, np.floor(span / resolution_rad + 1e-9)).astype(int)
+    origin = lo + 0.5 * (span - cells * resolution_rad)
+    return (
+        (int(cells[1]), int(cells[0])),
+        (float(origin[0]), float(origin[1])),
+        float(resolution_rad),
+    )
+
+
+def arm_space(
+    scenario: Scenario3D,
+    robot: Scara,
+    d3_m: float,
+    *,
+    resolution_rad: float = DEFAULT_RESOLUTION_RAD,
+    checker: ArmChecker | None = None,
+    links: dict[str, NDArray[np.float64]] | None = None,
+    make_bridges: bool = True,
+) -> FreeSpace:
+    """The configuration-space map of one layer (module docstring). ``links``: the links'
+    rooms at the grid's cells from another layer (they do not depend on d3); filled in when
+    empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.cspace.bridges`)."""
+    checker = (checker or ArmChecker.from_scenario(scenario, robot, d3_m)).at(d3_m)
+    shape, origin, res = grid_angles(robot, resolution_rad)
+    grid = Grid(shape=shape, cell=res, origin=origin)
+    centers = grid.centers()
+    rooms = checker.rooms(centers.reshape(-1, 2), known=links)
+    if links is not None and not links:
+        links.update(link1=rooms[:, 0], link2=rooms[:, 1])
+    free = np.all(rooms >= 0.0, axis=1).reshape(shape)
+    room = checker.room_rad(rooms).reshape(shape)
+    bridges, node_xy = np.zeros(shape, dtype=bool), centers.copy()
+    if make_bridges:
+        found = arm_bridges(free, room, centers, checker, res)
+        at = (found.cells[:, 0], found.cells[:, 1])
+        bridges[at], node_xy[at], room[at] = True, found.nodes, found.room_rad
+    free = free | bridges
+    cap = math.sqrt(2.0) * res
+    spare = np.where(free, np.minimum(room, cap), 0.0)
+    return FreeSpace(
+        free=free,
+        grid=grid,
+        checker=checker,
+        spare=np.asarray(spare, dtype=float),
+        sector_tight=np.zeros(shape, dtype=bool),
+        node_xy=node_xy,
+        bridges=bridges,
+        moved=bridges.copy(),
+    )
