@@ -188,6 +188,8 @@ def solve(
         )
         elapsed = time.perf_counter() - t0
         return Solution(scenario, None, None, cycle, plan_s=elapsed, total_s=elapsed)
+    if timed and isinstance(scenario, Scenario3D):
+        raise ValueError("objective: time is not available for version-2 scenarios (the arm)")
     count = alternatives if alternatives is not None else (5 if timed else 1)
     options: dict[str, Any] = dict(alpha=alpha, seed=seed, waypoints=waypoints, robot=robot)
     if count != 1 or required is not None or sides:
@@ -197,8 +199,6 @@ def solve(
     outcome: Outcome | None = None
     candidates: tuple[Candidate, ...] = ()
     if timed:
-        if isinstance(scenario, Scenario3D):
-            raise ValueError("objective: time is not available for version-2 scenarios (the arm)")
         fastest = fastest_motion(scenario, planned, robot=robot, dt_s=dt_s)  # type: ignore[arg-type]
         outcome, planned, candidates = fastest.optimized, fastest.planned, fastest.candidates
     elif optimize_motion:

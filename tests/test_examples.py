@@ -89,3 +89,23 @@ def test_export_setpoints_of_a_cycle_marks_legs_and_dwells(tmp_path):
     g, m3 = 9.81, Scara().m3_kg
     assert abs(float(rows[0]["f3 [N]"]) + (m3 + 1.0) * g) < 1e-9
     assert abs(float(rows[-1]["f3 [N]"]) + (m3 + 1.0) * g) < 1e-9
+
+
+def test_plan_arm_writes_a_version_2_result_with_each_bodys_clearance(tmp_path):
+    out = run_example("plan_arm.py", "--out", "arm.json", cwd=tmp_path)
+    doc = json.loads((tmp_path / "arm.json").read_text())
+    assert doc["version"] == 2 and doc["optimization"]["certificate"]["ok"]
+    clearance = doc["optimization"]["certificate"]["clearance_m"]
+    assert set(clearance) == {"link1", "link2", "quill"}
+    for body, value in clearance.items():
+        assert f"{body}: {value * 1e3:.1f} mm" in out
+    assert np.asarray(doc["trajectory"]["q"]).shape[1] == 3
+
+
+def test_plan_cycle_prints_every_leg_and_writes_the_cycle(tmp_path):
+    out = run_example("plan_cycle.py", "--out", "cycle.json", cwd=tmp_path)
+    doc = json.loads((tmp_path / "cycle.json").read_text())
+    legs = [(leg["from"], leg["to"]) for leg in doc["legs"]]
+    assert legs == [("pick", "place"), ("place", "pick")]
+    assert f"cycle time {doc['cycle_time_s']:.3f} s" in out
+    assert "from pick to place" in out and "from place to pick" in out

@@ -10,7 +10,8 @@ bound, :mod:`optimization.core.bounds`), so:
   file reports as ``clearance_m``;
 - **the map** (:class:`TipInMap`): the tool tip's distance inside the map rectangle likewise,
   with the tip's speed bound;
-- **the joint box** (:class:`JointBox`): each joint stays within ``V h / 2`` of its end values.
+- **the joint box** (:class:`~optimization.core.joint_box.JointBox`, shared with the plane):
+  each joint stays within ``V h / 2`` of its end values.
 
 Intervals whose bound breaks one of these are halved with the rates. Each is compared with its
 tolerance (:mod:`tpp.tolerances`): the clearance (against the safety margin) and the map to
@@ -36,6 +37,7 @@ from numpy.typing import NDArray
 
 from optimization.core.bounds import Intervals, Samples
 from optimization.core.certificate import Certificate, Finding, IntervalCheck, certify
+from optimization.core.joint_box import JointBox
 from optimization.core.limits import JointLimits
 from optimization.core.motion import Motion
 from scara import Scara
@@ -43,11 +45,10 @@ from scara.bodies import MOVING_BODIES, Prism, body_distances, lipschitz_bounds
 from scara.kinematics import fk
 from tpp.cspace.checker import prisms_of
 from tpp.problem.scenario3d import Scenario3D
-from tpp.tolerances import ENDPOINT_TOL, GEOMETRIC_TOL_M, HARD_TOL_M, JOINT_TOL, VERTICAL_TOL_M
+from tpp.tolerances import ENDPOINT_TOL, GEOMETRIC_TOL_M, HARD_TOL_M, VERTICAL_TOL_M
 
 __all__ = [
     "BodyClearance",
-    "JointBox",
     "JointEnds",
     "TipInMap",
     "VerticalEnds",
@@ -133,47 +134,6 @@ class TipInMap:
 
 
 @dataclass(frozen=True)
-class JointBox:
-    """Each joint within its limits: ``[theta1, theta2, d3]`` in the robot's joint box."""
-
-    lower: Array
-    upper: Array
-
-    @classmethod
-    def of(cls, robot: Scara) -> JointBox:
-        return cls(np.array([*robot.q_lower(), 0.0]), np.array([*robot.q_upper(), robot.d3_max_m]))
-
-    def sample(self, q: Array) -> dict[str, Array]:
-        return {}
-
-    def bound(self, a: Samples, b: Samples, velocity: Array) -> dict[str, Array]:
-        reach = 0.5 * velocity * (b.t - a.t)[:, None]
-        return {"q_lo": np.minimum(a.q, b.q) - reach, "q_hi": np.maximum(a.q, b.q) + reach}
-
-    def breaks(self, bound: dict[str, Array]) -> NDArray[np.bool_]:
-        # A motion that comes to rest on a limit (the quill fully up) needs short intervals
-        # there for the bound to clear it.
-        low = np.any(bound["q_lo"] < self.lower - JOINT_TOL, axis=1)
-        return np.asarray(low | np.any(bound["q_hi"] > self.upper + JOINT_TOL, axis=1))
-
-    def holds(self, s: Samples) -> NDArray[np.bool_]:
-        inside = (s.q >= self.lower - JOINT_TOL) & (s.q <= self.upper + JOINT_TOL)
-        return np.asarray(np.all(inside, axis=1))
-
-    def findings(self, intervals: Intervals) -> list[Finding]:
-        lo, hi = intervals.bounds["q_lo"], intervals.bounds["q_hi"]
-        out = []
-        for i in range(self.lower.size):
-            slack = min(
-                float(lo[:, i].min(initial=math.inf)) - self.lower[i],
-                self.upper[i] - float(hi[:, i].max(initial=-math.inf)),
-            )
-            failure = f"joint {i + 1} may leave its limits" if slack < -JOINT_TOL else None
-            out.append(Finding("joint_position", f"joint{i + 1}", slack, failure, "joint_slack"))
-        return out
-
-
-@dataclass(frozen=True)
 class JointEnds:
     """The motion starts at ``start`` and ends at ``goal`` (joint positions)."""
 
@@ -244,7 +204,7 @@ def arm_certificate(
     hi = lo + np.asarray(scenario.map.size, dtype=float)
     solids = tuple(prisms) if prisms is not None else prisms_of(scenario)
     parts: list[IntervalCheck] = [
-        JointBox.of(robot),
+        JointBox.of(robot, 3),
         BodyClearance(robot, solids, scenario.safety_margin_m),
         TipInMap(robot, lo, hi),
     ]

@@ -10,10 +10,11 @@ clearance between samples is at least that minus ``A h^2 / 8``; the map rectangl
 reach circle are convex, so there the end-point values minus the same term are bounds; the
 corridor depth (1-Lipschitz) is bounded by ``(d_k + d_{k+1} - l_k) / 2`` with ``l_k`` an upper
 bound of the arc length ``h * max |p'|`` (the speed bound from ``|J qd|`` and ``A``); joint
-angles by the chord term with the acceleration bound. Each is compared with its tolerance
-(:mod:`tpp.tolerances`): the clearance (against the safety margin), the map, the reach and the
-corridor to ``GEOMETRIC_TOL_M``, the joint box to ``JOINT_TOL``, start and goal reached to
-``ENDPOINT_TOL``.
+angles by the chord term with the acceleration bound (the reported slack; the joint box is
+bounded on every interval by :class:`~optimization.core.joint_box.JointBox`, as for the arm, and
+that decides). Each is compared with its tolerance (:mod:`tpp.tolerances`): the clearance (against
+the safety margin), the map, the reach and the corridor to ``GEOMETRIC_TOL_M``, start and goal
+reached to ``ENDPOINT_TOL``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from numpy.typing import NDArray
 
 from optimization.core.bounds import Samples
 from optimization.core.certificate import Certificate, Finding, certify
+from optimization.core.joint_box import JointBox
 from optimization.core.limits import JointLimits
 from optimization.core.motion import Motion, tool_derivatives
 from optimization.plane.corridor import DiskCorridor
@@ -33,7 +35,7 @@ from scara import Scara
 from scara.drake_model import cached_drake_model
 from tpp.plane.geometry import ObstacleField, point_segment_distance
 from tpp.problem.scenario import Scenario
-from tpp.tolerances import ENDPOINT_TOL, GEOMETRIC_TOL_M, JOINT_TOL
+from tpp.tolerances import ENDPOINT_TOL, GEOMETRIC_TOL_M
 
 __all__ = ["ToolChecks", "plane_certificate"]
 
@@ -101,18 +103,11 @@ class ToolChecks:
             q_dev = np.zeros((0, 2))
         out: list[Finding] = []
 
-        # Joint angles.
+        # Joint angles: the reported slack (the joint box itself is bounded on every interval,
+        # :class:`~optimization.core.joint_box.JointBox`, which decides).
         q_slack = np.minimum(q - robot.q_lower(), robot.q_upper() - q)
         q_lb = _pairwise_min(q_slack) - q_dev if t.size > 1 else q_slack
-        joint_slack = float(q_lb.min())
-        failure = None
-        if joint_slack < -JOINT_TOL:
-            i_q, j_q = (int(x) for x in np.unravel_index(int(np.argmin(q_lb)), q_lb.shape))
-            failure = (
-                f"joint {j_q + 1} leaves its limits by {-joint_slack:.3g} rad near t = "
-                f"{t[i_q]:.4f} s"
-            )
-        out.append(Finding("joint_position", "joint_position_rad", joint_slack, failure))
+        out.append(Finding("joint_position", "joint_position_rad", float(q_lb.min())))
 
         # Obstacles: exact distance along each chord, minus the chord deviation.
         margin = self.scenario.safety_margin_m
@@ -224,6 +219,7 @@ def plane_certificate(
         robot,
         JointLimits.plane(robot),
         sampled_parts=[ToolChecks(robot, scenario, field, corridor)],
+        interval_parts=[JointBox.of(robot, 2)],
         sample_efforts=cached_drake_model(robot).inverse_dynamics,
         dt_s=dt_s,
         max_samples=max_samples,
