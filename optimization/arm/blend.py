@@ -25,7 +25,8 @@ from scipy.interpolate import BSpline
 
 from optimization.arm.boxes import rectangle_free
 from optimization.core.limits import JointLimits, efforts
-from optimization.core.motion import Motion, PathMotion, clamped_uniform_knots
+from optimization.core.motion import Motion, PathMotion
+from optimization.core.paths import clamped_uniform_knots
 from optimization.core.timing import smoothed_law, time_optimal
 from scara import Scara
 from tpp.cspace.checker import ArmChecker

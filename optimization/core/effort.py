@@ -52,7 +52,7 @@ class TorqueSamples:
         cls, robot: Scara, num_control_points: int, order: int, s: ArrayLike
     ) -> TorqueSamples:
         """Precompute the basis at normalised times ``s`` in ``[0, 1]``."""
-        from optimization.core.motion import clamped_uniform_knots
+        from optimization.core.paths import clamped_uniform_knots
 
         n = int(num_control_points)
         knots = clamped_uniform_knots(n, order, 0.0, 1.0)

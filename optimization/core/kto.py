@@ -38,7 +38,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
 from optimization.core.effort import TorqueSamples
-from optimization.core.motion import Motion, clamped_uniform_knots
+from optimization.core.motion import Motion
+from optimization.core.paths import clamped_uniform_knots
 from scara import Scara
 
 __all__ = [

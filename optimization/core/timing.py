@@ -41,14 +41,13 @@ from numpy.typing import ArrayLike, NDArray
 from optimization.core.limits import JointLimits, efforts
 from optimization.core.motion import (
     ChainMotion,
-    JointLine,
-    JointPath,
     Motion,
     PathMotion,
     ScaledMotion,
     SplineMotion,
     TimeLaw,
 )
+from optimization.core.paths import JointLine, JointPath
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
 
@@ -215,12 +214,12 @@ def time_optimal(
 def path_of_motion(motion: Motion, *, samples: int = 2001, knot_spacing: float = 0.01) -> Any:
     """Return the geometric path of a timed motion, parameterised by joint-space arc length.
 
-    A least-squares quintic :class:`~optimization.core.motion.SplinePath` through ``samples`` points
+    A least-squares quintic :class:`~optimization.core.paths.SplinePath` through ``samples`` points
     of the motion (knots every ``knot_spacing`` rad of arc length), so that toppra can time the
     *same* path again without its jerk limit (the motion's own parameter, time, has zero
     velocity at both ends, which toppra's grid handles badly).
     """
-    from optimization.core.motion import SplinePath
+    from optimization.core.paths import SplinePath
 
     t = np.linspace(0.0, motion.duration_s, int(samples))
     q = motion.evaluate(t)[0]

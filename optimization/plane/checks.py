@@ -29,7 +29,8 @@ from optimization.core.bounds import Samples
 from optimization.core.certificate import Certificate, Finding, certify
 from optimization.core.joint_box import JointBox
 from optimization.core.limits import JointLimits
-from optimization.core.motion import Motion, tool_derivatives
+from optimization.core.motion import Motion
+from optimization.core.paths import tool_derivatives
 from optimization.plane.corridor import DiskCorridor
 from scara import Scara
 from scara.drake_model import cached_drake_model

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optimization.core.motion import LinePath, SplinePath
+from optimization.core.paths import LinePath, SplinePath
 from optimization.plane.corridor import DiskCorridor
 from scara import Scara, UnreachableError, fk, ik_path
 

@@ -40,7 +40,8 @@ from optimization.core.kto import (
     stretch_factor,
     vec,
 )
-from optimization.core.motion import Motion, SplineMotion, clamped_uniform_knots
+from optimization.core.motion import Motion, SplineMotion
+from optimization.core.paths import clamped_uniform_knots
 from optimization.plane.corridor import DiskCorridor
 from scara import fk
 from scara.drake_model import DrakeModel

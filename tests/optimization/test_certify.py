@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from optimization.core.limits import JointLimits
-from optimization.core.motion import LinePath, PathMotion, ScaledMotion, TimeLaw, sample_times
+from optimization.core.motion import PathMotion, ScaledMotion, TimeLaw, sample_times
+from optimization.core.paths import LinePath
 from optimization.core.timing import rescale, smoothed_law, time_optimal
 from optimization.plane.checks import plane_certificate
 from optimization.plane.corridor import DiskCorridor

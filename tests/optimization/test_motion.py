@@ -3,15 +3,13 @@ import pytest
 
 from optimization.core.motion import (
     ChainMotion,
-    LinePath,
     PathMotion,
     ScaledMotion,
     SplineMotion,
-    SplinePath,
     TimeLaw,
-    clamped_uniform_knots,
     sample_times,
 )
+from optimization.core.paths import LinePath, SplinePath, clamped_uniform_knots
 from scara import Scara, fk
 
 ROBOT = Scara()

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from optimization.core.limits import JointLimits
-from optimization.core.motion import LinePath, PathMotion, SplinePath
+from optimization.core.motion import PathMotion
+from optimization.core.paths import LinePath, SplinePath
 from optimization.core.timing import (
     TimingStatus,
     rescale,
