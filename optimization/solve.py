@@ -34,6 +34,7 @@ from tpp.core.plan import Candidate, Method, PlanResult, Waypoints
 from tpp.cspace.planner import ArmPlan
 from tpp.planning import plan
 from tpp.problem.cycle import CycleScenario
+from tpp.problem.scenario import Scenario
 from tpp.problem.scenario3d import Scenario3D
 from tpp.problem.scene import Scene
 
@@ -122,8 +123,10 @@ def optimize(
         if not isinstance(planned, ArmPlan):
             raise ValueError("a version-2 scenario needs its ArmPlan (tpp.plan(scenario))")
         return optimize_arm(scenario, planned, robot=robot, dt_s=dt_s, **options)
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario: not a scenario of a known version, got {type(scenario)!r}")
     points = planned.points if isinstance(planned, PlanResult) else planned
-    return optimize_plane(scenario, points, robot=robot, dt_s=dt_s, **options)  # type: ignore[arg-type]
+    return optimize_plane(scenario, points, robot=robot, dt_s=dt_s, **options)
 
 
 def solve(
@@ -199,7 +202,8 @@ def solve(
     outcome: Outcome | None = None
     candidates: tuple[Candidate, ...] = ()
     if timed:
-        fastest = fastest_motion(scenario, planned, robot=robot, dt_s=dt_s)  # type: ignore[arg-type]
+        assert isinstance(scenario, Scenario)  # the arm was refused above
+        fastest = fastest_motion(scenario, planned, robot=robot, dt_s=dt_s)
         outcome, planned, candidates = fastest.optimized, fastest.planned, fastest.candidates
     elif optimize_motion:
         outcome = optimize(scenario, planned, robot=robot, dt_s=dt_s)

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from scara.robot import Scara
-from scara.urdf import default_urdf_path, urdf_text
+from scara.urdf import default_urdf3d_path, default_urdf_path, urdf_text, urdf_text_3d
 
 __all__ = [
     "DrakeInverseDynamics",
@@ -31,11 +31,15 @@ __all__ = [
 TOOL_FRAME = "tool"
 
 
-def add_scara(builder: Any, robot: Scara | None = None) -> tuple[Any, Any]:
+def add_scara(
+    builder: Any, robot: Scara | None = None, *, whole_arm: bool = False
+) -> tuple[Any, Any]:
     """Add the SCARA (plant and scene graph) to a ``DiagramBuilder`` and finalize the plant.
 
-    The model comes from ``urdf/scara.urdf`` for the default robot and from
-    :func:`scara.urdf.urdf_text` otherwise; the base is welded to the world at the origin.
+    The model comes from ``urdf/scara.urdf`` (``whole_arm``: ``urdf/scara3d.urdf``, the bodies
+    with collision geometry and joint 3) for the default robot and from
+    :func:`scara.urdf.urdf_text` (:func:`scara.urdf.urdf_text_3d`) otherwise; the base is welded
+    to the world at the origin.
 
     Returns
     -------
@@ -49,9 +53,10 @@ def add_scara(builder: Any, robot: Scara | None = None) -> tuple[Any, Any]:
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     parser = Parser(plant)
     if robot == Scara():
-        parser.AddModels(default_urdf_path())
+        parser.AddModels(default_urdf3d_path() if whole_arm else default_urdf_path())
     else:
-        parser.AddModelsFromString(urdf_text(robot), "urdf")
+        text = urdf_text_3d(robot) if whole_arm else urdf_text(robot)
+        parser.AddModelsFromString(text, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
     plant.Finalize()
     return plant, scene_graph

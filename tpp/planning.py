@@ -22,6 +22,7 @@ from tpp.errors import NoPathError
 from tpp.plane.planner import DEFAULT_ALPHA
 from tpp.plane.planner import plan_path as plan_plane_path
 from tpp.problem.cycle import CycleScenario
+from tpp.problem.scenario import Scenario
 from tpp.problem.scenario3d import Scenario3D
 from tpp.problem.scene import Scene
 
@@ -87,8 +88,10 @@ def plan_path(
             if used:
                 raise ValueError(f"{option}: not available for version-2 scenarios (the arm)")
         return plan_arm_path(scenario, method, alpha=alpha, seed=seed, robot=robot, **space_options)
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario: not a scenario of a known version, got {type(scenario)!r}")
     return plan_plane_path(
-        scenario,  # type: ignore[arg-type]
+        scenario,
         method,
         alpha=alpha,
         seed=seed,

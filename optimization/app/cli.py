@@ -12,7 +12,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from optimization.app.usage import (
     EXIT_FAILED,
@@ -61,6 +61,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="{plan,scenarios,bench}")
     sub.required = True
 
+    _add_plan(sub, fmt)
+    _add_scenarios(sub, fmt)
+    _add_bench(sub, fmt)
+    return parser
+
+
+def _add_plan(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
+    """The ``plan`` command's options."""
     p = sub.add_parser(
         "plan",
         help="plan (and by default optimise) one scenario",
@@ -131,6 +139,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", metavar="REPORT.html", help="write a self-contained HTML report")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
 
+
+def _add_scenarios(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
+    """The ``scenarios`` command's options."""
     s = sub.add_parser(
         "scenarios",
         help="write random scenarios per the paper's table 3",
@@ -144,6 +155,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", required=True, help="directory (created if missing)")
     s.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
+
+def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
+    """The ``bench`` command's options."""
     b = sub.add_parser(
         "bench",
         help="reproduce the paper's tables 4 and 5, and more",
@@ -196,7 +210,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     b.add_argument("--no-peers", action="store_true", help="all: leave out OMPL, ruckig, naive")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser
 
 
 def _scenarios(args: argparse.Namespace) -> int:

@@ -35,6 +35,7 @@ A motion that fails its certificate is never returned; when none passes,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -117,69 +118,13 @@ def optimize_arm(
     with clock.stage("parameterize"):
         slow = polyline_motion(robot, limits, plan.q)
     slow_cert = check(slow)
-    best: tuple[Route, Motion, Certificate, SolverInfo | None] | None = None
+    best = None
     if refine:
-        from optimization.arm.blend import blended_seed
-        from optimization.arm.refine import ArmRefined, refine_in_boxes, refine_sampled
-
         with clock.stage("optimize"):
-            checker = ArmChecker.from_scenario(scenario, robot, 0.0)
-            kept = keep_m or (0.0, 0.0)
-            seed = blended_seed(checker, robot, limits, plan.q, keep_m=kept)
-            if seed is None and keep_m is not None:
-                seed = split_seed(checker, robot, limits, plan.q, kept)
-            runs = []
-            if seed is not None:
-                runs.append(
-                    (
-                        Route.KTO_SAMPLED,
-                        lambda: refine_sampled(
-                            scenario,
-                            seed,
-                            robot=robot,
-                            limits=limits,
-                            max_iterations=max_iterations,
-                            keep_m=kept,
-                        ),
-                    )
-                )
-                runs.append((Route.BLENDED, lambda: ArmRefined(seed, "", None, 0)))
-            if keep_m is None:
-                runs.append(
-                    (
-                        Route.KTO,
-                        lambda: refine_in_boxes(
-                            scenario,
-                            plan,
-                            robot=robot,
-                            limits=limits,
-                            max_iterations=max_iterations,
-                        ),
-                    )
-                )
-            for route, attempt in runs:
-                if best is not None:
-                    break  # the blended refinement certified: the box corridor rarely beats it
-                refined = attempt()
-                if refined.motion is None:
-                    notes.append(f"{route.value}: {refined.message}")
-                    continue
-                # KTO bounds the rates everywhere but the torques only at samples: rescale to the
-                # binding limit (either way), then certify.
-                fast = rescale(refined.motion, robot, limits)[0]
-                cert = check(fast)
-                bar = (
-                    best[1].duration_s
-                    if best is not None
-                    else (slow.duration_s if slow_cert.ok else math.inf)
-                )
-                if cert.ok and fast.duration_s < bar:
-                    best = (route, fast, cert, refined.solver)
-                else:
-                    notes.append(
-                        f"{route.value}: "
-                        + ("; ".join(cert.failures) or "slower than the polyline")
-                    )
+            bar = slow.duration_s if slow_cert.ok else math.inf
+            best = _refined(
+                scenario, plan, robot, limits, check, notes, bar, keep_m, max_iterations
+            )
     if best is not None:
         route, motion, cert, solver = best
         status = Status.FALLBACK_TOPPRA if route is Route.BLENDED else Status.OPTIMIZED
@@ -188,6 +133,72 @@ def optimize_arm(
         return outcome(Status.FALLBACK_TOPPRA, Route.POLYLINE_TOPPRA, slow, slow_cert, None)
     notes.append("polyline: " + "; ".join(slow_cert.failures))
     raise CertificationError("no trajectory could be certified: " + "; ".join(notes))
+
+
+Best = tuple[Route, Motion, Certificate, SolverInfo | None]
+
+
+def _refined(
+    scenario: Scenario3D,
+    plan: ArmPlan,
+    robot: Scara,
+    limits: JointLimits,
+    check: Callable[[Motion], Certificate],
+    notes: list[str],
+    bar_s: float,
+    keep_m: tuple[float, float] | None,
+    max_iterations: int,
+) -> Best | None:
+    """Routes 2 to 4 (module docstring) in order, until one gives a certified motion faster than
+    ``bar_s`` (the polyline's, or ``inf``): its route, motion, certificate and solver; None when
+    none does (``notes`` say why)."""
+    from optimization.arm.blend import blended_seed
+    from optimization.arm.refine import ArmRefined, refine_in_boxes, refine_sampled
+
+    checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+    kept = keep_m or (0.0, 0.0)
+    seed = blended_seed(checker, robot, limits, plan.q, keep_m=kept)
+    if seed is None and keep_m is not None:
+        seed = split_seed(checker, robot, limits, plan.q, kept)
+    runs: list[tuple[Route, Callable[[], ArmRefined]]] = []
+    if seed is not None:
+        blended = seed
+
+        def sampled() -> ArmRefined:
+            return refine_sampled(
+                scenario,
+                blended,
+                robot=robot,
+                limits=limits,
+                max_iterations=max_iterations,
+                keep_m=kept,
+            )
+
+        runs += [
+            (Route.KTO_SAMPLED, sampled),
+            (Route.BLENDED, lambda: ArmRefined(blended, "", None, 0)),
+        ]
+    if keep_m is None:
+
+        def in_boxes() -> ArmRefined:
+            return refine_in_boxes(
+                scenario, plan, robot=robot, limits=limits, max_iterations=max_iterations
+            )
+
+        runs.append((Route.KTO, in_boxes))
+    for route, attempt in runs:
+        refined = attempt()
+        if refined.motion is None:
+            notes.append(f"{route.value}: {refined.message}")
+            continue
+        # KTO bounds the rates everywhere but the torques only at samples: rescale to the binding
+        # limit (either way), then certify.
+        fast = rescale(refined.motion, robot, limits)[0]
+        cert = check(fast)
+        if cert.ok and fast.duration_s < bar_s:
+            return (route, fast, cert, refined.solver)
+        notes.append(f"{route.value}: " + ("; ".join(cert.failures) or "slower than the polyline"))
+    return None
 
 
 def split_seed(

@@ -11,11 +11,11 @@ certified means"):
   samples (:func:`optimization.core.bounds.bound_intervals`, intervals halved where a bound comes
   close; the bounds decide as well);
 - **the problem's checks**, as parts: :class:`SampledPart` s look at the samples with their own
-  bound between them (the plane's tool point against the true shapes, the map, the reach, the
-  corridor and the joint box, along chords between samples; the ends reached), and
-  :class:`~optimization.core.bounds.IntervalPart` s are bounded on every interval with the
-  rates, halved with them (the whole arm's bodies against the obstacle solids, the tool tip over
-  the map, the joint box);
+  bound between them (the plane's tool point against the true shapes, the map, the reach and the
+  corridor, along chords between samples; the ends reached; a leg's vertical ends), and
+  :class:`IntervalCheck` s are bounded on every interval with the rates, halved with them (the
+  joint box, for every problem; the whole arm's bodies against the obstacle solids and the tool
+  tip over the map);
 - **rest** at both ends: ``|qd|`` and ``|qdd|`` at most ``REST_TOL``.
 
 ``certify`` never raises on a violation: it reports it (one message per failed check).

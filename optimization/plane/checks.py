@@ -86,101 +86,124 @@ class ToolChecks:
     corridor: DiskCorridor | None = None
 
     def check(self, samples: Samples, points: Samples) -> list[Finding]:
-        robot, t = self.robot, samples.t
-        q, qd, qdd, qddd = samples.q, samples.qd, samples.qdd, samples.qddd
-        h = np.diff(t)
-        p, v, acc = tool_derivatives(robot, q, qd, qdd)
-        speed = np.linalg.norm(v, axis=1)
-        acc_norm = np.linalg.norm(acc, axis=1)
-        jerk_c = _cartesian_jerk_bound(robot, qd, qdd, qddd)
-        if t.size > 1:
-            acc_bound = np.maximum(acc_norm[:-1], acc_norm[1:]) + jerk_c * h / 2.0
-            chord_dev = acc_bound * h**2 / 8.0
-            arc = h * (0.5 * (speed[:-1] + speed[1:]) + acc_bound * h / 2.0)
-            qacc = np.maximum(np.abs(qdd).max(axis=0), robot.acceleration)
-            q_dev = (qacc[None, :] + 0.0) * (h**2 / 8.0)[:, None]
-        else:
-            chord_dev = arc = np.zeros(0)
-            q_dev = np.zeros((0, 2))
-        out: list[Finding] = []
+        chords = _Chords.of(self.robot, samples)
+        out = [self._joints(samples, chords), self._clearance(chords), self._map(chords)]
+        out.append(self._reach(chords))
+        if self.corridor is not None:
+            out.append(self._corridor(self.corridor, chords))
+        out.append(self._ends(chords))
+        return out
 
-        # Joint angles: the reported slack (the joint box itself is bounded on every interval,
-        # :class:`~optimization.core.joint_box.JointBox`, which decides).
-        q_slack = np.minimum(q - robot.q_lower(), robot.q_upper() - q)
-        q_lb = _pairwise_min(q_slack) - q_dev if t.size > 1 else q_slack
-        out.append(Finding("joint_position", "joint_position_rad", float(q_lb.min())))
+    def _joints(self, samples: Samples, c: _Chords) -> Finding:
+        """The joints' reported slack (the joint box itself is bounded on every interval,
+        :class:`~optimization.core.joint_box.JointBox`, which decides)."""
+        q = samples.q
+        q_slack = np.minimum(q - self.robot.q_lower(), self.robot.q_upper() - q)
+        q_lb = _pairwise_min(q_slack) - c.q_dev if c.t.size > 1 else q_slack
+        return Finding("joint_position", "joint_position_rad", float(q_lb.min()))
 
-        # Obstacles: exact distance along each chord, minus the chord deviation.
-        margin = self.scenario.safety_margin_m
-        failure = None
+    def _clearance(self, c: _Chords) -> Finding:
+        """Obstacles: the exact distance along each chord, minus the chord deviation."""
         if self.field.empty:
-            clearance = math.inf
+            return Finding("clearance", "clearance_m", math.inf)
+        margin = self.scenario.safety_margin_m
+        if c.t.size > 1:
+            lb = self.field.segment_distance(c.p[:-1], c.p[1:]) - c.chord_dev - margin
         else:
-            if t.size > 1:
-                lb = self.field.segment_distance(p[:-1], p[1:]) - chord_dev - margin
-            else:
-                lb = self.field.distance(p) - margin
-            clearance = float(lb.min())
-            if clearance < -GEOMETRIC_TOL_M:
-                i = int(np.argmin(lb))
-                failure = (
-                    f"the tool comes {-clearance:.3g} m inside the safety margin near t = "
-                    f"{t[i]:.4f} s at ({p[i, 0]:.4f}, {p[i, 1]:.4f}) m"
-                )
-        out.append(Finding("clearance", "clearance_m", clearance, failure))
+            lb = self.field.distance(c.p) - margin
+        clearance = float(lb.min())
+        failure = None
+        if clearance < -GEOMETRIC_TOL_M:
+            i = int(np.argmin(lb))
+            failure = (
+                f"the tool comes {-clearance:.3g} m inside the safety margin near t = "
+                f"{c.t[i]:.4f} s at ({c.p[i, 0]:.4f}, {c.p[i, 1]:.4f}) m"
+            )
+        return Finding("clearance", "clearance_m", clearance, failure)
 
-        # Map rectangle (convex: the end points bound the chord).
+    def _map(self, c: _Chords) -> Finding:
+        """The map rectangle (convex: the end points bound the chord)."""
         lo = np.asarray(self.scenario.map.origin, dtype=float)
         hi = lo + np.asarray(self.scenario.map.size, dtype=float)
-        rect = np.minimum(p - lo, hi - p).min(axis=1)
-        rect_lb = _pairwise_min(rect) - chord_dev if t.size > 1 else rect
-        map_slack = float(rect_lb.min())
-        failure = None
-        if map_slack < -GEOMETRIC_TOL_M:
-            i = int(np.argmin(rect_lb))
-            failure = f"the tool leaves the map by {-map_slack:.3g} m near t = {t[i]:.4f} s"
-        out.append(Finding("map", "map_m", map_slack, failure))
+        rect = np.minimum(c.p - lo, hi - c.p).min(axis=1)
+        lb = _pairwise_min(rect) - c.chord_dev if c.t.size > 1 else rect
+        return _lower_bound("map", "map_m", lb, c.t, "the tool leaves the map by {:.3g} m")
 
-        # Reachable annulus: outer circle convex; inner one by the chord's distance to the base.
+    def _reach(self, c: _Chords) -> Finding:
+        """The reachable annulus: the outer circle is convex; the inner one by the chord's
+        distance to the base."""
+        robot, p = self.robot, c.p
         rho = np.hypot(p[:, 0], p[:, 1])
         outer = (
-            _pairwise_min(robot.r_max_m - rho) - chord_dev if t.size > 1 else robot.r_max_m - rho
+            _pairwise_min(robot.r_max_m - rho) - c.chord_dev
+            if c.t.size > 1
+            else robot.r_max_m - rho
         )
-        if t.size > 1:
+        if c.t.size > 1:
             origin = np.zeros((1, 2))
-            inner_d = point_segment_distance(origin, p[:-1], p[1:]) - chord_dev - robot.r_min_m
+            inner_d = point_segment_distance(origin, p[:-1], p[1:]) - c.chord_dev - robot.r_min_m
         else:
             inner_d = rho - robot.r_min_m
-        reach_lb = np.minimum(outer, inner_d)
-        reach_slack = float(reach_lb.min())
-        failure = None
-        if reach_slack < -GEOMETRIC_TOL_M:
-            i = int(np.argmin(reach_lb))
-            failure = (
-                f"the tool leaves the reachable annulus by {-reach_slack:.3g} m near t = "
-                f"{t[i]:.4f} s"
-            )
-        out.append(Finding("reach", "reach_m", reach_slack, failure))
+        lb = np.minimum(outer, inner_d)
+        return _lower_bound(
+            "reach", "reach_m", lb, c.t, "the tool leaves the reachable annulus by {:.3g} m"
+        )
 
-        if self.corridor is not None:
-            depth = self.corridor.depth(p) + self.corridor.epsilon_m
-            depth_lb = 0.5 * (depth[:-1] + depth[1:] - arc) if t.size > 1 else depth
-            corridor_slack = float(depth_lb.min())
-            failure = None
-            if corridor_slack < -GEOMETRIC_TOL_M:
-                i = int(np.argmin(depth_lb))
-                failure = (
-                    f"the tool leaves the corridor by {-corridor_slack:.3g} m near t = {t[i]:.4f} s"
-                )
-            out.append(Finding("corridor", "corridor_m", corridor_slack, failure))
+    def _corridor(self, corridor: DiskCorridor, c: _Chords) -> Finding:
+        """Inside the chain of disks (its depth is 1-Lipschitz: bounded by the arc length)."""
+        depth = corridor.depth(c.p) + corridor.epsilon_m
+        lb = 0.5 * (depth[:-1] + depth[1:] - c.arc) if c.t.size > 1 else depth
+        return _lower_bound(
+            "corridor", "corridor_m", lb, c.t, "the tool leaves the corridor by {:.3g} m"
+        )
 
+    def _ends(self, c: _Chords) -> Finding:
         endpoint = max(
-            float(np.linalg.norm(p[0] - np.asarray(self.scenario.start))),
-            float(np.linalg.norm(p[-1] - np.asarray(self.scenario.goal))),
+            float(np.linalg.norm(c.p[0] - np.asarray(self.scenario.start))),
+            float(np.linalg.norm(c.p[-1] - np.asarray(self.scenario.goal))),
         )
         failure = f"start or goal missed by {endpoint:.3g} m" if endpoint > ENDPOINT_TOL else None
-        out.append(Finding("endpoint", "endpoint_m", endpoint, failure))
-        return out
+        return Finding("endpoint", "endpoint_m", endpoint, failure)
+
+
+@dataclass(frozen=True)
+class _Chords:
+    """The tool point at the samples and the terms that bound it between them (module
+    docstring): per interval the chord's deviation bound [m], the arc length bound [m], and the
+    joints' chord term ``(K, 2)`` [rad]."""
+
+    t: Array
+    p: Array
+    chord_dev: Array
+    arc: Array
+    q_dev: Array
+
+    @classmethod
+    def of(cls, robot: Scara, s: Samples) -> _Chords:
+        t, qdd = s.t, s.qdd
+        h = np.diff(t)
+        p, v, acc = tool_derivatives(robot, s.q, s.qd, qdd)
+        speed = np.linalg.norm(v, axis=1)
+        acc_norm = np.linalg.norm(acc, axis=1)
+        jerk_c = _cartesian_jerk_bound(robot, s.qd, qdd, s.qddd)
+        if t.size < 2:
+            return cls(t, p, np.zeros(0), np.zeros(0), np.zeros((0, 2)))
+        acc_bound = np.maximum(acc_norm[:-1], acc_norm[1:]) + jerk_c * h / 2.0
+        chord_dev = acc_bound * h**2 / 8.0
+        arc = h * (0.5 * (speed[:-1] + speed[1:]) + acc_bound * h / 2.0)
+        qacc = np.maximum(np.abs(qdd).max(axis=0), robot.acceleration)
+        q_dev = qacc[None, :] * (h**2 / 8.0)[:, None]
+        return cls(t, p, chord_dev, arc, q_dev)
+
+
+def _lower_bound(check: str, key: str, lb: Array, t: Array, what: str) -> Finding:
+    """The finding of a geometric lower bound ``lb`` per interval: its minimum, and a failure
+    (``what`` formatted with how far it is missed, then where) below ``-GEOMETRIC_TOL_M``."""
+    slack = float(lb.min())
+    failure = None
+    if slack < -GEOMETRIC_TOL_M:
+        failure = what.format(-slack) + f" near t = {t[int(np.argmin(lb))]:.4f} s"
+    return Finding(check, key, slack, failure)
 
 
 def plane_certificate(

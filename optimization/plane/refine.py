@@ -43,7 +43,7 @@ from optimization.core.kto import (
 from optimization.core.motion import Motion, SplineMotion
 from optimization.core.paths import clamped_uniform_knots
 from optimization.plane.corridor import DiskCorridor
-from scara import fk
+from scara import Scara, fk
 from scara.drake_model import DrakeModel
 
 __all__ = [
@@ -281,8 +281,6 @@ def refine(
     -------
     RefineResult
     """
-    from pydrake.multibody.inverse_kinematics import PointToPointDistanceConstraint
-
     robot = model.robot
     n = int(num_control_points)
     order = ORDER
@@ -312,52 +310,9 @@ def refine(
     samples = corridor_samples(
         corridor, lambda s: fk(robot, fitted(s)), disk_times, subdivisions=subdivisions
     )
-    # Joint 3 held at 0 (its rate bounds only keep the program bounded).
-    program = KtoProgram(
-        np.hstack([cp2, np.zeros((n, 1))]),
-        duration,
-        lower=np.r_[robot.q_lower(), 0.0],
-        upper=np.r_[robot.q_upper(), 0.0],
-        velocity=np.r_[np.asarray(robot.velocity), 1.0],
-        acceleration=(
-            -np.r_[np.asarray(robot.acceleration), 1.0],
-            np.r_[np.asarray(robot.acceleration), 1.0],
-        ),
-        jerk=np.r_[np.asarray(robot.jerk), 1.0],
-        energy_weight=energy_weight,
-    )
-    kto = program.kto
-    if effort is Effort.DRAKE:
-        tau = np.r_[np.asarray(robot.torque), 1e3]
-        kto.AddEffortBoundsAtNormalizedTimes(
-            model.plant, vec(s_effort), vec(-tau), vec(tau), model.context
-        )
-    elif effort is Effort.ANALYTIC:
-        program.add_torque_bounds(robot, robot.torque, s_effort)
-    else:
-        raise ValueError(
-            f"effort must be an Effort ({', '.join(e.value for e in Effort)}), got {effort!r}"
-        )
-
-    z = model.tool_height_m
-    world = model.plant.world_frame()
-
-    def keep_in_disk(center: Array, radius: float, s: float) -> None:
-        constraint = PointToPointDistanceConstraint(
-            model.plant,
-            model.tool_frame,
-            vec(np.zeros(3)),
-            world,
-            vec([center[0], center[1], z]),
-            0.0,
-            float(radius),
-            model.context,
-        )
-        kto.AddPathPositionConstraint(constraint, float(s))
-
-    for s_k, c_k, r_k in zip(samples.times, samples.centers, samples.radii, strict=True):
-        keep_in_disk(c_k, float(r_k), float(s_k))
-
+    program = _plane_program(cp2, duration, robot, energy_weight)
+    _bound_torques(program, model, effort, s_effort)
+    _keep_in_disks(program, model, samples)
     solution = program.solve(max_iterations, solver_options)
     solver_status = solution.status
     if solution.control_points is None or solution.knots is None:
@@ -383,3 +338,59 @@ def refine(
         order,
         "" if solution.success else "the solver stopped before convergence",
     )
+
+
+def _plane_program(cp2: Array, duration: float, robot: Scara, energy_weight: float) -> KtoProgram:
+    """The shared KTO program for joints 1-2, with joint 3 held at 0 (its rate bounds only keep
+    the program bounded)."""
+    n = cp2.shape[0]
+    return KtoProgram(
+        np.hstack([cp2, np.zeros((n, 1))]),
+        duration,
+        lower=np.r_[robot.q_lower(), 0.0],
+        upper=np.r_[robot.q_upper(), 0.0],
+        velocity=np.r_[np.asarray(robot.velocity), 1.0],
+        acceleration=(
+            -np.r_[np.asarray(robot.acceleration), 1.0],
+            np.r_[np.asarray(robot.acceleration), 1.0],
+        ),
+        jerk=np.r_[np.asarray(robot.jerk), 1.0],
+        energy_weight=energy_weight,
+    )
+
+
+def _bound_torques(program: KtoProgram, model: DrakeModel, effort: Effort, s_effort: Array) -> None:
+    """The torque bounds at the normalised times ``s_effort`` (module docstring)."""
+    robot = model.robot
+    if effort is Effort.DRAKE:
+        tau = np.r_[np.asarray(robot.torque), 1e3]
+        program.kto.AddEffortBoundsAtNormalizedTimes(
+            model.plant, vec(s_effort), vec(-tau), vec(tau), model.context
+        )
+    elif effort is Effort.ANALYTIC:
+        program.add_torque_bounds(robot, robot.torque, s_effort)
+    else:
+        raise ValueError(
+            f"effort must be an Effort ({', '.join(e.value for e in Effort)}), got {effort!r}"
+        )
+
+
+def _keep_in_disks(program: KtoProgram, model: DrakeModel, samples: CorridorSamples) -> None:
+    """The tool point inside each sample's disk at its normalised time (C++ constraints on the
+    squared distance, smooth at the centre)."""
+    from pydrake.multibody.inverse_kinematics import PointToPointDistanceConstraint
+
+    z = model.tool_height_m
+    world = model.plant.world_frame()
+    for s_k, c_k, r_k in zip(samples.times, samples.centers, samples.radii, strict=True):
+        constraint = PointToPointDistanceConstraint(
+            model.plant,
+            model.tool_frame,
+            vec(np.zeros(3)),
+            world,
+            vec([c_k[0], c_k[1], z]),
+            0.0,
+            float(r_k),
+            model.context,
+        )
+        program.kto.AddPathPositionConstraint(constraint, float(s_k))

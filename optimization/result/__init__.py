@@ -66,8 +66,11 @@ def result_document(
     robot = robot or Scara()
     if isinstance(planned, Solution):
         solution = planned
+        inner: PlanResult | CycleResult | None = solution.cycle or solution.planned
+        if inner is None:
+            raise ValueError("solution: neither a plan nor a cycle")
         doc = result_document(
-            solution.cycle if solution.cycle is not None else solution.planned,  # type: ignore[arg-type]
+            inner,
             robot=robot,
             optimized=solution.outcome,
             dt_s=dt_s,

@@ -230,7 +230,7 @@ def plan_arm_path(
         candidates.append(Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z))
         if best is None or est < best[0] - 1e-12:
             best = (est, q, z, traverse.space)
-    candidates.sort(key=lambda c: (c.tip_z_m, -c.elbows[0], -c.elbows[1]))  # type: ignore[index]
+    candidates.sort(key=lambda c: (c.tip_z_m, *(-e for e in c.elbows or ())))
     elapsed = time.perf_counter() - t0
     retry = None
     if best is None and starts and goals and method is not Method.PRM:

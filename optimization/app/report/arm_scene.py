@@ -100,20 +100,9 @@ def arm_scene_html(scene: ArmScene) -> str:
 
 def _add_arm(builder: Any, robot: Scara) -> tuple[Any, Any]:
     """The version-2 arm's plant (base welded to the world) and scene graph, finalized."""
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from scara.drake_model import add_scara
 
-    from scara.urdf import default_urdf3d_path, urdf_text_3d
-
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-    parser = Parser(plant)
-    if robot == Scara():
-        parser.AddModels(default_urdf3d_path())
-    else:
-        parser.AddModelsFromString(urdf_text_3d(robot), "urdf")
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
-    plant.Finalize()
-    return plant, scene_graph
+    return add_scara(builder, robot, whole_arm=True)
 
 
 def _draw(stage: Stage, scene: ArmScene) -> Frames:
