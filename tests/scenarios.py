@@ -1,8 +1,8 @@
 """Scenarios and independent geometry shared by the test packages."""
 
 import shapely
-from optimization.app.report.synthetic import synthetic_scenario
 
+from optimization.app.report.synthetic import synthetic_scenario
 from tpp.problem.scenario import Circle, Polygon, Rectangle, Scenario
 
 
