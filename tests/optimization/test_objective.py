@@ -12,7 +12,7 @@ from optimization.plane.objective import MAX_LENGTH_RATIO, fastest_motion
 from scara import Scara
 from tests.scenarios import spec_example
 from tpp import load_scenario, plan, random_scenarios
-from tpp.plane.holes import holes_of
+from tpp.core.holes import holes_of
 
 ROBOT = Scara()
 DEFAULT = "examples/scenarios/default.json"

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from tests.scenarios import true_shapes
 from tpp import NoPathError, free_space, plan
-from tpp.plane.holes import holes_of
+from tpp.core.holes import holes_of
 from tpp.plane.visibility import _convex_vertices, free_region
 from tpp.problem.scenario import Circle, MapSpec, Rectangle, Scenario
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from tpp import NoPathError, free_space, plan
+from tpp.core.holes import holes_of
 from tpp.core.waypoints import path_length, shortcut, shortcut_many, tighten, tighten_many
-from tpp.plane.holes import holes_of
 
 
 def _raw_paths(scenarios, k):

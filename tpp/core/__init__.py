@@ -12,6 +12,9 @@ and the checker seam), :mod:`~tpp.core.roadmap` (TPP*'s skeleton and TPP's relax
 :mod:`~tpp.core.graph` (the roadmap graph with start and goal joined, Dijkstra),
 :mod:`~tpp.core.waypoints` (shortcut, tighten, the paper's points), :mod:`~tpp.core.bridges` (the
 probe search and the neck test of bridge cells), :mod:`~tpp.core.homotopy` (H-signatures),
-:mod:`~tpp.core.alternatives` (paths in distinct classes), :mod:`~tpp.core.prm` (the baseline),
+:mod:`~tpp.core.holes` (the holes of a scene's plan view: the tool point's in version 1, the
+tool tip's at a traverse height in version 2), :mod:`~tpp.core.alternatives` (paths in distinct
+classes; :mod:`~tpp.core.necks` mends the skeleton in necks, :mod:`~tpp.core.lifted` finds a
+class's roadmap paths), :mod:`~tpp.core.prm` (the baseline),
 :mod:`~tpp.core.plan` (methods, status, :class:`~tpp.core.plan.PlanResult`, candidates).
 """

@@ -9,12 +9,23 @@ counts)`` (Bhattacharya et al. 2012's H-augmented graph) with the straight-line 
 as its heuristic. Goal states come out in order of their graph length, one per class; a state whose
 path has turned a full circle around a hole is never expanded, which keeps loops out. Each class's
 skeleton path fixes the class's ray crossings; the class's path is then the shortest path on the
-TPP roadmap with those crossings (:class:`_Lifted`: Dijkstra on the roadmap lifted to layers of
-crossing counts), shortened by :func:`tpp.core.waypoints.shortcut` and
+TPP roadmap with those crossings (:class:`tpp.core.lifted.Lifted`: Dijkstra on the roadmap lifted
+to layers of crossing counts), shortened by :func:`tpp.core.waypoints.shortcut` and
 :func:`tpp.core.waypoints.tighten` with the holes as guard, so it stays in its class while it is
 pulled taut (all classes in one batch), with one more round of tightening than the default path
 gets. A class whose roadmap path is missing starts from its skeleton path instead, pulled taut round
 after round (:func:`_taut`).
+
+Necks: a skeleton step that grazes an obstacle is no graph edge, so the skeleton is mended first
+(:func:`tpp.core.necks.mend_skeleton`: a detour through free cells, or a bend point both cells
+see), else the classes through a neck one or two cells wide are lost. A class (ray crossings at
+the goal) can hold paths of several homotopy classes, e.g. the two ways to weave through a neck
+between two holes; so a class's roadmap paths are the lifted one within the skeleton path's
+layers and, when it winds another way (:func:`tpp.core.lifted.crossing_word`), one with a layer
+more on each side; the skeleton path is pulled taut too when it winds another way than both, and
+each class keeps its shortest. Paths a round of tightening still shortens by more than
+``SETTLE_GAIN`` are pulled on (:func:`_settle`). :func:`closed_passages` names the holes a class
+would pass between where the grid opens no passage, for messages.
 """
 
 from __future__ import annotations
@@ -24,18 +35,21 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import csgraph, csr_matrix
 
-from tpp.core.graph import RoadmapGraph, connections, stride_mask
+from tpp.core.graph import RoadmapGraph, connections, end_links, stride_mask
 from tpp.core.homotopy import TWO_PI, Holes, Signature
+from tpp.core.lifted import Lifted, crossing_word, roadmap_paths
+from tpp.core.necks import Bend, mend_skeleton
 from tpp.core.roadmap import grid_edges, skeleton_roadmap
 from tpp.core.space import FreeSpace
 from tpp.core.waypoints import path_length, shortcut, shortcut_many, tighten, tighten_many
 
-__all__ = ["ClassPath", "class_paths", "skeleton_classes"]
+__all__ = ["ClassPath", "class_paths", "closed_passages", "skeleton_classes"]
 
 Array = NDArray[np.float64]
 #: A skeleton path starts farther from taut than a TPP roadmap path (the skeleton keeps away
@@ -46,15 +60,20 @@ TAUT_GAIN = 1e-4
 #: Corners turning by less are not cut: a polygon hugging an arc then has corners of about this
 #: turn, and is longer than the arc by about turn^2 / 24 of it (0.1 %).
 TAUT_MIN_TURN_RAD = 0.15
+#: A pulled roadmap path that one more round shortens by more than this is pulled on
+#: (:func:`_settle`).
+SETTLE_GAIN = 1e-3
 #: Rounds of tightening for a TPP roadmap path of another class than the default's.
 ROADMAP_ROUNDS = 3
 #: Candidates per shortcut step while pulling taut (see :func:`tpp.core.waypoints.shortcut`).
 TAUT_WINDOW = 24
 #: A cap on the search's expanded states (never reached on 60 x 60 maps; bounds pathological ones).
 MAX_EXPANSIONS = 200_000
-#: A cap on the layers of the lifted roadmap (:class:`_Lifted`); a class needing more is
-#: pulled taut from its skeleton path instead.
-MAX_LAYERS = 64
+#: The skeleton search keeps out a state whose path has turned this far around a hole. The
+#: skeleton keeps away from the holes, so its junctions beyond a neck may lie farther round a
+#: hole than the class's taut path comes (which turns less than a full circle); the goal's
+#: class must still be loop-free (:attr:`Signature.loop_free`).
+SEARCH_TURN_RAD = 1.25 * TWO_PI
 
 
 @dataclass(frozen=True)
@@ -90,22 +109,49 @@ class _Chain:
 
 
 def _graph(
-    space: FreeSpace, mask: NDArray[np.bool_], start: Array, goal: Array, holes: Holes
+    space: FreeSpace,
+    mask: NDArray[np.bool_],
+    start: Array,
+    goal: Array,
+    holes: Holes,
+    bends: list[Bend],
+    cache: dict[Any, Any] | None = None,
 ) -> tuple[Array, list[tuple[int, int, float]], int, int]:
-    """The roadmap's nodes (start and goal appended) and its undirected edges with lengths."""
-    (src, dst, w), cells = grid_edges(mask, space)
-    xy = space.nodes(cells)
+    """The roadmap's nodes (start and goal appended, then the bends' points) and its undirected
+    edges with lengths. ``cache`` (one per map and mask) keeps the edges and each end's links
+    for the next pair of ends."""
+    if cache is not None and "edges" in cache:
+        (src, dst, w), cells, xy, lattice = cache["edges"]
+    else:
+        (src, dst, w), cells = grid_edges(mask, space)
+        xy = space.nodes(cells)
+        lattice = stride_mask(cells, space.grid.cell)
+        if cache is not None:
+            cache["edges"] = ((src, dst, w), cells, xy, lattice)
     n = xy.shape[0]
-    lattice = stride_mask(cells, space.grid.cell)
-    (si, sd), (gi, gd), direct = connections(
-        start, goal, xy, space, lattice, np.ones(n, dtype=bool)
-    )
+    anchor = np.ones(n, dtype=bool)
+    if cache is None:
+        (si, sd), (gi, gd), direct = connections(start, goal, xy, space, lattice, anchor)
+    else:
+        ends = []
+        for p in (start, goal):
+            key = ("end", p.tobytes())
+            if key not in cache:
+                cache[key] = end_links(p, xy, space, lattice, anchor)
+            ends.append(cache[key])
+        (si, sd), (gi, gd) = ends
+        direct = bool(space.checker.segments_free(start[None], goal[None])[0])
     edges = list(zip(src.tolist(), dst.tolist(), w.tolist(), strict=True))
     edges += [(n, int(i), float(d)) for i, d in zip(si, sd, strict=True)]
     edges += [(n + 1, int(i), float(d)) for i, d in zip(gi, gd, strict=True)]
     if direct:
         edges.append((n, n + 1, float(np.linalg.norm(goal - start))))
-    return np.vstack([xy, start, goal]), edges, n, n + 1
+    index = {(int(r), int(c)): i for i, (r, c) in enumerate(cells.tolist())} if bends else {}
+    for k, (ca, cb, point) in enumerate(bends):
+        for i in (index[ca], index[cb]):
+            edges.append((n + 2 + k, i, float(np.linalg.norm(xy[i] - point))))
+    points = [point for _, _, point in bends]
+    return np.vstack([xy, start, goal, *points]), edges, n, n + 1
 
 
 def _contract(
@@ -159,13 +205,23 @@ def skeleton_classes(
     count: int,
     accept: Callable[[Signature], bool] | None = None,
     skeleton: NDArray[np.bool_] | None = None,
+    cache: dict[Any, Any] | None = None,
 ) -> list[tuple[Array, Signature]]:
     """Up to ``count`` skeleton paths from start to goal in distinct accepted classes, shortest
     first (module docstring); each is ``(points (M, 2), signature)``. ``skeleton``: the free
-    space's skeleton when the caller has it (:func:`tpp.core.roadmap.skeleton_roadmap`)."""
+    space's skeleton when the caller has it (:func:`tpp.core.roadmap.skeleton_roadmap`);
+    ``cache``: a dict the caller keeps per map and skeleton, to search several pairs of ends (the
+    mended skeleton, its edges and each end's links are made once)."""
     start, goal = holes.start, holes.goal
-    mask = skeleton if skeleton is not None else skeleton_roadmap(space)
-    nodes, edges, s, g = _graph(space, mask, start, goal, holes)
+    if cache is not None and "mended" in cache:
+        mask, bends = cache["mended"]
+    else:
+        mask, bends = mend_skeleton(
+            space, skeleton if skeleton is not None else skeleton_roadmap(space)
+        )
+        if cache is not None:
+            cache["mended"] = (mask, bends)
+    nodes, edges, s, g = _graph(space, mask, start, goal, holes, bends, cache)
     chains = _contract(nodes, edges, {s, g}, holes)
     out_edges: dict[int, list[tuple[int, int, int]]] = {}
     for c, ch in enumerate(chains):
@@ -194,7 +250,7 @@ def skeleton_classes(
             sig = holes.signature_of_angles(
                 [r + TWO_PI * c for r, c in zip(rel[g], cnt, strict=True)]
             )
-            if sig not in seen and (accept is None or accept(sig)):
+            if sig not in seen and sig.loop_free and (accept is None or accept(sig)):
                 seen.add(sig)
                 found.append((_points(state, parent, chains, nodes), sig))
             continue
@@ -202,7 +258,9 @@ def skeleton_classes(
             ch = chains[c]
             new = tuple(a + sense * b for a, b in zip(cnt, ch.counts, strict=True))
             # A full turn around a hole is a loop: kept out.
-            if any(abs(r + TWO_PI * k) >= TWO_PI for r, k in zip(rel[w], new, strict=True)):
+            if any(
+                abs(r + TWO_PI * k) >= SEARCH_TURN_RAD for r, k in zip(rel[w], new, strict=True)
+            ):
                 continue
             d = dist + ch.length
             nxt = (w, new)
@@ -211,6 +269,50 @@ def skeleton_classes(
                 parent[nxt] = (state, c, sense)
                 heapq.heappush(heap, (d + heuristic[w], d, next(tie), w, new))
     return found
+
+
+def closed_passages(
+    space: FreeSpace,
+    holes: Holes,
+    sig: Signature,
+    *,
+    skeleton: NDArray[np.bool_] | None = None,
+) -> list[tuple[int, int]]:
+    """The pairs of holes ``(i, j)``, ``i < j``, that a loop-free class ``sig`` passes on
+    different sides (so its paths go between them) although the free space's grid opens no
+    passage between them: no cycle of the grid's graph (the skeleton of :func:`skeleton_classes`,
+    start and goal left out) winds around one of them and not around the other. Empty when
+    ``sig`` is not loop-free. For messages when no path of ``sig`` is found.
+    """
+    left = [a > 0 for a in sig.angles_rad]
+    pairs = [(i, j) for i, j in itertools.combinations(range(len(holes)), 2) if left[i] != left[j]]
+    if not sig.loop_free or not pairs:
+        return []
+    mask, bends = mend_skeleton(
+        space, skeleton if skeleton is not None else skeleton_roadmap(space)
+    )
+    nodes, edges, s, g = _graph(space, mask, holes.start, holes.goal, holes, bends)
+    e = np.asarray([(a, b) for a, b, _ in edges if s not in (a, b) and g not in (a, b)])
+    e = e.reshape(-1, 2).astype(np.intp)
+    m = nodes.shape[0]
+    cross = holes.crossings(nodes[e[:, 0]], nodes[e[:, 1]]).astype(np.int64)  # (E, H)
+    graph = csr_matrix((np.ones(e.shape[0]), (e[:, 0], e[:, 1])), shape=(m, m))
+    # Net crossings from a spanning tree's root to each node; each other edge closes a cycle
+    # whose winding around each hole is its crossings less the difference of its ends'.
+    step = {(int(a), int(b)): k for k, (a, b) in enumerate(e.tolist())}
+    potential = np.zeros((m, len(holes)), dtype=np.int64)
+    seen = np.zeros(m, dtype=bool)
+    for root in np.unique(e).tolist():
+        if seen[root]:
+            continue
+        order, pred = csgraph.breadth_first_order(graph, root, directed=False)
+        seen[order] = True
+        for v in order[1:].tolist():
+            u = int(pred[v])
+            k = step.get((u, v))
+            potential[v] = potential[u] + (cross[k] if k is not None else -cross[step[(v, u)]])
+    winding = potential[e[:, 0]] + cross - potential[e[:, 1]]  # (E, H), zero on tree edges
+    return [(i, j) for i, j in pairs if np.array_equal(winding[:, i], winding[:, j])]
 
 
 def _points(
@@ -230,92 +332,6 @@ def _points(
     return nodes[np.asarray(order, dtype=np.intp)]
 
 
-class _Lifted:
-    """A roadmap graph lifted to layers of net ray crossings, for the shortest roadmap path of a
-    given class (the H-augmented graph of :func:`skeleton_classes`, here on the whole roadmap and
-    searched by scipy).
-
-    A node of the lifted graph is a roadmap node with the crossing counts so far; an edge adds
-    its crossings. Edges that cross no ray (most) stay in their layer and are replicated as one
-    block per layer; the few that cross one join two layers. The edges and their crossings are
-    measured once per scenario; each class only builds its layers and searches them.
-    """
-
-    def __init__(self, graph: RoadmapGraph, holes: Holes) -> None:
-        n = graph.xy.shape[0]
-        self.size = n + 2  # start and goal are nodes n and n + 1
-        self.xy = np.vstack([graph.xy, graph.start, graph.goal])
-        src, dst, w = graph.edges
-        (si, sd), (gi, gd) = graph.links
-        a = np.concatenate([src, np.full(si.size, n), np.full(gi.size, n + 1)])
-        b = np.concatenate([dst, si, gi])
-        length = np.concatenate([w, sd, gd])
-        if graph.direct:
-            a, b = np.append(a, n), np.append(b, n + 1)
-            length = np.append(length, float(np.linalg.norm(graph.goal - graph.start)))
-        cross = holes.crossings(self.xy[a], self.xy[b]).astype(np.int64)  # (E, H), a -> b
-        u, v = np.concatenate([a, b]), np.concatenate([b, a])
-        d, wt = np.concatenate([cross, -cross]), np.concatenate([length, length])
-        level = ~np.any(d != 0, axis=1)
-        self.level = csr_matrix((wt[level], (u[level], v[level])), shape=(self.size, self.size))
-        self.steps = (u[~level], v[~level], d[~level], wt[~level])
-        self.holes = holes
-
-    def path(self, skeleton_path: Array) -> Array | None:
-        """The shortest roadmap path with the ray crossings of ``skeleton_path`` (hence of its
-        class), or None when there is none or it needs more than ``MAX_LAYERS`` layers.
-
-        The counts of a layer are kept within the range that the skeleton path's running counts
-        (and 0) span, hole by hole, so the lifted graph holds a path of the class whenever the
-        roadmap holds one that crosses the rays as the skeleton path does; the search stops at
-        the skeleton path's length.
-        """
-        holes = self.holes
-        running = np.cumsum(holes.crossings(skeleton_path[:-1], skeleton_path[1:]), axis=0)
-        if running.size == 0:
-            running = np.zeros((1, len(holes)), dtype=np.int64)
-        target = running[-1]
-        lo = np.minimum(running.min(axis=0), 0).astype(np.int64)
-        hi = np.maximum(running.max(axis=0), 0).astype(np.int64)
-        span = hi - lo + 1
-        layers = int(np.prod(span))
-        if layers > MAX_LAYERS:
-            return None
-        radix = np.concatenate([[1], np.cumprod(span)[:-1]]).astype(np.int64)
-        counts = lo + (np.arange(layers)[:, None] // radix) % span  # (K, H)
-        u, v, d, wt = self.steps
-        new = counts[:, None, :] + d[None, :, :]  # (K, S, H)
-        k, j = np.nonzero(np.all((new >= lo) & (new <= hi), axis=2))
-        to = ((new[k, j] - lo) * radix).sum(axis=1)
-        m = self.size
-        total = m * layers
-        level = self.level
-        shift = np.arange(layers)
-        blocks = csr_matrix(
-            (
-                np.tile(level.data, layers),
-                (level.indices[None, :] + m * shift[:, None]).ravel(),
-                np.append(
-                    (level.indptr[:-1][None, :] + level.nnz * shift[:, None]).ravel(),
-                    level.nnz * layers,
-                ),
-            ),
-            shape=(total, total),
-        )
-        steps = csr_matrix((wt[j], (k * m + u[j], to * m + v[j])), shape=(total, total))
-        lifted = blocks + steps
-        source = int(((-lo) * radix).sum()) * m + m - 2
-        sink = int(((target - lo) * radix).sum()) * m + m - 1
-        bound = path_length(skeleton_path) * (1.0 + 1e-9) + 1e-9
-        dist, pred = csgraph.dijkstra(lifted, indices=source, return_predecessors=True, limit=bound)
-        if not np.isfinite(dist[sink]):
-            return None
-        chain = [sink]
-        while chain[-1] != source:
-            chain.append(int(pred[chain[-1]]))
-        return self.xy[np.asarray(chain[::-1]) % m]
-
-
 def _pull_taut(raws: list[Array], space: FreeSpace, holes: Holes) -> list[Array]:
     """Pull TPP roadmap paths taut, each in its class: as the default path, with one more
     round of tightening (all paths in one batch)."""
@@ -324,6 +340,40 @@ def _pull_taut(raws: list[Array], space: FreeSpace, holes: Holes) -> list[Array]
     return tighten_many(
         points, checker, rounds=ROADMAP_ROUNDS, guard=holes, min_turn_rad=TAUT_MIN_TURN_RAD
     )
+
+
+def _settle(paths: list[Array], space: FreeSpace, holes: Holes) -> list[Array]:
+    """Pulled roadmap paths, each as it is unless one more round of tightening still shortens
+    it by more than ``SETTLE_GAIN`` (a roadmap path that came far from taut, e.g. around a neck
+    the roadmap does not pass): those are tightened on, round after round while they gain that
+    much (all in one batch), and then shortcut."""
+    checker = space.checker
+    out = list(paths)
+    active = list(range(len(out)))
+    for _ in range(TAUT_ROUNDS):
+        more = tighten_many(
+            [out[i] for i in active],
+            checker,
+            rounds=1,
+            guard=holes,
+            min_turn_rad=TAUT_MIN_TURN_RAD,
+        )
+        gained = [
+            (i, m)
+            for i, m in zip(active, more, strict=True)
+            if path_length(m) < path_length(out[i]) * (1.0 - SETTLE_GAIN)
+        ]
+        for i, m in gained:
+            out[i] = m
+        active = [i for i, _ in gained]
+        if not active:
+            break
+    moved = [i for i in range(len(out)) if out[i] is not paths[i]]
+    if moved:
+        cut = shortcut_many([out[i] for i in moved], checker, guard=holes, window=TAUT_WINDOW)
+        for i, c in zip(moved, cut, strict=True):
+            out[i] = c
+    return out
 
 
 def _taut(raw: Array, space: FreeSpace, holes: Holes) -> Array:
@@ -342,10 +392,6 @@ def _taut(raw: Array, space: FreeSpace, holes: Holes) -> Array:
     return points
 
 
-def _or(a: Array | None, b: Array) -> Array:
-    return a if a is not None else b
-
-
 def class_paths(
     space: FreeSpace,
     holes: Holes,
@@ -356,42 +402,58 @@ def class_paths(
     graph: RoadmapGraph | None = None,
     skeleton: NDArray[np.bool_] | None = None,
     spare: int = 0,
+    cache: dict[Any, Any] | None = None,
 ) -> list[ClassPath]:
     """Up to ``count`` paths in distinct accepted classes, shortest first.
 
     Each class is found on the skeleton (:func:`skeleton_classes`; ``skeleton`` is the free
     space's skeleton when the caller has it). With ``graph`` (the roadmap TPP plans on, with
     start and goal joined), its path is the graph's shortest path with the skeleton path's ray
-    crossings (:class:`_Lifted`), pulled taut in its class; when there is none, the skeleton
-    path pulled taut in its class (:func:`_taut`). Without ``taut`` the path itself. With
-    ``spare``, that many more classes are searched and the ones whose roadmap paths are the
-    longest are dropped before pulling taut.
+    crossings (:class:`tpp.core.lifted.Lifted`), pulled taut in its class; when there is none,
+    the skeleton path pulled taut in its class (:func:`_taut`). Without ``taut`` the path
+    itself. With ``spare``, that many more classes are searched and the ones whose roadmap
+    paths are the longest are dropped before pulling taut. ``cache``: as for
+    :func:`skeleton_classes`.
     """
-    lifted = _Lifted(graph, holes) if graph is not None else None
-    found = skeleton_classes(space, holes, count=count + spare, accept=accept, skeleton=skeleton)
-    # Each class's roadmap path (or None); with a spare class, the longest is dropped before
-    # the costly pulling taut (a roadmap path's length ranks it well among the classes).
-    raws = [lifted.path(sp) if lifted is not None else None for sp, _ in found]
+    lifted = Lifted(graph, holes) if graph is not None else None
+    found = skeleton_classes(
+        space, holes, count=count + spare, accept=accept, skeleton=skeleton, cache=cache
+    )
+    # Each class's roadmap paths in its class (none, one or two: see _roadmap_paths); with a
+    # spare class, the longest is dropped before the costly pulling taut (a roadmap path's
+    # length ranks it well among the classes).
+    raws = [roadmap_paths(lifted, sp, sig, holes) for sp, sig in found]
     if len(found) > count:
         keep = sorted(
             range(len(found)),
-            key=lambda i: path_length(_or(raws[i], found[i][0])),
+            key=lambda i: min(path_length(r) for r in raws[i] or [found[i][0]]),
         )[:count]
         found = [found[i] for i in sorted(keep)]
         raws = [raws[i] for i in sorted(keep)]
-    # Roadmap paths of their class are pulled taut together; the others (and any the pulling
-    # took out of its class, which the guard prevents) start from the skeleton path.
-    ready: dict[int, Array] = {}
-    for i, raw in enumerate(raws):
-        if raw is not None and holes.signature(raw) == found[i][1]:
-            ready[i] = raw
-    pulled = ready
-    if taut and ready:
-        pulled = dict(zip(ready, _pull_taut(list(ready.values()), space, holes), strict=True))
+    # Roadmap paths are pulled taut together, each class keeps its shortest; a class with none
+    # (or whose pulled paths all left it, which the guard prevents) starts from its skeleton path.
+    batch = [(i, raw) for i, rs in enumerate(raws) for raw in rs]
+    pulled = [raw for _, raw in batch]
+    if taut and batch:
+        pulled = _settle(_pull_taut(pulled, space, holes), space, holes)
     out = []
     for i, (skeleton_path, sig) in enumerate(found):
-        raw, points = raws[i], pulled.get(i)
-        if points is None or raw is None or holes.signature(points) != sig:
+        tries = [
+            (path_length(points), k)
+            for k, ((j, _), points) in enumerate(zip(batch, pulled, strict=True))
+            if j == i and holes.signature(points) == sig
+        ]
+        if tries:
+            k = min(tries)[1]
+            raw, points = batch[k][1], pulled[k]
+            if taut and crossing_word(skeleton_path, holes) not in {
+                crossing_word(r, holes) for r in raws[i]
+            }:
+                # The skeleton path winds another way than the roadmap paths: pulled taut too.
+                other = _taut(skeleton_path, space, holes)
+                if path_length(other) < path_length(points) and holes.signature(other) == sig:
+                    raw, points = skeleton_path, other
+        else:
             raw = skeleton_path
             points = _taut(raw, space, holes) if taut else raw
         if holes.signature(points) != sig:  # cannot happen with the guard; never trust it blindly

@@ -66,19 +66,51 @@ def connections(
     b = np.vstack([xy[near[0]], xy[near[1]], goal])
     ok = space.checker.segments_free(a, b)
     seen = (near[0][ok[: near[0].size]], near[1][ok[near[0].size : -1]])
-    links = []
-    for p, d, visible in zip(ends, dists, seen, strict=True):
-        if not anchor[visible].any():
-            candidates = np.nonzero(anchor)[0]
-            order = candidates[np.argsort(d[candidates], kind="stable")]
-            for first in range(0, order.size, 256):
-                batch = order[first : first + 256]
-                hit = space.checker.segments_free(np.repeat(p[None], batch.size, 0), xy[batch])
-                if hit.any():
-                    visible = np.union1d(visible, batch[hit][:1])
-                    break
-        links.append((visible, d[visible]))
+    links = [
+        _anchored(p, d, visible, xy, space, anchor)
+        for p, d, visible in zip(ends, dists, seen, strict=True)
+    ]
     return links[0], links[1], bool(ok[-1])
+
+
+def end_links(
+    point: NDArray[np.float64],
+    xy: NDArray[np.float64],
+    space: FreeSpace,
+    lattice: NDArray[np.bool_],
+    anchor: NDArray[np.bool_],
+) -> Link:
+    """The links of one end, as :func:`connections` makes them (for callers that reuse an end's
+    links with several other ends)."""
+    d = np.linalg.norm(xy - point, axis=1)
+    near = np.nonzero((d <= CONNECT_RADIUS) & lattice)[0]
+    ok = space.checker.segments_free(np.repeat(point[None], near.size, 0), xy[near])
+    return _anchored(point, d, near[ok], xy, space, anchor)
+
+
+def _anchored(
+    p: NDArray[np.float64],
+    d: NDArray[np.float64],
+    visible: NDArray[np.intp],
+    xy: NDArray[np.float64],
+    space: FreeSpace,
+    anchor: NDArray[np.bool_],
+) -> Link:
+    """``visible`` and, when none of them is an anchor, the nearest visible anchor node."""
+    if not anchor[visible].any():
+        candidates = np.nonzero(anchor)[0]
+        order = candidates[np.argsort(d[candidates], kind="stable")]
+        # Nearest first, in growing batches: the same node as one batch of all (the first
+        # visible in order), with far fewer segments proven when it is near.
+        first, size = 0, 16
+        while first < order.size:
+            batch = order[first : first + size]
+            hit = space.checker.segments_free(np.repeat(p[None], batch.size, 0), xy[batch])
+            if hit.any():
+                visible = np.union1d(visible, batch[hit][:1])
+                break
+            first, size = first + size, min(4 * size, 256)
+    return visible, d[visible]
 
 
 def graph_path(

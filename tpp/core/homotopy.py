@@ -4,7 +4,7 @@ A **hole** is a connected piece of the obstacle set grown by the safety margin t
 space surrounds: obstacles whose grown shapes merge form one hole; shapes that touch the map sides
 or the reach limits belong to the free space's outer boundary and are no holes (every path passes
 them on the same side). This module needs only a point inside each hole, so it serves any
-planning space of two coordinates; the plane's holes are found by :mod:`tpp.plane.holes`.
+planning space of two coordinates; the plane's holes are found by :mod:`tpp.core.holes`.
 
 The **signature** of a path from start to goal is, for each hole, the angle ``alpha_h`` the path
 sweeps around a point ``z_h`` inside the hole (counter-clockwise positive). All paths in one class

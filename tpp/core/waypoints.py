@@ -122,15 +122,24 @@ def _visible(
     which = list(candidates) if which is None else which
     if not which:
         return []
-    a = np.vstack([np.repeat(raws[j][cur[j] : cur[j] + 1], candidates[j].size, 0) for j in which])
-    b = np.vstack([raws[j][candidates[j]] for j in which])
-    ok = np.split(checker.segments_free(a, b), np.cumsum([candidates[j].size for j in which])[:-1])
-    if guard is not None:
-        ok = [
-            o & guard.shortcut_mask(raws[j], cur[j], candidates[j])
-            for o, j in zip(ok, which, strict=True)
+    if guard is None:
+        kept = [np.ones(candidates[j].size, dtype=bool) for j in which]
+    else:  # only the shortcuts that keep the class are proven free
+        kept = [guard.shortcut_mask(raws[j], cur[j], candidates[j]) for j in which]
+    a = np.vstack(
+        [
+            np.repeat(raws[j][cur[j] : cur[j] + 1], k.sum(), 0)
+            for j, k in zip(which, kept, strict=True)
         ]
-    return ok
+    )
+    b = np.vstack([raws[j][candidates[j][k]] for j, k in zip(which, kept, strict=True)])
+    free = np.split(checker.segments_free(a, b), np.cumsum([k.sum() for k in kept])[:-1])
+    out = []
+    for k, f in zip(kept, free, strict=True):
+        ok = np.zeros(k.size, dtype=bool)
+        ok[k] = f
+        out.append(ok)
+    return out
 
 
 def densify(points: NDArray[np.float64], step: float) -> NDArray[np.float64]:

@@ -15,11 +15,13 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from scara import Scara
-from tpp.core.alternatives import ClassPath, class_paths
+from tpp.core.alternatives import ClassPath, class_paths, closed_passages
 from tpp.core.graph import RoadmapGraph, connected_in_free_space
+from tpp.core.holes import holes_of
 from tpp.core.homotopy import Holes, Side, Signature
 from tpp.core.plan import Method, PlanResult, PlanStatus, Waypoints
 from tpp.core.prm import prm_path
@@ -27,7 +29,6 @@ from tpp.core.roadmap import skeleton_roadmap, tpp_roadmap
 from tpp.core.space import FreeSpace
 from tpp.core.waypoints import paper_waypoints, path_length, shortcut, tighten
 from tpp.plane.geometry import ObstacleField
-from tpp.plane.holes import holes_of
 from tpp.plane.space import free_space
 from tpp.problem.scenario import Scenario
 
@@ -170,13 +171,14 @@ def plan_path(
         common["holes"] = holes
         common["constraints"] = _constraints(alternatives, required, sides)
         if not found:
+            why = _why_not(space, holes, required, skeleton) if required is not None else ""
             return PlanResult(
                 status=PlanStatus.NO_PATH,
                 points=np.zeros((0, 2)),
                 length=math.inf,
                 raw_points=np.zeros((0, 2)),
                 compute_time_s=time.perf_counter() - t0,
-                message="no collision-free path " + _describe(required, sides),
+                message="no collision-free path " + _describe(required, sides) + why,
                 **common,
             )
         points, raw = found[0].points, found[0].raw_points
@@ -242,6 +244,27 @@ def _in_classes(
             for p in [paper_waypoints(o.raw_points, space.checker)]
         ]
     return tuple([*head, *others][:count])
+
+
+def _why_not(
+    space: FreeSpace, holes: Holes, required: Signature, skeleton: NDArray[np.bool_] | None
+) -> str:
+    """Why a class has no path, when it is a passage the free space does not open ("" else)."""
+    pairs = closed_passages(space, holes, required, skeleton=skeleton)
+    if not pairs:
+        return ""
+    parts = []
+    for i, j in pairs:
+        a, b = (shapely.Polygon(holes.holes[k].outline) for k in (i, j))
+        parts.append(
+            f"between {holes.holes[i].name} and {holes.holes[j].name} "
+            f"(their grown shapes {shapely.distance(a, b):.4f} m apart)"
+        )
+    return (
+        ": the class passes "
+        + " and ".join(parts)
+        + f", where the free space's grid (cells of {space.grid.cell} m) opens no passage"
+    )
 
 
 def _describe(required: Signature | None, sides: Mapping[str, Side] | None) -> str:

@@ -1,4 +1,6 @@
-"""The holes of the plane's free space, for the homotopy classes of the tool point's paths.
+"""The holes of a scene's plan view, for homotopy classes: the tool point's paths in version 1,
+the tool tip's at a traverse height in version 2 (:mod:`tpp.cspace.classes` passes the plan view
+of the solids the tip cannot pass over there).
 
 A hole is a connected piece of the obstacle set grown by the safety margin that the free space
 surrounds (:mod:`tpp.core.homotopy`, where signatures are defined and computed). Holes are found on
