@@ -59,8 +59,8 @@ def plan_path(
     seed : int, keyword-only
         PRM's random seed.
     waypoints, alternatives, required, sides : keyword-only
-        What ``points`` holds and the homotopy-class options (:func:`tpp.plane.planner.plan_path`);
-        the plane only, for now: the whole arm takes the defaults.
+        What ``points`` holds and the homotopy-class options (:func:`tpp.plane.planner.plan_path`,
+        :func:`tpp.cspace.planner.plan_arm_path`: the arm's classes and the waypoints it takes).
     **space_options
         Options of the space's planner (:func:`tpp.plane.planner.plan_path`,
         :func:`tpp.cspace.planner.plan_arm_path`).
@@ -78,16 +78,18 @@ def plan_path(
     if alpha is None:
         alpha = default_alpha(scenario)
     if isinstance(scenario, Scenario3D):
-        given = {
-            "waypoints": Waypoints(waypoints) is not Waypoints.SHORTCUT,
-            "alternatives": alternatives != 1,
-            "required": required is not None,
-            "sides": bool(sides),
-        }
-        for option, used in given.items():
-            if used:
-                raise ValueError(f"{option}: not available for version-2 scenarios (the arm)")
-        return plan_arm_path(scenario, method, alpha=alpha, seed=seed, robot=robot, **space_options)
+        return plan_arm_path(
+            scenario,
+            method,
+            alpha=alpha,
+            seed=seed,
+            robot=robot,
+            waypoints=waypoints,
+            alternatives=alternatives,
+            required=required,
+            sides=sides,
+            **space_options,
+        )
     if not isinstance(scenario, Scenario):
         raise ValueError(f"scenario: not a scenario of a known version, got {type(scenario)!r}")
     return plan_plane_path(

@@ -49,8 +49,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,16 +59,28 @@ from numpy.typing import NDArray
 from scara import Scara, UnreachableError, ik
 from scara.kinematics import tip_points
 from tpp.core.graph import RoadmapGraph, connections, stride_mask
-from tpp.core.plan import Candidate, Method, PlanResult, PlanStatus
+from tpp.core.homotopy import Side, Signature
+from tpp.core.plan import Candidate, Method, PlanResult, PlanStatus, Waypoints
 from tpp.core.prm import prm_path
 from tpp.core.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
 from tpp.core.space import FreeSpace
 from tpp.core.waypoints import path_length, shortcut
 from tpp.cspace.checker import ArmChecker
+from tpp.cspace.classes import ArmClassPath
 from tpp.cspace.estimate import estimated_time_s
+from tpp.cspace.search import (
+    SHORTCUT_WINDOW,
+    ClassSearch,
+    constraints_of,
+    describe,
+    motion_waypoints,
+)
 from tpp.cspace.space import DEFAULT_RESOLUTION_RAD, arm_space
 from tpp.problem.scenario3d import Scenario3D
+from tpp.problem.shapes import obstacle_name
 from tpp.tolerances import SAME_POINT_TOL_M
+
+Array = NDArray[np.float64]
 
 __all__ = ["DEFAULT_ALPHA_3D", "ArmPlan", "layers_of", "plan_arm_path"]
 
@@ -78,9 +91,6 @@ DEFAULT_ALPHA_3D = 4.0
 #: PRM defaults in configuration space: samples and neighbour radius [rad].
 PRM_SAMPLES_3D = 1500
 PRM_RADIUS_RAD = 0.35
-#: Candidates per shortcut step (:func:`tpp.core.waypoints.shortcut`): a joint-space segment costs
-#: far more to prove than a segment in the plane.
-SHORTCUT_WINDOW = 16
 #: A traverse height clears an obstacle's top by the margin plus this [m].
 _CLEAR_EXTRA_M = 1e-4
 
@@ -103,12 +113,29 @@ class ArmPlan(PlanResult):
         Every layer and elbow pair considered, in order of height.
     resolution_rad : float
         The configuration-space grid's cell that gave the result [rad].
+    alternatives : tuple of ArmClassPath
+        With ``alternatives > 1`` or a class constraint: motions in pairwise distinct arm
+        classes (:mod:`tpp.cspace.classes`), the returned one first, then the others by their
+        estimated time; otherwise empty.
     """
 
     q: NDArray[np.float64] = field(kw_only=True)
     tip_z_m: float = field(kw_only=True)
     candidates: tuple[Candidate, ...] = field(default=(), kw_only=True)
     resolution_rad: float = field(default=DEFAULT_RESOLUTION_RAD, kw_only=True)
+
+    def with_class(self, chosen: ArmClassPath) -> ArmPlan:
+        """The same plan with ``chosen``'s motion as its path (first in ``alternatives``)."""
+        return dataclasses.replace(
+            self,
+            q=chosen.q,
+            points=chosen.points,
+            length=chosen.length,
+            tip_z_m=chosen.tip_z_m,
+            space=chosen.space,
+            raw_points=chosen.raw_points,
+            alternatives=(chosen, *(c for c in self.alternatives if c is not chosen)),
+        )
 
     @property
     def elbows(self) -> tuple[int, int]:
@@ -166,6 +193,10 @@ def plan_arm_path(
     layers: Sequence[float] | None = None,
     finest_rad: float = FINEST_RESOLUTION_RAD,
     exact_edges: bool = False,
+    waypoints: Waypoints | str = Waypoints.SHORTCUT,
+    alternatives: int = 1,
+    required: Signature | str | None = None,
+    sides: Mapping[str, Side] | None = None,
 ) -> ArmPlan:
     """Plan the whole arm's motion; the result's ``status`` says whether it worked.
 
@@ -174,12 +205,34 @@ def plan_arm_path(
     no path, the planner tries again on grids of half the cell down to ``finest_rad``: a
     passage narrower than a cell needs a finer one; and when none of them does, again with the
     grid edges near the obstacles proven one by one (``exact_edges``) rather than dropped.
+
+    ``waypoints``: ``shortcut`` (default) or ``raw`` (the roadmap path itself, no shortcut).
+    ``alternatives``, ``required`` and ``sides`` ask for motions in distinct arm classes
+    (:mod:`tpp.cspace.classes`), as :func:`tpp.plane.planner.plan_path` does in the plane: up to
+    ``alternatives`` of them in ``alternatives``, the default motion first when it is accepted, the
+    others by their estimated time; with a constraint the returned motion is the first accepted
+    one. Classes are searched on the grid that gave the default motion.
     """
     method = Method(method)
     if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
         raise ValueError(f"alpha must be a finite number >= 0, got {alpha!r}")
     if not (resolution_rad > 0 and math.isfinite(resolution_rad)):
         raise ValueError(f"resolution_rad must be > 0, got {resolution_rad!r}")
+    if isinstance(alternatives, bool) or not isinstance(alternatives, int) or alternatives < 1:
+        raise ValueError(f"alternatives must be an integer >= 1, got {alternatives!r}")
+    if waypoints not in (Waypoints.SHORTCUT, Waypoints.RAW):
+        raise ValueError(
+            f"waypoints must be shortcut or raw for the whole arm, got {waypoints!r} (the "
+            "paper's points are the tool point's, in the plane)"
+        )
+    waypoints = Waypoints(waypoints)
+    constrained = required is not None or bool(sides)
+    if sides:
+        known = [obstacle_name(scenario, i) for i in range(len(scenario.obstacles))]
+        for ident in sides:
+            if ident not in known:
+                names = ", ".join(known) or "none"
+                raise ValueError(f"no obstacle {ident!r} in the scenario (obstacles: {names})")
     t0 = time.perf_counter()
     robot = robot or Scara()
     base = ArmChecker.from_scenario(scenario, robot, 0.0)
@@ -188,6 +241,7 @@ def plan_arm_path(
     d3_s, d3_g = (float(robot.d3_of_z_tip(p[2])) for p in (scenario.start, scenario.goal))
     candidates: list[Candidate] = []
     best: tuple[float, NDArray[np.float64], float, FreeSpace] | None = None
+    best_pair: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
     links: dict[str, NDArray[np.float64]] = {}
     maps: dict[float, _Layer] = {}
     # Each layer and elbow pair, in order of a lower bound on its estimate (the vertical moves
@@ -199,16 +253,13 @@ def plan_arm_path(
         d3 = float(robot.d3_of_z_tip(z))
         for qs in starts:
             for qg in goals:
-                straight = _waypoints(np.vstack([qs, qg]), d3_s, d3, d3_g)
+                straight = motion_waypoints(np.vstack([qs, qg]), d3_s, d3, d3_g)
                 todo.append((estimated_time_s(robot, straight), z, d3, qs, qg))
     todo.sort(key=lambda item: (item[0], item[1]))
     # Bridge cells on the last grid tried only (docstring): they never change a path found without.
     last = exact_edges and resolution_rad / 2.0 < finest_rad * (1 - 1e-9)
-    for bound, z, d3, qs, qg in todo:
-        elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
-        if best is not None and bound >= best[0]:
-            candidates.append(Candidate(math.nan, elbows=elbows, tip_z_m=z))
-            continue
+
+    def layer_at(z: float, d3: float) -> _Layer:
         if z not in maps:
             space = arm_space(
                 scenario,
@@ -219,17 +270,27 @@ def plan_arm_path(
                 links=links,
                 make_bridges=last,
             )
-            maps[z] = _Layer(space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges)
-        traverse = maps[z]
+            maps[z] = _Layer(
+                space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges, waypoints
+            )
+        return maps[z]
+
+    for bound, z, d3, qs, qg in todo:
+        elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
+        if best is not None and bound >= best[0]:
+            candidates.append(Candidate(math.nan, elbows=elbows, tip_z_m=z))
+            continue
+        traverse = layer_at(z, d3)
         path = traverse.path(qs, qg)
         if path is None:
             candidates.append(Candidate(math.inf, elbows=elbows, length=math.inf, tip_z_m=z))
             continue
-        q = _waypoints(path, d3_s, d3, d3_g)
+        q = motion_waypoints(path, d3_s, d3, d3_g)
         est = estimated_time_s(robot, q)
         candidates.append(Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z))
         if best is None or est < best[0] - 1e-12:
             best = (est, q, z, traverse.space)
+            best_pair = (qs, qg)
     candidates.sort(key=lambda c: (c.tip_z_m, *(-e for e in c.elbows or ())))
     elapsed = time.perf_counter() - t0
     retry = None
@@ -251,55 +312,75 @@ def plan_arm_path(
             layers=layers,
             finest_rad=finest_rad,
             exact_edges=retry[1],
+            waypoints=waypoints,
+            alternatives=alternatives,
+            required=required,
+            sides=sides,
         )
         return dataclasses.replace(finer, compute_time_s=elapsed + finer.compute_time_s)
-    if best is None:
-        why = (
-            "no free configuration at start or goal"
-            if not (starts and goals)
-            else ("start and goal are not connected in the arm's free space")
-        )
-        return ArmPlan(
-            status=PlanStatus.NO_PATH,
-            method=method,
-            alpha=alpha if method is Method.TPP else None,
-            q=np.zeros((0, 3)),
-            points=np.zeros((0, 3)),
-            length=math.inf,
-            tip_z_m=math.nan,
-            compute_time_s=elapsed,
-            candidates=tuple(candidates),
-            message=why,
-            resolution_rad=resolution_rad,
-        )
-    _, q, z, space = best
-    points = tip_points(robot, q)
-    return ArmPlan(
-        status=PlanStatus.OK,
+    common: dict[str, Any] = dict(
         method=method,
         alpha=alpha if method is Method.TPP else None,
-        q=q,
+        waypoints=waypoints,
+        candidates=tuple(candidates),
+        resolution_rad=resolution_rad,
+    )
+    if best is None:
+        return _no_path(_no_path_reason(starts, goals), elapsed, common)
+    _, q, z, space = best
+    points = tip_points(robot, q)
+    plan = ArmPlan(
+        status=PlanStatus.OK,
         points=points,
         length=float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
+        q=q,
         tip_z_m=z,
         compute_time_s=elapsed,
-        candidates=tuple(candidates),
         space=space,
-        resolution_rad=resolution_rad,
+        **common,
+    )
+    if not (alternatives > 1 or constrained):
+        return plan
+    assert best_pair is not None
+    search = ClassSearch(scenario, robot, todo, layer_at, (d3_s, d3_g), required, sides)
+    classes = search.run(best, best_pair, alternatives)
+    common["holes"] = search.holes_of(classes[0].tip_z_m if classes else z)
+    common["constraints"] = constraints_of(alternatives, required, sides)
+    if not classes:
+        why = "no collision-free path " + describe(required, sides)
+        return _no_path(why, time.perf_counter() - t0, common)
+    chosen = dataclasses.replace(plan, alternatives=classes, **common).with_class(classes[0])
+    return dataclasses.replace(chosen, compute_time_s=time.perf_counter() - t0)
+
+
+def _no_path(why: str, elapsed: float, common: dict[str, Any]) -> ArmPlan:
+    return ArmPlan(
+        status=PlanStatus.NO_PATH,
+        q=np.zeros((0, 3)),
+        points=np.zeros((0, 3)),
+        length=math.inf,
+        tip_z_m=math.nan,
+        compute_time_s=elapsed,
+        message=why,
+        **common,
     )
 
 
-def _waypoints(
-    path: NDArray[np.float64], d3_start: float, d3_layer: float, d3_goal: float
-) -> NDArray[np.float64]:
-    """Rise, traverse, descend, as joint waypoints ``(N, 3)``; repeated ones dropped."""
-    rows = [np.append(path[0], d3_start)]
-    rows += [np.append(p, d3_layer) for p in path]
-    rows.append(np.append(path[-1], d3_goal))
-    q = np.vstack(rows)
-    keep = np.ones(q.shape[0], dtype=bool)
-    keep[1:] = np.any(np.abs(np.diff(q, axis=0)) > 1e-12, axis=1)
-    return q[keep]
+def _no_path_reason(starts: list[NDArray[np.float64]], goals: list[NDArray[np.float64]]) -> str:
+    """Why no layer gave a path, for the message of a "no path" result."""
+    if not (starts and goals):
+        return "no free configuration at start or goal"
+    why = "start and goal are not connected in the arm's free space"
+    branches_s = {int(np.sign(q[1]) or 1) for q in starts}
+    branches_g = {int(np.sign(q[1]) or 1) for q in goals}
+    if not branches_s & branches_g:  # every motion must change branch
+        (s,), (g,) = branches_s, branches_g
+        why += (
+            f": start (elbow {s:+d}) and goal (elbow {g:+d}) lie on different elbow branches, so "
+            "the motion must change branch through the straight arm (theta2 = 0), and no free "
+            "way does"
+        )
+    return why
 
 
 class _Layer:
@@ -314,6 +395,7 @@ class _Layer:
         prm_samples: int,
         prm_radius_rad: float,
         exact_edges: bool = False,
+        waypoints: Waypoints = Waypoints.SHORTCUT,
     ) -> None:
         self.space = space
         self.exact_edges = exact_edges
@@ -321,40 +403,75 @@ class _Layer:
         self.alpha = alpha
         self.seed = seed
         self.prm = (prm_samples, prm_radius_rad)
+        self.waypoints = waypoints
         self._roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None
         self._edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
+        self._graphs: dict[bytes, RoadmapGraph] = {}
+        self._paths: dict[bytes, NDArray[np.float64] | None] = {}
+
+    def _build(self) -> None:
+        """The TPP (TPP*: skeleton) roadmap and its edges; PRM's layer builds TPP's with the
+        default relaxation, for the class search."""
+        if self._roadmap is not None:
+            return
+        space = self.space
+        skeleton = skeleton_roadmap(space)
+        alpha = self.alpha if self.method is Method.TPP else DEFAULT_ALPHA_3D
+        roadmap = (
+            skeleton
+            if self.method is Method.TPP_STAR
+            else tpp_roadmap(space, alpha, skeleton=skeleton)
+        )
+        self._roadmap = (roadmap, skeleton)
+        edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
+        xy = space.nodes(cells)
+        lattice = stride_mask(cells, space.grid.cell)
+        # Any roadmap node may take the ends' links (in the plane only the skeleton's, so that
+        # the links do not depend on alpha): the nearest visible one is close.
+        self._edges = (edges, xy, lattice, np.ones(cells.shape[0], dtype=bool))
 
     def _graph(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> RoadmapGraph:
         """The layer's roadmap graph with ``qs`` and ``qg`` joined to it (edges built once)."""
-        edges, xy, lattice, on_anchor = self._edges
-        links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
-        return RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
+        key = np.concatenate([qs, qg]).tobytes()
+        if key not in self._graphs:
+            self._build()
+            edges, xy, lattice, on_anchor = self._edges
+            links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
+            self._graphs[key] = RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
+        return self._graphs[key]
+
+    def _ends_free(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> bool:
+        checker = self.space.checker
+        return bool(checker.points_free(qs[None])[0] and checker.points_free(qg[None])[0])
+
+    def search_graph(
+        self, qs: NDArray[np.float64], qg: NDArray[np.float64]
+    ) -> tuple[RoadmapGraph, NDArray[np.bool_]] | None:
+        """The roadmap graph joining ``qs`` and ``qg`` and the map's skeleton, for the class
+        search; None when an end is not free on this layer."""
+        if not self._ends_free(qs, qg):
+            return None
+        graph = self._graph(qs, qg)
+        assert self._roadmap is not None
+        return graph, self._roadmap[1]
 
     def path(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        """The planned traverse from ``qs`` to ``qg`` (None: no path), computed once."""
+        key = np.concatenate([qs, qg]).tobytes()
+        if key not in self._paths:
+            self._paths[key] = self._plan(qs, qg)
+        return self._paths[key]
+
+    def _plan(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
         space = self.space
-        checker = space.checker
-        if not (checker.points_free(qs[None])[0] and checker.points_free(qg[None])[0]):
+        if not self._ends_free(qs, qg):
             return None
         if self.method is Method.PRM:
             rng = np.random.default_rng(self.seed)
             raw, _, _ = prm_path(space, qs, qg, rng, *self.prm)
         else:
-            if self._roadmap is None:
-                skeleton = skeleton_roadmap(space)
-                roadmap = (
-                    skeleton
-                    if self.method is Method.TPP_STAR
-                    else tpp_roadmap(space, self.alpha, skeleton=skeleton)
-                )
-                self._roadmap = (roadmap, skeleton)
-                edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
-                xy = space.nodes(cells)
-                lattice = stride_mask(cells, space.grid.cell)
-                # Any roadmap node may take the ends' links (in the plane only the skeleton's,
-                # so that the links do not depend on alpha): the nearest visible one is close.
-                self._edges = (edges, xy, lattice, np.ones(cells.shape[0], dtype=bool))
             raw = self._graph(qs, qg).path()
-        if raw is None:
-            return None
+        if raw is None or self.waypoints is Waypoints.RAW:
+            return raw
         # No tightening: it cuts corners into more vertices, and the trajectory stops at each.
-        return shortcut(raw, checker, window=SHORTCUT_WINDOW)
+        return shortcut(raw, space.checker, window=SHORTCUT_WINDOW)

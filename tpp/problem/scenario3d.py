@@ -39,6 +39,13 @@ class Scenario3D(Scene):
     version: ClassVar[int] = 2
 
     @property
+    def elbow(self) -> int | None:
+        """The elbow branch the whole motion keeps: the one fixed at start or goal, or None when
+        neither is fixed or they differ (the motion then changes branch through theta2 = 0)."""
+        given = {e for e in (self.start_elbow, self.goal_elbow) if e is not None}
+        return given.pop() if len(given) == 1 else None
+
+    @property
     def heights(self) -> NDArray[np.float64]:
         """The obstacles' heights, ``(K,)`` [m]."""
         return np.array([o.height_m or 0.0 for o in self.obstacles], dtype=float)

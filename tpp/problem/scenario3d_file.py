@@ -91,7 +91,7 @@ def parse_scenario_v2(
     else:
         start, goal = cycle.stations[0].point, cycle.stations[1].point
     obstacles = parse_obstacles(raw, height=True)
-    elbows = parse_elbows(raw)
+    elbows = parse_elbows(raw, agree=False)  # the arm may change branch
     payload = payload_kg(raw["payload_kg"], "payload_kg", arm) if "payload_kg" in raw else 0.0
     image = map_image_name(raw)
     image_height: float | None = None

@@ -241,11 +241,11 @@ def parse_obstacles(raw: Mapping[str, Any], *, height: bool = False) -> tuple[Ob
     return obstacles
 
 
-def parse_elbows(raw: Mapping[str, Any]) -> dict[str, int]:
-    """The optional ``start_elbow`` and ``goal_elbow``, which must agree (a motion stays on one
-    elbow branch)."""
+def parse_elbows(raw: Mapping[str, Any], *, agree: bool = True) -> dict[str, int]:
+    """The optional ``start_elbow`` and ``goal_elbow``; with ``agree`` (version 1: a motion of
+    the tool point stays on one elbow branch) they must be equal."""
     elbows = {k: parse_elbow(raw[k], k) for k in ("start_elbow", "goal_elbow") if k in raw}
-    if len(set(elbows.values())) > 1:
+    if agree and len(set(elbows.values())) > 1:
         raise error(
             "goal_elbow",
             f"{elbows['goal_elbow']:+d} differs from start_elbow {elbows['start_elbow']:+d}; a "
