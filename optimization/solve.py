@@ -23,6 +23,7 @@ from typing import Any
 
 from numpy.typing import ArrayLike
 
+from optimization.arm.objective import fastest_arm_motion
 from optimization.arm.pipeline import optimize_arm
 from optimization.core.outcome import Outcome
 from optimization.cycle.plan import CycleResult, Thermal, plan_cycle
@@ -158,7 +159,8 @@ def solve(
         ``objective="time"``.
     objective : {"length", "time"}, keyword-only
         ``time``: the fastest certified motion over the best classes and both elbow branches (the
-        plane), never slower than ``length``.
+        plane; the whole arm: over its classes, elbow branches and traverse heights,
+        :mod:`optimization.arm.objective`), never slower than ``length``.
     optimize_motion : bool, keyword-only
         False: the path only (not for cycles, which are planned and timed leg by leg).
     thermal : {"report", "enforce"}, keyword-only
@@ -184,15 +186,28 @@ def solve(
     if isinstance(scenario, CycleScenario):
         if not optimize_motion:
             raise ValueError("optimize_motion: a cycle is planned and timed leg by leg")
-        if timed:
-            raise ValueError("objective: not available for cycles")
+        for name, given in (
+            ("class", required is not None),
+            ("pass", bool(sides)),
+            ("waypoints", Waypoints(waypoints) is not Waypoints.SHORTCUT),
+        ):
+            if given:
+                raise ValueError(
+                    f"{name}: not available for cycles (a class or waypoints are a motion's; a "
+                    "cycle's legs go different ways)"
+                )
+        count = alternatives if alternatives is not None else (5 if timed else 1)
         cycle = plan_cycle(
-            scenario, robot=robot, method=method, alpha=alpha, seed=seed, thermal=thermal
+            scenario,
+            robot=robot,
+            method=method,
+            alpha=alpha,
+            seed=seed,
+            thermal=thermal,
+            alternatives=count,
         )
         elapsed = time.perf_counter() - t0
         return Solution(scenario, None, None, cycle, plan_s=elapsed, total_s=elapsed)
-    if timed and isinstance(scenario, Scenario3D):
-        raise ValueError("objective: time is not available for version-2 scenarios (the arm)")
     count = alternatives if alternatives is not None else (5 if timed else 1)
     options: dict[str, Any] = dict(alpha=alpha, seed=seed, waypoints=waypoints, robot=robot)
     if count != 1 or required is not None or sides:
@@ -201,8 +216,12 @@ def solve(
     plan_s = time.perf_counter() - t0
     outcome: Outcome | None = None
     candidates: tuple[Candidate, ...] = ()
-    if timed:
-        assert isinstance(scenario, Scenario)  # the arm was refused above
+    if timed and isinstance(scenario, Scenario3D):
+        assert isinstance(planned, ArmPlan)
+        arm = fastest_arm_motion(scenario, planned, robot=robot, dt_s=dt_s)
+        outcome, planned, candidates = arm.optimized, arm.planned, arm.candidates
+    elif timed:
+        assert isinstance(scenario, Scenario)
         fastest = fastest_motion(scenario, planned, robot=robot, dt_s=dt_s)
         outcome, planned, candidates = fastest.optimized, fastest.planned, fastest.candidates
     elif optimize_motion:

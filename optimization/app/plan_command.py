@@ -26,17 +26,23 @@ __all__ = ["plan_command"]
 
 def _refuse(args: argparse.Namespace, scenario: Scene) -> None:
     """The options that the scenario's problem does not take, by name."""
-    if isinstance(scenario, Scenario3D):
+    if isinstance(scenario, CycleScenario):
         given = {
-            "--alternatives": args.alternatives is not None,
             "--class": args.klass is not None,
             "--pass": bool(args.passes),
-            "--objective": args.objective != "length",
             "--waypoints": args.waypoints != "shortcut",
         }
         for option, used in given.items():
             if used:
-                raise UsageError(f"{option}: not available for version-2 scenarios (the whole arm)")
+                raise UsageError(
+                    f"{option}: not available for cycles (a class or waypoints are a motion's; "
+                    "a cycle's legs go different ways)"
+                )
+    elif isinstance(scenario, Scenario3D) and args.waypoints == "paper":
+        raise UsageError(
+            "--waypoints: paper is the tool point's in the plane (version 1); the whole arm "
+            "takes shortcut or raw"
+        )
     if isinstance(scenario, CycleScenario):
         if args.no_optimize:
             raise UsageError("--no-optimize: a cycle is planned and timed leg by leg")
@@ -146,7 +152,19 @@ def _summary(args: argparse.Namespace, solution: Solution, doc: dict[str, Any]) 
                 f"; trajectory {optimized.duration_s:.3f} s [{optimized.status.value}], "
                 f"clearance {clear}"
             )
-        return line
+        if planned.signature is not None:
+            line += f"; class {planned.signature}"
+        lines = [line]
+        for k, alt in enumerate(doc.get("alternatives", ())):
+            est, cert = alt["estimated_duration"], alt.get("certified_duration")
+            timing = "estimate " + (f"{est:.3f} s" if est is not None else "-")
+            timing += f", certified {cert:.3f} s" if cert is not None else ""
+            timing += " (chosen)" if alt.get("chosen") else ""
+            lines.append(
+                f"  class {k}: {alt['signature']}, elbows {alt['elbows'][0]:+d}/"
+                f"{alt['elbows'][1]:+d}, traverse z = {alt['tip_z']:.3f} m, {timing}"
+            )
+        return "\n".join(lines)
     line = (
         f"{args.method}: {planned.points.shape[0]} points, {planned.length:.4f} m, "
         f"planned in {planned.compute_time_s * 1e3:.1f} ms"

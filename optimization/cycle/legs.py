@@ -28,6 +28,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +45,7 @@ from scara import Scara
 from scara.kinematics import tip_points
 from tpp.core.plan import Candidate, Method, PlanStatus
 from tpp.cspace.checker import prisms_of
+from tpp.cspace.classes import ArmClassPath
 from tpp.cspace.estimate import estimated_time_s
 from tpp.cspace.planner import DEFAULT_ALPHA_3D, ArmPlan, layers_of, plan_arm_path
 from tpp.problem.cycle import CycleScenario, Leg
@@ -60,6 +62,12 @@ HEIGHTS_TIMED = 2
 #: A higher traverse wins only when it is faster by more than this share (the arm need not
 #: rise further for a gain within the optimiser's noise).
 HIGHER_GAIN = 0.005
+#: Motions of another class or elbow branch timed per leg, at most (one: the other branch alone).
+OTHERS_TIMED = 2
+#: They are timed when estimated within this factor of the leg's own best: the estimate ignores
+#: torque, and changing branch moves joint 2 rather than the heavier joint 1
+#: (:data:`optimization.arm.objective.MAX_ESTIMATE_RATIO`).
+MAX_ESTIMATE_RATIO = 1.5
 #: Heights tried above each layer (below the next one) [m].
 EXTRA_HEIGHTS_M = (0.01, 0.02, 0.04, 0.08)
 
@@ -178,6 +186,64 @@ class _Leg:
         return None
 
 
+@dataclass(frozen=True)
+class _Option:
+    """One motion a leg weighs: a traverse at one height, in one class, on one elbow pair."""
+
+    estimate: float
+    z: float
+    layer: Scenario3D  # the leg's problem with its ends at the traverse height
+    plan: ArmPlan
+    q: Array  # the whole leg's joint polyline
+    default: bool  # the leg's own branch and default class (weighed as always)
+
+
+def _options(
+    problem: Scenario3D,
+    leg: Leg,
+    robot: Scara,
+    timer: _Leg,
+    structural: list[float],
+    *,
+    planner: dict[str, Any],
+    default: bool,
+    alternatives: int,
+    extra_heights: bool,
+) -> tuple[list[_Option], dict[float, Candidate]]:
+    """The motions of ``problem`` to weigh, height by height, and the heights' candidates."""
+    (xa, ya, _), (xb, yb, _) = leg.start.point, leg.end.point
+    options: list[_Option] = []
+    candidates: dict[float, Candidate] = {}
+    top = float(robot.z_tip(0.0))
+    for k, z in enumerate(structural):
+        layer = dataclasses.replace(problem, start=(xa, ya, z), goal=(xb, yb, z))
+        plan = plan_arm_path(layer, robot=robot, layers=[z], alternatives=alternatives, **planner)
+        if plan.status is not PlanStatus.OK:
+            candidates[z] = Candidate(math.inf, tip_z_m=z)
+            continue
+        # A longer rise reaches the depart height sooner (its S-curve keeps full jerk longer):
+        # heights between this layer and the next share its path (raising only frees the arm).
+        above = structural[k + 1] if k + 1 < len(structural) else top + SAME_POINT_TOL_M
+        extra = [z + e for e in EXTRA_HEIGHTS_M] if extra_heights else []
+        variants = [plan] + [
+            plan.with_class(c) for c in plan.alternatives[1:] if isinstance(c, ArmClassPath)
+        ]
+        for v, variant in enumerate(variants):
+            for zz in [z, *[h for h in extra if h < above - SAME_POINT_TOL_M and h <= top]]:
+                if v > 0 and zz != z:  # other classes at their layer's height only
+                    continue
+                d3 = float(robot.d3_of_z_tip(zz))
+                at = dataclasses.replace(problem, start=(xa, ya, zz), goal=(xb, yb, zz))
+                moved = dataclasses.replace(variant, q=variant.q.copy(), tip_z_m=zz)
+                moved.q[:, 2] = d3
+                q = _leg_polyline(robot, leg, moved.q)
+                estimate = timer.estimate(q, moved.q)
+                if v == 0:
+                    candidates[zz] = Candidate(estimate, elbows=moved.elbows, tip_z_m=zz)
+                options.append(_Option(estimate, zz, at, moved, q, default and v == 0))
+    return options, candidates
+
+
 def plan_leg(
     scenario: CycleScenario,
     leg: Leg,
@@ -190,9 +256,14 @@ def plan_leg(
     seed: int = 0,
     heights: list[float] | None = None,
     certify_dt_s: float = 1e-3,
+    change_elbow: bool = True,
+    alternatives: int = 1,
 ) -> LegMotion | None:
     """Plan and time ``leg`` of the cycle ``scenario`` (module docstring); None when no height
-    gives a path. ``heights`` replaces :func:`leg_heights`.
+    gives a path. ``heights`` replaces :func:`leg_heights`. ``change_elbow``: with the start's
+    branch fixed and the goal's free, also weigh arriving on the other branch (the leg changes
+    branch through the straight arm); ``alternatives``: also weigh up to that many classes per
+    height (:mod:`tpp.cspace.classes`).
 
     Raises
     ------
@@ -202,83 +273,117 @@ def plan_leg(
     robot = robot or Scara()
     problem = scenario.leg_scenario(leg, start_elbow, goal_elbow)
     timer = _Leg(problem, leg, robot, certify_dt_s)
-    (xa, ya, _), (xb, yb, _) = leg.start.point, leg.end.point
-    planned: list[tuple[float, float, Scenario3D, ArmPlan, Array]] = []
-    candidates: dict[float, Candidate] = {}
     structural = heights if heights is not None else leg_heights(problem, leg, robot)
-    top = float(robot.z_tip(0.0))
-    for k, z in enumerate(structural):
-        layer = dataclasses.replace(problem, start=(xa, ya, z), goal=(xb, yb, z))
-        plan = plan_arm_path(
-            layer,
-            method,
-            alpha=DEFAULT_ALPHA_3D if alpha is None else alpha,
-            seed=seed,
-            robot=robot,
-            layers=[z],
+    planner: dict[str, Any] = dict(
+        method=method, alpha=DEFAULT_ALPHA_3D if alpha is None else alpha, seed=seed
+    )
+    planned, candidates = _options(
+        problem,
+        leg,
+        robot,
+        timer,
+        structural,
+        planner=planner,
+        default=True,
+        alternatives=alternatives,
+        extra_heights=heights is None,
+    )
+    if change_elbow and start_elbow is not None and goal_elbow is None:
+        other = scenario.leg_scenario(leg, start_elbow, -start_elbow)
+        changed, _ = _options(
+            other,
+            leg,
+            robot,
+            timer,
+            structural,
+            planner=planner,
+            default=False,
+            alternatives=alternatives,
+            extra_heights=heights is None,
         )
-        if plan.status is not PlanStatus.OK:
-            candidates[z] = Candidate(math.inf, tip_z_m=z)
-            continue
-        # A longer rise reaches the depart height sooner (its S-curve keeps full jerk longer):
-        # heights between this layer and the next share its path (raising only frees the arm).
-        above = structural[k + 1] if k + 1 < len(structural) else top + SAME_POINT_TOL_M
-        extra = [] if heights is not None else [z + e for e in EXTRA_HEIGHTS_M]
-        for zz in [z, *[h for h in extra if h < above - SAME_POINT_TOL_M and h <= top]]:
-            d3 = float(robot.d3_of_z_tip(zz))
-            at = dataclasses.replace(problem, start=(xa, ya, zz), goal=(xb, yb, zz))
-            moved = dataclasses.replace(plan, q=plan.q.copy(), tip_z_m=zz)
-            moved.q[:, 2] = d3
-            q = _leg_polyline(robot, leg, moved.q)
-            estimate = timer.estimate(q, moved.q)
-            candidates[zz] = Candidate(estimate, elbows=moved.elbows, tip_z_m=zz)
-            planned.append((estimate, zz, at, moved, q))
-    if not planned:
+        planned += changed
+    own = sorted((o for o in planned if o.default), key=lambda o: (o.estimate, o.z))
+    if not own:
         return None
-    planned.sort(key=lambda item: (item[0], item[1]))
-    best: tuple[Outcome, float, ArmPlan, Array] | None = None
-    failures = []
-    for _, z, layer, plan, q in planned[:HEIGHTS_TIMED]:
-        try:
-            traverse = optimize_arm(layer, plan, robot=robot, certify_dt_s=certify_dt_s)
-        except CertificationError as exc:
-            failures.append(f"z = {z:.4f} m: {exc}")
+    best: tuple[Outcome, float, _Option] | None = None
+    failures: list[str] = []
+    for option in own[:HEIGHTS_TIMED]:
+        timed = _timed(timer, option, robot, certify_dt_s, failures)
+        if timed is None:
             continue
-        found = timer.arch(traverse, q)
-        if found is None:
-            failures.append(f"z = {z:.4f} m: no arch motion passes its certificate")
-            continue
-        motion, blend = found
+        motion, blend = timed
+        z = option.z
         candidates[z] = dataclasses.replace(
             candidates[z], certified_s=motion.duration_s, blend=blend
         )
         if (
             best is None
             or motion.duration_s < best[0].duration_s * (1.0 - HIGHER_GAIN)
-            or (
-                z < best[2].tip_z_m
-                and motion.duration_s <= best[0].duration_s * (1.0 + HIGHER_GAIN)
-            )
+            or (z < best[2].z and motion.duration_s <= best[0].duration_s * (1.0 + HIGHER_GAIN))
         ):
-            best = (motion, blend, plan, q)
-    ordered = tuple(candidates[k] for k in sorted(candidates))
+            best = (motion, blend, option)
     if best is not None:
-        motion, blend, plan, q = best
-        return LegMotion(leg, _full_plan(robot, plan, q), motion, ordered, blend)
+        # Another branch or class: timed when its estimate can compete, chosen only when its
+        # certified motion is faster (so a leg is never slower than on its own branch).
+        others = sorted(
+            (
+                o
+                for o in planned
+                if not o.default and o.estimate < own[0].estimate * MAX_ESTIMATE_RATIO
+            ),
+            key=lambda o: (o.estimate, o.z),
+        )
+        chosen_other = None
+        for option in others[: OTHERS_TIMED if alternatives > 1 else 1]:
+            timed = _timed(timer, option, robot, certify_dt_s, [])
+            if timed is not None and timed[0].duration_s < best[0].duration_s * (1.0 - HIGHER_GAIN):
+                best = (timed[0], timed[1], option)
+                chosen_other = option
+        motion, blend, option = best
+        ordered = tuple(candidates[k] for k in sorted(candidates))
+        if chosen_other is not None:
+            ordered += (
+                Candidate(
+                    option.estimate,
+                    elbows=option.plan.elbows,
+                    tip_z_m=option.z,
+                    certified_s=motion.duration_s,
+                    blend=blend,
+                    chosen=True,
+                ),
+            )
+        return LegMotion(leg, _full_plan(robot, option.plan, option.q), motion, ordered, blend)
     # The fallback: the whole polyline through the pipeline with the ends kept.
-    for _, z, _, plan, q in planned:
-        full = _full_plan(robot, plan, q)
+    for option in own:
+        full = _full_plan(robot, option.plan, option.q)
         try:
             fallback = optimize_arm(
                 problem, full, robot=robot, certify_dt_s=certify_dt_s, keep_m=timer.keep
             )
         except CertificationError as exc:
-            failures.append(f"z = {z:.4f} m, whole leg: {exc}")
+            failures.append(f"z = {option.z:.4f} m, whole leg: {exc}")
             continue
+        z = option.z
         candidates[z] = dataclasses.replace(candidates[z], certified_s=fallback.duration_s)
         ordered = tuple(candidates[k] for k in sorted(candidates))
         return LegMotion(leg, full, fallback, ordered, None)
     raise CertificationError(f"{leg.label}: " + "; ".join(failures))
+
+
+def _timed(
+    timer: _Leg, option: _Option, robot: Scara, certify_dt_s: float, failures: list[str]
+) -> tuple[Outcome, float] | None:
+    """The certified arch motion of ``option`` and its blend, or None (the reason in
+    ``failures``)."""
+    try:
+        traverse = optimize_arm(option.layer, option.plan, robot=robot, certify_dt_s=certify_dt_s)
+    except CertificationError as exc:
+        failures.append(f"z = {option.z:.4f} m: {exc}")
+        return None
+    found = timer.arch(traverse, option.q)
+    if found is None:
+        failures.append(f"z = {option.z:.4f} m: no arch motion passes its certificate")
+    return found
 
 
 def _full_plan(robot: Scara, plan: ArmPlan, q: Array) -> ArmPlan:

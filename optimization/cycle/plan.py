@@ -2,9 +2,13 @@
 
 :func:`plan_cycle` plans and times every leg of a version-2 scenario's ``cycle``
 (:func:`optimization.cycle.legs.plan_leg`), in order: each leg starts on the elbow branch on which
-the previous one arrived (the arm is there), and the last leg of a closed cycle arrives on the
-branch the first one left from, so the cycle can repeat. ``cycle_time_s`` is the sum of the leg
-durations and the dwell at every station where a leg ends.
+the previous one arrived (the arm is there), and may arrive on the other branch (through the
+straight arm) when that motion is certified faster; the last leg of a closed cycle arrives on the
+branch the first one left from, so the cycle can repeat. The changes of branch are kept only when
+the whole cycle is faster with them than with every leg on the branch it starts on (a later leg
+may have to change back), and that cycle is planned too when a change leaves a later leg with no
+motion. ``cycle_time_s`` is the sum of the leg durations and the dwell at every station where a
+leg ends.
 
 **Thermal check.** Every leg respects the peak torques; continuous cycling also needs the RMS of
 each joint's effort over the repeated cycle (dwells included, joint 3 holding its load against
@@ -113,6 +117,49 @@ def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) ->
     return dataclasses.replace(lm, optimized=optimized)
 
 
+def _legs(
+    scenario: CycleScenario,
+    robot: Scara,
+    method: Method | str,
+    alpha: float | None,
+    seed: int,
+    certify_dt_s: float,
+    change_elbow: bool,
+    leg_options: dict[str, Any],
+) -> list[LegMotion]:
+    """Every leg planned and timed in order (module docstring)."""
+    legs = scenario.cycle.legs()
+    elbow = scenario.start_elbow
+    first: int | None = None
+    done: list[LegMotion] = []
+    for k, leg in enumerate(legs):
+        closing = scenario.cycle.closed and k == len(legs) - 1
+        lm = plan_leg(
+            scenario,
+            leg,
+            start_elbow=elbow,
+            goal_elbow=first if closing else None,
+            robot=robot,
+            method=method,
+            alpha=alpha,
+            seed=seed,
+            certify_dt_s=certify_dt_s,
+            change_elbow=change_elbow,
+            **leg_options,
+        )
+        if lm is None:
+            raise NoPathError(leg.label)
+        if first is None:
+            first = lm.plan.elbows[0]
+        elbow = lm.end_elbow
+        done.append(lm)
+    return done
+
+
+def _changed(lm: LegMotion) -> bool:
+    return lm.plan.elbows[0] != lm.plan.elbows[1]
+
+
 def plan_cycle(
     scenario: CycleScenario,
     *,
@@ -140,30 +187,22 @@ def plan_cycle(
     t0 = time.perf_counter()
     robot = robot or Scara()
     thermal = Thermal(thermal)
-    legs = scenario.cycle.legs()
-    elbow = scenario.start_elbow
-    first: int | None = None
-    done: list[LegMotion] = []
-    for k, leg in enumerate(legs):
-        closing = scenario.cycle.closed and k == len(legs) - 1
-        lm = plan_leg(
-            scenario,
-            leg,
-            start_elbow=elbow,
-            goal_elbow=first if closing else None,
-            robot=robot,
-            method=method,
-            alpha=alpha,
-            seed=seed,
-            certify_dt_s=certify_dt_s,
-            **leg_options,
-        )
-        if lm is None:
-            raise NoPathError(leg.label)
-        if first is None:
-            first = lm.plan.elbows[0]
-        elbow = lm.end_elbow
-        done.append(lm)
+    args = (scenario, robot, method, alpha, seed, certify_dt_s)
+    try:
+        done = _legs(*args, True, leg_options)
+    except (NoPathError, CertificationError):
+        # A leg that changed branch can leave a later one with no motion (the closing leg
+        # must return to the first branch): plan every leg on the branch it starts on.
+        done = _legs(*args, False, leg_options)
+    else:
+        if any(_changed(lm) for lm in done[1:]) or (
+            done and scenario.start_elbow is not None and _changed(done[0])
+        ):
+            # Each leg chose its branch for itself; the cycle keeps the changes only when the
+            # whole cycle is faster (a later leg may have to change back).
+            kept = _legs(*args, False, leg_options)
+            if sum(lm.duration_s for lm in done) >= sum(lm.duration_s for lm in kept):
+                done = kept
     timed = tuple(done)
     rated = robot.rated_continuous()
     report = thermal_check(thermal_legs(timed, robot), rated)

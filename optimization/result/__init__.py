@@ -56,7 +56,7 @@ def result_document(
         Wall times of the planning (scenario reading included) and of the whole run [s], measured
         by the caller, for the ``timing`` block (the plane: none without them).
     candidates : sequence of Candidate, keyword-only
-        The plane: what ``--objective time`` weighed, listed as ``alternatives``.
+        What ``--objective time`` weighed, listed as ``alternatives``.
 
     Raises
     ------
@@ -92,6 +92,7 @@ def result_document(
             dt_s=step,
             plan_s=plan_s or 0.0,
             total_s=total_s or 0.0,
+            candidates=candidates,
         )
     return plane_document(
         planned,

@@ -14,6 +14,7 @@ summing ``|tau_i qd_i|`` over all three joints.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 from optimization.core.certificate import Certificate
@@ -21,10 +22,18 @@ from optimization.core.outcome import Outcome
 from optimization.result.common import finite_or_none, solver_json
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from tpp.core.plan import Candidate
+from tpp.core.waypoints import path_length
+from tpp.cspace.classes import ArmClassPath
 from tpp.cspace.planner import ArmPlan
 from tpp.metrics import motion_metrics
 
-__all__ = ["arm_document", "certificate_json", "optimization_json", "trajectory_block"]
+__all__ = [
+    "arm_document",
+    "certificate_json",
+    "class_json",
+    "optimization_json",
+    "trajectory_block",
+]
 
 
 def _candidate_json(c: Candidate) -> dict[str, Any]:
@@ -36,6 +45,31 @@ def _candidate_json(c: Candidate) -> dict[str, Any]:
         "tried": c.tried,
         "joint_length": c.length if math.isfinite(c.length) else None,
         "estimated_time": c.estimated_s if math.isfinite(c.estimated_s) else None,
+    }
+
+
+def class_json(path: ArmClassPath) -> dict[str, Any]:
+    """The part of an ``alternatives`` entry that describes one arm class's motion."""
+    return {
+        "signature": str(path.signature),
+        "elbows": list(path.elbows),
+        "tip_z": path.tip_z_m,
+        "length": path.length,
+        "joint_length": path_length(path.traverse),
+        "points": path.points.tolist(),
+        "q": path.q.tolist(),
+        "estimated_duration": finite_or_none(path.estimated_s),
+    }
+
+
+def _weighed_json(c: Candidate) -> dict[str, Any]:
+    """An entry of the ``alternatives`` list that ``--objective time`` weighed."""
+    assert isinstance(c.path, ArmClassPath)
+    return {
+        **class_json(c.path),
+        "certified_duration": c.certified_s,
+        "default": c.default,
+        "chosen": c.chosen,
     }
 
 
@@ -96,8 +130,10 @@ def arm_document(
     dt_s: float,
     plan_s: float,
     total_s: float,
+    candidates: Sequence[Candidate] = (),
 ) -> dict[str, Any]:
-    """The version-2 result document of a plan and, when given, its certified trajectory."""
+    """The version-2 result document of a plan and, when given, its certified trajectory;
+    ``candidates``: what ``--objective time`` weighed (the ``alternatives`` list)."""
     doc: dict[str, Any] = {"version": 2, "status": "ok", "method": plan.method.value}
     params: dict[str, Any] = {
         "waypoints": plan.waypoints.value,
@@ -107,6 +143,7 @@ def arm_document(
         params["alpha"] = plan.alpha
     if optimized is not None:
         params["payload_kg"] = optimized.limits.payload_kg
+    params.update(plan.constraints)
     doc["parameters"] = params
     doc["path"] = {
         "points": plan.points.tolist(),
@@ -116,6 +153,8 @@ def arm_document(
         "elbows": list(plan.elbows),
         "candidates": [_candidate_json(c) for c in plan.candidates],
     }
+    if plan.signature is not None:
+        doc["path"]["signature"] = str(plan.signature)
     metrics: dict[str, Any] = {
         "distance_m": plan.length,
         "points": int(plan.points.shape[0]),
@@ -130,6 +169,12 @@ def arm_document(
         doc["optimization"] = optimization_json(optimized)
         timing.update(timing_json(optimized))
     doc["metrics"] = metrics
+    if candidates:
+        doc["alternatives"] = [_weighed_json(c) for c in candidates]
+    elif plan.alternatives:
+        doc["alternatives"] = [
+            class_json(a) for a in plan.alternatives if isinstance(a, ArmClassPath)
+        ]
     timing["total"] = total_s
     doc["timing"] = timing
     return doc

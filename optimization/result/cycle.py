@@ -17,10 +17,11 @@ from typing import Any
 from optimization.core.outcome import Outcome
 from optimization.cycle.activity import active_limits
 from optimization.cycle.plan import CycleResult
-from optimization.result.arm import optimization_json, trajectory_block
+from optimization.result.arm import class_json, optimization_json, trajectory_block
 from scara import Scara
 from tpp.core.plan import Candidate
 from tpp.cspace.checker import prisms_of
+from tpp.cspace.classes import ArmClassPath
 
 __all__ = ["cycle_document"]
 
@@ -74,6 +75,11 @@ def cycle_document(
                 "metrics": block["metrics"],
             }
         )
+        if plan.signature is not None:
+            legs[-1]["path"]["signature"] = str(plan.signature)
+            legs[-1]["alternatives"] = [
+                class_json(a) for a in plan.alternatives if isinstance(a, ArmClassPath)
+            ]
     thermal: dict[str, Any] = result.thermal.to_json()
     if result.fix is not None:
         thermal["enforced"] = {

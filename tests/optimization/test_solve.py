@@ -100,11 +100,13 @@ def test_the_stages_apart_give_the_same_motion(solved):
 
 def test_options_a_problem_does_not_take_are_refused_by_name(solved):
     _, arm = solved["arm"]
-    with pytest.raises(ValueError, match=r"^alternatives: not available for version-2"):
-        plan(arm.scenario, alternatives=3)
-    with pytest.raises(ValueError, match=r"^objective: time is not available for version-2"):
-        solve(arm.scenario, objective="time")
+    with pytest.raises(ValueError, match=r"^waypoints must be shortcut or raw for the whole arm"):
+        plan(arm.scenario, waypoints="paper")
     _, cycle = solved["cycle"]
+    with pytest.raises(ValueError, match=r"^class: not available for cycles"):
+        solve(cycle.scenario, required="#0:L")
+    with pytest.raises(ValueError, match=r"^pass: not available for cycles"):
+        solve(cycle.scenario, sides={"#0": "left"})
     with pytest.raises(ValueError, match=r"^a cycle is planned and timed leg by leg"):
         plan(cycle.scenario)
     with pytest.raises(ValueError, match=r"^optimize_motion: a cycle"):

@@ -21,7 +21,14 @@ from tpp.problem.scenario3d import Scenario3D
 
 from .arm_figures import clearance_figure, clearance_samples, configuration_figure
 from .arm_scene import ArmScene, arm_scene_html
-from .arm_tables import certificate_tables, elbows_text, limits_tables, plan_tables, run_tables
+from .arm_tables import (
+    certificate_tables,
+    class_tables,
+    elbows_text,
+    limits_tables,
+    plan_tables,
+    run_tables,
+)
 from .content import ReportContent, ReportError, Scene, Section, Swatch, figure
 from .joints import motion_joint_figure
 from .shapes import (
@@ -107,7 +114,7 @@ def arm_content(solution: Solution, robot: Scara) -> ReportContent:
         f"traverse at z = {plan.tip_z_m:.3f} m",
         f"elbows {elbows_text(plan.elbows)}",
     ]
-    tables = plan_tables(plan)
+    tables = plan_tables(plan) + class_tables(doc)
     if optimized is not None:
         sub.append(f"{optimized.status.value}, duration {optimized.duration_s:.3f} s")
         tables += certificate_tables(optimized, samples) + limits_tables(optimized)

@@ -20,7 +20,14 @@ from .arm_figures import ClearanceSamples, certificate_of
 from .shapes import path_label
 from .tables import ITEM_VALUE, html_table
 
-__all__ = ["certificate_tables", "elbows_text", "limits_tables", "plan_tables", "run_tables"]
+__all__ = [
+    "certificate_tables",
+    "class_tables",
+    "elbows_text",
+    "limits_tables",
+    "plan_tables",
+    "run_tables",
+]
 
 _MM = 1000.0
 
@@ -59,6 +66,39 @@ def plan_tables(plan: ArmPlan) -> list[str]:
     header = ("tip z [m]", "elbows", "outcome", "joint length [rad]", "estimate [s]", "chosen")
     out.append(html_table("Traverse heights and elbows considered", cands, header))
     return out
+
+
+def class_tables(doc: Mapping[str, Any]) -> list[str]:
+    """The ``alternatives`` of the result: the arm classes listed or weighed, one row each."""
+    alts = doc.get("alternatives") or []
+    if not alts:
+        return []
+    rows = [
+        (
+            a["signature"],
+            elbows_text(a["elbows"]),
+            a["tip_z"],
+            a["length"],
+            a["estimated_duration"],
+            a.get("certified_duration"),
+            "yes" if a.get("chosen", k == 0) else "",
+        )
+        for k, a in enumerate(alts)
+    ]
+    header = (
+        "class",
+        "elbows",
+        "tip z [m]",
+        "tool-tip length [m]",
+        "estimate [s]",
+        "certified [s]",
+        "chosen",
+    )
+    return [
+        html_table(
+            "Arm classes (signature around the solids taller than the traverse)", rows, header
+        )
+    ]
 
 
 def certificate_tables(optimized: Outcome, samples: ClearanceSamples | None) -> list[str]:
