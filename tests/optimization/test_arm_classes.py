@@ -28,6 +28,7 @@ from scara.bodies import MOVING_BODIES, body_distances
 from tests.arm_scenes import (
     POST,
     cycle_flip,
+    low_block,
     no_straight_arm,
     only_elbow_change,
     post_between,
@@ -166,6 +167,11 @@ def test_bad_class_options_name_what_is_wrong(post_scene):
         plan(post_scene, sides={"post": "up"}, robot=ROBOT)
     with pytest.raises(ValueError, match="paper"):
         plan(post_scene, waypoints="paper", robot=ROBOT)
+    # A solid that the traverse passes over is no hole there: no side to pass it on.
+    block = low_block(0.04)
+    with pytest.raises(ValueError, match=r"^at z = 0\.2000 m: the tool tip passes over #0"):
+        plan(block, sides={"#0": "left"}, layers=[0.2], robot=ROBOT)
+    assert plan(block, sides={"#0": "left"}, robot=ROBOT).tip_z_m < 0.04 + MARGIN
 
 
 def test_raw_waypoints_are_the_roadmap_path(post_scene):

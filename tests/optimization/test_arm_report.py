@@ -297,3 +297,23 @@ def test_a_path_only_report_loads_offline(browser, tmp_path):
         assert v.page.locator("img").count() == 1
     finally:
         v.page.close()
+
+
+def test_the_class_table_matches_the_alternatives_of_the_result(tmp_path):
+    from tests.arm_scenes import post_between
+    from tpp.load import parse_scenario
+
+    robot = Scara()
+    solution = solve(parse_scenario(post_between()), robot=robot, objective="time")
+    doc = result_document(solution, robot=robot)
+    page = write_report(solution, tmp_path / "r.html", robot=robot).read_text(encoding="utf-8")
+    table = parse(outer(page)).tables[
+        "Arm classes (signature around the solids taller than the traverse)"
+    ]
+    rows = table[1:]
+    assert [r[0] for r in rows] == [a["signature"] for a in doc["alternatives"]]
+    assert [r[-1] == "yes" for r in rows] == [a["chosen"] for a in doc["alternatives"]]
+    assert [r[5] for r in rows] == [
+        fmt(a["certified_duration"]) if a["certified_duration"] is not None else "-"
+        for a in doc["alternatives"]
+    ]

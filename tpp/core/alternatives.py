@@ -213,14 +213,21 @@ def skeleton_classes(
     ``cache``: a dict the caller keeps per map and skeleton, to search several pairs of ends (the
     mended skeleton, its edges and each end's links are made once)."""
     start, goal = holes.start, holes.goal
-    if cache is not None and "mended" in cache:
-        mask, bends = cache["mended"]
-    else:
-        mask, bends = mend_skeleton(
-            space, skeleton if skeleton is not None else skeleton_roadmap(space)
-        )
-        if cache is not None:
-            cache["mended"] = (mask, bends)
+    cache = {} if cache is None else cache
+    if "mended" not in cache:
+        plain = skeleton if skeleton is not None else skeleton_roadmap(space)
+        found_edges = grid_edges(plain, space)
+        mask, bends = mend_skeleton(space, plain, found_edges)
+        cache["mended"] = (mask, bends)
+        if mask is plain:  # unchanged: its edges are the graph's
+            cells = found_edges[1]
+            cache["edges"] = (
+                found_edges[0],
+                cells,
+                space.nodes(cells),
+                stride_mask(cells, space.grid.cell),
+            )
+    mask, bends = cache["mended"]
     nodes, edges, s, g = _graph(space, mask, start, goal, holes, bends, cache)
     chains = _contract(nodes, edges, {s, g}, holes)
     out_edges: dict[int, list[tuple[int, int, int]]] = {}

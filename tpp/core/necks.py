@@ -11,6 +11,7 @@ step by a detour through free cells, or by a bend point that both cells see.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,7 +52,7 @@ Bend = tuple[tuple[int, int], tuple[int, int], Array]
 
 
 def mend_skeleton(
-    space: FreeSpace, skeleton: NDArray[np.bool_]
+    space: FreeSpace, skeleton: NDArray[np.bool_], edges: Any = None
 ) -> tuple[NDArray[np.bool_], list[Bend]]:
     """The skeleton with a way around each of its steps that is no free segment: ``(rows, cols)``
     bool, and the bends ``(cell a, cell b, point)`` that join two cells by two free segments.
@@ -63,9 +64,10 @@ def mend_skeleton(
     shortest path of free graph edges between its cells within ``MEND_RADIUS`` cells, else by a
     bend: a point off the step's middle (``BEND_OFFSETS``) that both cells see. A step with
     neither stays open (the free space does not open that passage). The skeleton comes back
-    unchanged (the same array, no bends) when all its steps are edges.
+    unchanged (the same array, no bends) when all its steps are edges. ``edges``: the
+    skeleton's :func:`~tpp.core.roadmap.grid_edges` when the caller has them.
     """
-    (src, dst, _), cells = grid_edges(skeleton, space)
+    (src, dst, _), cells = edges if edges is not None else grid_edges(skeleton, space)
     a, b = _steps(skeleton)
     n = max(cells.shape[0], 1)
     missing = ~np.isin(a * n + b, src * n + dst)

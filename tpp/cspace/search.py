@@ -112,6 +112,10 @@ class ClassSearch:
                 required = self.required
                 if isinstance(required, str):
                     required = holes.parse(required)
+                tall = {o.id for o in view.obstacles}
+                for ident in self.sides or {}:
+                    if ident not in tall:
+                        raise ValueError(f"the tool tip passes over {ident} at this height")
                 accept = holes.matcher(view, required=required, sides=self.sides)
             except ValueError as exc:
                 self.refused[z] = str(exc)
@@ -236,7 +240,7 @@ class ClassSearch:
                     found[entry.key] = entry
         if not self._views or all(a is None for _, a in self._views.values()):
             raise ValueError(
-                "; ".join(f"at z = {z:.3f} m: {why}" for z, why in sorted(self.refused.items()))
+                "; ".join(f"at z = {z:.4f} m: {why}" for z, why in sorted(self.refused.items()))
             )
         head = [default] if found.get(default.key) is default else []
         rest = sorted(
