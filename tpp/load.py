@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,32 @@ def _version(obj: Any) -> int:
     return int(value)
 
 
+#: UTF-16 surrogates: valid in JSON as escapes (``"\\ud800"``), but a lone one is no character,
+#: and no UTF-8 text (a message, a result file) can hold it.
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def _check_text(obj: Any) -> None:
+    """Refuse any key or string of the decoded object that holds a lone surrogate, naming it."""
+    stack: list[tuple[str, Any]] = [("", obj)]
+    while stack:
+        path, value = stack.pop()
+        if isinstance(value, str):
+            if _SURROGATE.search(value):
+                raise error(
+                    path,
+                    "not valid Unicode text: it holds a lone surrogate (an escape such as "
+                    "\\ud800 that is half of a character)",
+                )
+        elif isinstance(value, Mapping):
+            for key, item in value.items():
+                if isinstance(key, str) and _SURROGATE.search(key):
+                    raise error(path or "(top level)", "a key holds a lone surrogate")
+                stack.append((f"{path}.{key}" if path else str(key), item))
+        elif isinstance(value, list):
+            stack.extend((f"{path}[{i}]", item) for i, item in enumerate(value))
+
+
 def parse_scenario(
     obj: Any, *, base_dir: str | os.PathLike[str] | None = None, robot: Scara | None = None
 ) -> Scenario | Scenario3D:
@@ -69,7 +96,9 @@ def parse_scenario(
         On any breach of the format, with a one-line message naming the field and the value.
     """
     arm = robot if robot is not None else Scara()
-    if _version(obj) == 2:
+    version = _version(obj)
+    _check_text(obj)
+    if version == 2:
         arm_scenario = parse_scenario_v2(obj, base_dir=base_dir, robot=arm)
         check_scenario3d(arm_scenario, arm)
         return arm_scenario

@@ -105,15 +105,16 @@ def plan_command(args: argparse.Namespace) -> int:
         total_s=time.perf_counter() - t_start,
     )
     text = dumps_result(doc)
-    # Both files only once everything is computed; each is replaced atomically.
+    summary = None if args.quiet else _summary(args, solution, doc)
+    # Both files only once everything is computed (the summary too); each replaced atomically.
     if html is not None:
         from optimization.app.report import write_report
 
         write_report(solution, html, robot=robot)
     if out is not None:
         write_atomic(out, text)
-    if not args.quiet:
-        print(_summary(args, solution, doc))
+    if summary is not None:
+        print(summary)
         for label, path in (("result", out), ("report", html)):
             if path is not None:
                 print(f"{label}: {path}")

@@ -164,6 +164,16 @@ BAD_CASES: list[tuple[str, str, str]] = [
     _case("size_not_whole_cells", {("map", "size", 0): 0.605}, "map.size[0]:"),
     _case("resolution_not_dividing", {("map", "resolution"): 0.07}, "map.size[0]:"),
     _case("map_smaller_than_a_cell", {("map", "resolution"): 0.9}, "map.size[0]:"),
+    # Limits: cells per map (a 1e-4 m grid on 0.6 m: 36 million), and a count past any float.
+    _case("map_too_many_cells", {("map", "resolution"): 1e-4}, "map.resolution:"),
+    _case(
+        "map_cells_overflow",
+        {("map", "size", 0): 1e308, ("map", "resolution"): 1e-10},
+        "map.resolution:",
+    ),
+    # Text no UTF-8 output can hold: a lone surrogate escape (valid JSON).
+    _case("lone_surrogate_id", {("obstacles", 0, "id"): "b\ud800d"}, "obstacles[0].id:"),
+    _case("lone_surrogate_name", {("name",): "x\udc80"}, "name:"),
     # Polygons.
     _case(
         "polygon_two_vertices",

@@ -503,3 +503,13 @@ def test_an_end_out_of_reach_on_its_elbow_is_refused():
     assert branch, "the test point must be reachable on one branch only"
     message = error_of(parse_scenario, {**obj, "start_elbow": branch[0]})
     assert message.startswith("start_elbow:") and "not reachable" in message
+
+
+def test_a_repeated_key_among_thirty_thousand_is_named(tmp_path):
+    """Duplicate keys are found by counting once (a count per key made this quadratic: 23 s)."""
+    text = scenario_text()
+    extra = ", ".join(f'"k{i}": {i}' for i in range(30_000))
+    path = tmp_path / "many.json"
+    path.write_text(text.rstrip()[:-1] + f', {extra}, "k17": 0}}\n')
+    with pytest.raises(ScenarioError, match=r"^k17: key given more than once$"):
+        load_scenario(path)

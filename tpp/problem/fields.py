@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import numbers
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -70,9 +71,9 @@ class JsonObject(dict[str, Any]):
 
 def json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     obj = JsonObject(pairs)
-    if len(obj) != len(pairs):
-        names = [k for k, _ in pairs]
-        obj.duplicates = tuple(sorted({k for k in names if names.count(k) > 1}))
+    if len(obj) != len(pairs):  # counted in one pass (a count per key would be quadratic)
+        counts = Counter(k for k, _ in pairs)
+        obj.duplicates = tuple(sorted(k for k, n in counts.items() if n > 1))
     return obj
 
 

@@ -7,6 +7,7 @@ its field path and returns a value of :mod:`tpp.problem.scenario` or raises a on
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -35,6 +36,7 @@ from tpp.problem.shapes import Circle, MapSpec, Obstacle, Polygon, Rectangle
 from tpp.tolerances import CELLS_RTOL, STROKE_TOL_M
 
 __all__ = [
+    "MAX_MAP_CELLS",
     "map_image_name",
     "parse_elbow",
     "parse_elbows",
@@ -49,13 +51,26 @@ __all__ = [
 
 
 # Sections -----------------------------------------------------------------------------------------
+#: The most cells a map may have (2000 x 2000: a 1 mm grid on a 2 m square); a grid beyond it
+#: would take minutes and gigabytes to plan on.
+MAX_MAP_CELLS = 4_000_000
+
+
 def parse_map_spec(obj: Any, path: str) -> MapSpec:
     raw = keys(obj, path, frozenset({"size", "resolution"}), frozenset({"origin"}))
     size = pair(raw["size"], join(path, "size"), positive)
     resolution = positive(raw["resolution"], join(path, "resolution"))
     origin = point(raw["origin"], join(path, "origin")) if "origin" in raw else (0.0, 0.0)
+    counts = [extent / resolution for extent in size]
+    if not all(math.isfinite(c) for c in counts) or counts[0] * counts[1] > MAX_MAP_CELLS:
+        raise error(
+            join(path, "resolution"),
+            f"{resolution:.12g} m gives {counts[0]:.6g} x {counts[1]:.6g} cells on a map of "
+            f"{size[0]:.6g} x {size[1]:.6g} m, over the limit of {MAX_MAP_CELLS:,} cells (a "
+            "coarser resolution or a smaller map)",
+        )
     for i, extent in enumerate(size):
-        cells = extent / resolution
+        cells = counts[i]
         if round(cells) < 1 or abs(cells - round(cells)) > CELLS_RTOL * max(cells, 1.0):
             raise error(
                 f"{join(path, 'size')}[{i}]",
