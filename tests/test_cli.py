@@ -100,6 +100,12 @@ def test_walled_off_goal_exits_3_and_keeps_an_existing_file(method, tmp_path, ca
         (["plan", DEFAULT, "--alpha", "x"], "--alpha"),
         (["plan", DEFAULT, "--method", "rrt"], "--method"),
         (["plan", DEFAULT, "--dt", "0"], "--dt"),
+        # Limits a user would accept: a finer sample or a larger relaxation takes minutes or
+        # terabytes (1e-12 s asked for 16 TiB; alpha 1e308 overflowed).
+        (["plan", DEFAULT, "--dt", "1e-7"], "--dt: must be >= 0.0001"),
+        (["plan", DEFAULT, "--dt", "1e-12"], "--dt: must be >= 0.0001"),
+        (["plan", DEFAULT, "--dt", "2"], "--dt: must be <= 1"),
+        (["plan", DEFAULT, "--alpha", "1e308"], "--alpha: must be <= 2000"),
         (["plan", DEFAULT, "--seed", "-3"], "--seed"),
         (["plan", DEFAULT, "--method", "prm", "--alpha", "2"], "--alpha"),
         (["plan", DEFAULT, "--out", "/nonexistent-dir/r.json"], "--out"),
@@ -208,3 +214,38 @@ def test_console_script_prints_no_traceback(tmp_path):
     )
     assert proc.returncode == 2
     assert_one_error_line(proc.stderr)
+
+
+def test_a_path_no_elbow_branch_reaches_is_written_path_only_with_null_joint_metrics(
+    tmp_path, capsys
+):
+    """Round the back of joint 1's +-150 degree limit each branch reaches only part of the path:
+    path-only results and reports have no joint motion to measure (it crashed with
+    UnreachableError); with the trajectory the run exits 1 (no certified trajectory)."""
+    import math
+
+    def polar(r, deg):
+        return [
+            round(r * math.cos(math.radians(deg)), 6),
+            round(r * math.sin(math.radians(deg)), 6),
+        ]
+
+    scenario = {
+        "version": 1,
+        "map": {"size": [1.4, 1.4], "resolution": 0.01, "origin": [-0.7, -0.7]},
+        "safety_margin": 0.02,
+        "start": polar(0.5, 150.0),
+        "goal": polar(0.5, -150.0),
+        "obstacles": [],
+    }
+    path = tmp_path / "sector.json"
+    path.write_text(json.dumps(scenario))
+    out, html = tmp_path / "r.json", tmp_path / "r.html"
+    status, _, err = run(["plan", path, "--no-optimize", "--out", out, "--html", html], capsys)
+    assert status == 0, err
+    metrics = json.loads(out.read_text())["metrics"]
+    assert metrics["max_jerk_deg_s3"] is None and metrics["energy_j"] is None
+    assert metrics["distance_m"] > 0 and html.exists()
+    status, _, err = run(["plan", path, "--out", tmp_path / "t.json"], capsys)
+    assert status == 1 and "no elbow branch reaches the whole path" in err
+    assert not (tmp_path / "t.json").exists()

@@ -31,7 +31,15 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from scara import J_PER_KWH, Scara, ik_path, inverse_dynamics, mechanical_energy_j, paper_torques
+from scara import (
+    J_PER_KWH,
+    Scara,
+    UnreachableError,
+    ik_path,
+    inverse_dynamics,
+    mechanical_energy_j,
+    paper_torques,
+)
 from tpp.paper import SECONDS_PER_POINT
 
 __all__ = ["SECONDS_PER_POINT", "joint_profile", "motion_metrics", "path_metrics"]
@@ -56,16 +64,33 @@ def joint_profile(
     return t, q, qd, qdd, ddt(qdd)
 
 
+#: The path metrics that need the joint motion (null when no elbow branch reaches the path).
+_JOINT_KEYS = ("max_jerk_deg_s3", "accel_std_deg_s2", "energy_j", "energy_kwh", "paper_energy_kwh")
+
+
 def path_metrics(
     points: NDArray[np.float64], robot: Scara, *, compute_time_s: float
-) -> dict[str, float | int]:
+) -> dict[str, float | int | None]:
     """Return the result file's ``metrics`` block for a path ``(N, 2)`` [m].
 
     Keys: ``distance_m``, ``points``, ``max_jerk_deg_s3`` (largest |jerk| of either joint),
     ``accel_std_deg_s2`` (standard deviation of both joints' accelerations pooled),
-    ``compute_time_s``, ``energy_j``, ``energy_kwh``, ``paper_energy_kwh``, ``seconds_per_point``.
+    ``compute_time_s``, ``energy_j``, ``energy_kwh``, ``paper_energy_kwh``, ``seconds_per_point``;
+    the joint ones are None when no elbow branch reaches the whole path.
     """
-    t, q, qd, qdd, qddd = joint_profile(points, robot)
+    try:
+        t, q, qd, qdd, qddd = joint_profile(points, robot)
+    except UnreachableError:
+        # No elbow branch reaches the whole path (a path round joint 1's limit, or one ending
+        # within the reach tolerance outside the annulus): the joint figures are undefined.
+        undefined: dict[str, float | int | None] = dict.fromkeys(_JOINT_KEYS)
+        return {
+            "distance_m": float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1))),
+            "points": int(points.shape[0]),
+            **undefined,
+            "compute_time_s": float(compute_time_s),
+            "seconds_per_point": SECONDS_PER_POINT,
+        }
     tau = inverse_dynamics(robot, q, qd, qdd)
     out = motion_metrics(t, points, qd, qdd, qddd, tau)
     paper_energy = mechanical_energy_j(t, paper_torques(q, qd, qdd), qd)

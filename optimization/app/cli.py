@@ -26,6 +26,12 @@ from optimization.app.usage import (
 
 __all__ = ["main"]
 
+#: The largest TPP relaxation taken [cells]: beyond the largest map's size (2000 cells) it only
+#: ever gives the whole free space.
+MAX_ALPHA = 2000.0
+#: The finest sample period of a written trajectory [s]: a tenth of the certificate's step.
+MIN_DT_S = 1e-4
+
 _PLAN_EXAMPLES = """examples:
   scara-tpp plan examples/scenarios/default.json --method tpp --out result.json
   scara-tpp plan scen.json --alternatives 5 --no-optimize
@@ -82,7 +88,10 @@ def _add_plan(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
     )
     p.add_argument("--method", choices=["tpp", "tpp-star", "prm"], default="tpp")
     p.add_argument(
-        "--alpha", type=finite(float, low=0.0), default=None, help="TPP relaxation (>= 0)"
+        "--alpha",
+        type=finite(float, low=0.0, high=MAX_ALPHA),
+        default=None,
+        help=f"TPP relaxation (0 to {MAX_ALPHA:g})",
     )
     p.add_argument("--seed", type=finite(int, low=0), default=0, help="PRM seed (default 0)")
     p.add_argument(
@@ -130,10 +139,11 @@ def _add_plan(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
     )
     p.add_argument(
         "--dt",
-        type=finite(float, low=0.0, strict=True),
+        type=finite(float, low=MIN_DT_S, high=1.0),
         default=0.01,
         metavar="SECONDS",
-        help="trajectory sample period in the result (default 0.01; certified at 0.001)",
+        help=f"trajectory sample period in the result ({MIN_DT_S:g} to 1; default 0.01; "
+        "certified at 0.001)",
     )
     p.add_argument("--out", metavar="RESULT.json", help="write the result file here")
     p.add_argument("--html", metavar="REPORT.html", help="write a self-contained HTML report")

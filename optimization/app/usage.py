@@ -35,8 +35,11 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def finite(kind: type, *, low: float | None = None, strict: bool = False) -> Any:
-    """An argparse type: a finite ``kind`` (int or float), at least (above) ``low``."""
+def finite(
+    kind: type, *, low: float | None = None, strict: bool = False, high: float | None = None
+) -> Any:
+    """An argparse type: a finite ``kind`` (int or float), at least (above) ``low`` and at most
+    ``high`` (a limit a user would accept: beyond it a run takes minutes or gigabytes)."""
 
     def convert(text: str) -> Any:
         try:
@@ -47,6 +50,8 @@ def finite(kind: type, *, low: float | None = None, strict: bool = False) -> Any
             raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
         if low is not None and (value <= low if strict else value < low):
             raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low}, got {text}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"must be <= {high:g}, got {text}")
         return value
 
     return convert

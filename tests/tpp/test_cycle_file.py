@@ -328,6 +328,18 @@ BAD_CYCLES: list[tuple[str, dict[tuple[str | int, ...], Any], str, str]] = [
         "cycle.stations[2].point: ",
         'the point of the first station "pick"',
     ),
+    (
+        "vertical_only_leg",
+        {(*_S, 1, "point"): [0.30, 0.25, 0.12]},
+        "cycle.stations[1].point: ",
+        'lies at, above or below the point of the previous station "pick"',
+    ),
+    (
+        "dwell_of_a_lifetime",
+        {(*_S, 0, "dwell_s"): 1e308},
+        "cycle.stations[0].dwell_s: ",
+        "1e+308 s is over the limit of 3600 s (an hour) per station",
+    ),
     # Keys that a cycle replaces.
     ("cycle_and_start", {("start",): [0.3, 0.25, 0.05]}, "start: ", "not allowed with cycle"),
     ("cycle_and_goal", {("goal",): [0.3, 0.555, 0.05]}, "goal: ", "not allowed with cycle"),

@@ -109,7 +109,7 @@ def prisms_of(scenario: Scenario3D) -> tuple[Prism, ...]:
             ]
         merged = shapely.union_all(boxes)
         for part in shapely.get_parts(merged):
-            for piece in _simple_pieces(part):
+            for piece in _simple_pieces(part, boxes):
                 out.append(
                     polygon_prism(
                         np.asarray(piece.exterior.coords)[:-1],
@@ -120,12 +120,14 @@ def prisms_of(scenario: Scenario3D) -> tuple[Prism, ...]:
     return tuple(out)
 
 
-def _simple_pieces(polygon: shapely.Polygon) -> list[shapely.Polygon]:
-    """``polygon`` as simple polygons without holes (split along the holes when it has any)."""
+def _simple_pieces(polygon: shapely.Polygon, boxes: list[shapely.Polygon]) -> list[shapely.Polygon]:
+    """``polygon`` as simple polygons without holes: itself, or when it has holes (a ring of
+    dark pixels) the rows' runs of pixels ``boxes`` it is made of, each a rectangle (a
+    triangulation of a pixel outline has slivers no prism takes)."""
     if not polygon.interiors:
         return [polygon]
-    triangles = shapely.get_parts(shapely.constrained_delaunay_triangles(polygon))
-    return [t for t in triangles if t.area > 0.0]
+    inside = shapely.area(shapely.intersection(boxes, polygon)) > 0.0
+    return [b for b, keep in zip(boxes, inside.tolist(), strict=True) if keep]
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,9 @@ _CYCLE_REQUIRED = frozenset({"stations"})
 _CYCLE_OPTIONAL = frozenset({"depart_m", "approach_m", "closed", "lift_m"})
 _STATION_REQUIRED = frozenset({"id", "point"})
 _STATION_OPTIONAL = frozenset({"dwell_s", "payload_after_kg"})
+#: The longest rest at a station [s]: longer is no cycle (and a dwell near the float range makes
+#: the cycle time infinite).
+MAX_DWELL_S = 3600.0
 
 
 # The cycle ------------------------------------------------------------------------------------
@@ -50,6 +53,11 @@ def _station(obj: Any, path: str, robot: Scara) -> Station:
     ident = _station_id(raw["id"], join(path, "id"))
     point = tip_point(raw["point"], join(path, "point"), robot)
     dwell = _non_negative(raw["dwell_s"], join(path, "dwell_s")) if "dwell_s" in raw else 0.0
+    if dwell > MAX_DWELL_S:
+        raise error(
+            join(path, "dwell_s"),
+            f"{dwell:.6g} s is over the limit of {MAX_DWELL_S:.0f} s (an hour) per station",
+        )
     after = None
     if "payload_after_kg" in raw:
         after = payload_kg(raw["payload_after_kg"], join(path, "payload_after_kg"), robot)
@@ -57,22 +65,24 @@ def _station(obj: Any, path: str, robot: Scara) -> Station:
 
 
 def _check_apart(cycle: Cycle, path: str) -> None:
-    """Consecutive stations, and the last and the first of a closed cycle, at distinct points."""
+    """Consecutive stations, and the last and the first of a closed cycle, at distinct points in
+    plan view: a leg moves the tool across (a vertical-only leg, one point above another, is no
+    pick-and-place move, and the traverse of the leg's arch would be empty)."""
     last = len(cycle.stations) - 1
     for leg in cycle.legs():
-        if math.dist(leg.start.point, leg.end.point) > SAME_POINT_TOL_M:
+        if math.dist(leg.start.point[:2], leg.end.point[:2]) > SAME_POINT_TOL_M:
             continue
         if leg.index == last:  # the closing leg, back to the first station
             raise error(
                 f"{path}[{last}].point",
                 f"{fmt_point(leg.start.point)} is the point of the first station "
-                f"{show(leg.end.id)}, to which the closed cycle returns; consecutive stations "
-                f"must differ (by more than {SAME_POINT_TOL_M:g} m)",
+                f"{show(leg.end.id)}, to which the closed cycle returns, in plan view; "
+                f"consecutive stations must differ in x, y (by more than {SAME_POINT_TOL_M:g} m)",
             )
         raise error(
             f"{path}[{leg.index + 1}].point",
-            f"{fmt_point(leg.end.point)} is the point of the previous station "
-            f"{show(leg.start.id)}; consecutive stations must differ (by more than "
+            f"{fmt_point(leg.end.point)} lies at, above or below the point of the previous station "
+            f"{show(leg.start.id)}; consecutive stations must differ in x, y (by more than "
             f"{SAME_POINT_TOL_M:g} m)",
         )
 

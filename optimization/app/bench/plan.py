@@ -63,12 +63,17 @@ def run(
             )
             paper = plan_path(s, m, alpha=alpha, robot=robot, waypoints="paper")
             met = path_metrics(paper.points, robot, compute_time_s=paper.compute_time_s)
-            row["dist"].append(100 * float(met["distance_m"]))
-            row["pts"].append(float(met["points"]))
-            row["jerk"].append(float(met["max_jerk_deg_s3"]))
-            row["acc"].append(float(met["accel_std_deg_s2"]))
-            row["e"].append(float(met["paper_energy_kwh"]))
+            row["dist"].append(100 * _number(met["distance_m"]))
+            row["pts"].append(_number(met["points"]))
+            row["jerk"].append(_number(met["max_jerk_deg_s3"]))
+            row["acc"].append(_number(met["accel_std_deg_s2"]))
+            row["e"].append(_number(met["paper_energy_kwh"]))
     return rows
+
+
+def _number(value: float | int | None) -> float:
+    """A metric as a float (nan where it is undefined: no elbow branch reaches the path)."""
+    return float("nan") if value is None else float(value)
 
 
 def scaling(
