@@ -168,9 +168,19 @@ BAD_CASES: list[tuple[str, str, str]] = [
     _case("map_too_many_cells", {("map", "resolution"): 1e-4}, "map.resolution:"),
     _case(
         "map_cells_overflow",
-        {("map", "size", 0): 1e308, ("map", "resolution"): 1e-10},
+        {("map", "resolution"): 1e-320},  # 0.6 m / 1e-320 m overflows to inf cells
         "map.resolution:",
     ),
+    # Lengths and coordinates past any cell (1e154 m squared overflows a float).
+    _case(
+        "huge_radius", {("obstacles", 0, "radius"): 1e154}, "obstacles[0].radius: must be within"
+    ),
+    _case("huge_center", {("obstacles", 0, "center", 0): -1e154}, "obstacles[0].center[0]:"),
+    _case("huge_rect", {("obstacles", 1, "size", 1): 1e154}, "obstacles[1].size[1]:"),
+    _case(
+        "huge_vertex", {("obstacles", 2, "vertices", 1, 0): 1e154}, "obstacles[2].vertices[1][0]:"
+    ),
+    _case("huge_origin", {("map", "origin", 1): 2e3}, "map.origin[1]:"),
     # Text no UTF-8 output can hold: a lone surrogate escape (valid JSON).
     _case("lone_surrogate_id", {("obstacles", 0, "id"): "b\ud800d"}, "obstacles[0].id:"),
     _case("lone_surrogate_name", {("name",): "x\udc80"}, "name:"),

@@ -513,3 +513,21 @@ def test_a_repeated_key_among_thirty_thousand_is_named(tmp_path):
     path.write_text(text.rstrip()[:-1] + f', {extra}, "k17": 0}}\n')
     with pytest.raises(ScenarioError, match=r"^k17: key given more than once$"):
         load_scenario(path)
+
+
+@pytest.mark.parametrize(
+    ("obstacle", "field"),
+    [
+        ({"type": "rectangle", "center": [1e154, 0.3], "size": [0.1, 0.1]}, "center[0]"),
+        ({"type": "rectangle", "center": [0.4, 0.3], "size": [1e154, 0.1]}, "size[0]"),
+        ({"type": "circle", "center": [0.4, 0.3], "radius": 1e154}, "radius"),
+        ({"type": "polygon", "vertices": [[0.4, 0.3], [1e154, 0.3], [0.4, 0.5]]}, "vertices[1][0]"),
+    ],
+)
+def test_version_2_shapes_past_any_cell_are_refused_naming_the_field(obstacle, field):
+    """A version-2 shape of about 1e154 m overflowed the prism arithmetic (issue 21)."""
+    root = Path(__file__).resolve().parents[2]
+    obj = json.loads((root / "examples" / "scenarios" / "arm_column.json").read_text())
+    obj["obstacles"] = [{**obstacle, "height": 0.3}]
+    message = error_of(parse_scenario, obj)
+    assert message.startswith(f"obstacles[0].{field}: must be within 1000 m"), message

@@ -20,6 +20,7 @@ import numpy as np
 from tpp.errors import ScenarioError
 
 __all__ = [
+    "MAX_LENGTH_M",
     "JsonObject",
     "error",
     "fmt_point",
@@ -112,11 +113,23 @@ def number(obj: Any, path: str) -> float:
     return value
 
 
+#: The largest length or coordinate a scenario may give [m]: a SCARA's cell is a couple of
+#: metres; far beyond it the geometry's arithmetic overflows (1e154 m squared is past a float).
+MAX_LENGTH_M = 1000.0
+
+
+def _within(value: float, obj: Any, path: str) -> float:
+    if abs(value) > MAX_LENGTH_M:
+        raise error(path, f"must be within {MAX_LENGTH_M:g} m, got {show(obj)}")
+    return value
+
+
 def positive(obj: Any, path: str) -> float:
+    """A length > 0 [m] (within :data:`MAX_LENGTH_M`)."""
     value = number(obj, path)
     if value <= 0:
         raise error(path, f"must be > 0, got {show(obj)}")
-    return value
+    return _within(value, obj, path)
 
 
 def string(obj: Any, path: str) -> str:
@@ -141,5 +154,5 @@ def pair(obj: Any, path: str, item: Callable[[Any, str], float]) -> tuple[float,
 
 
 def point(obj: Any, path: str) -> tuple[float, float]:
-    """Return an ``[x, y]`` point [m]."""
-    return pair(obj, path, number)
+    """Return an ``[x, y]`` point [m], each coordinate within :data:`MAX_LENGTH_M`."""
+    return pair(obj, path, lambda v, p: _within(number(v, p), v, p))
