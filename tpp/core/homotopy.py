@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,7 +42,16 @@ from numpy.typing import ArrayLike, NDArray
 from tpp.problem.scene import Scene
 from tpp.problem.shapes import obstacle_name
 
-__all__ = ["TWO_PI", "Hole", "Holes", "Side", "Signature", "principal_angle"]
+__all__ = [
+    "TWO_PI",
+    "Hole",
+    "Holes",
+    "Side",
+    "Signature",
+    "class_constraints",
+    "describe_constraints",
+    "principal_angle",
+]
 
 Array = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
@@ -268,3 +278,25 @@ class Holes:
             return all(sig.side_of(sig.holes[h]) == side for h, side in wanted)
 
         return accept
+
+
+# The class options, as a result file and a message name them -----------------------------------
+def describe_constraints(required: Signature | str | None, sides: Mapping[str, Side] | None) -> str:
+    """The class constraints in words, for messages ("" when none is given)."""
+    parts = [f"in class {required}"] if required is not None else []
+    parts += [f"passing {k} on the {v}" for k, v in sorted((sides or {}).items())]
+    return " and ".join(parts)
+
+
+def class_constraints(
+    alternatives: int, required: Signature | str | None, sides: Mapping[str, Side] | None
+) -> dict[str, Any]:
+    """The ``parameters`` entries of the class options that were given."""
+    out: dict[str, Any] = {}
+    if alternatives > 1:
+        out["alternatives"] = alternatives
+    if required is not None:
+        out["class"] = str(required)
+    if sides:
+        out["pass"] = {k: sides[k] for k in sorted(sides)}
+    return out

@@ -59,7 +59,7 @@ from numpy.typing import NDArray
 from scara import Scara, UnreachableError, ik
 from scara.kinematics import tip_points
 from tpp.core.graph import RoadmapGraph, connections, stride_mask
-from tpp.core.homotopy import Side, Signature
+from tpp.core.homotopy import Side, Signature, class_constraints, describe_constraints
 from tpp.core.plan import Candidate, Method, PlanResult, PlanStatus, Waypoints
 from tpp.core.prm import prm_path
 from tpp.core.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
@@ -71,8 +71,6 @@ from tpp.cspace.estimate import estimated_time_s
 from tpp.cspace.search import (
     SHORTCUT_WINDOW,
     ClassSearch,
-    constraints_of,
-    describe,
     motion_waypoints,
 )
 from tpp.cspace.space import DEFAULT_RESOLUTION_RAD, arm_space
@@ -345,9 +343,11 @@ def plan_arm_path(
     search = ClassSearch(scenario, robot, todo, layer_at, (d3_s, d3_g), required, sides)
     classes = search.run(best, best_pair, alternatives)
     common["holes"] = search.holes_of(classes[0].tip_z_m if classes else z)
-    common["constraints"] = constraints_of(alternatives, required, sides)
+    common["constraints"] = class_constraints(alternatives, required, sides)
     if not classes:
-        why = "no collision-free path " + describe(required, sides)
+        why = "no collision-free path " + (
+            describe_constraints(required, sides) or "in another class"
+        )
         return _no_path(why, time.perf_counter() - t0, common)
     chosen = dataclasses.replace(plan, alternatives=classes, **common).with_class(classes[0])
     return dataclasses.replace(chosen, compute_time_s=time.perf_counter() - t0)

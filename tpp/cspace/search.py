@@ -39,8 +39,6 @@ __all__ = [
     "SHORTCUT_WINDOW",
     "ClassSearch",
     "Layer",
-    "constraints_of",
-    "describe",
     "motion_waypoints",
 ]
 
@@ -248,24 +246,3 @@ class ClassSearch:
             key=lambda e: (e.estimated_s, e.tip_z_m, str(e.signature), e.elbows),
         )
         return tuple([*head, *rest][:count])
-
-
-def describe(required: Signature | str | None, sides: Mapping[str, Side] | None) -> str:
-    """The class constraints in words, for messages."""
-    parts = [f"in class {required}"] if required is not None else []
-    parts += [f"passing {k} on the {v}" for k, v in sorted((sides or {}).items())]
-    return " and ".join(parts) or "in another class"
-
-
-def constraints_of(
-    alternatives: int, required: Signature | str | None, sides: Mapping[str, Side] | None
-) -> dict[str, Any]:
-    """The ``parameters`` entries of the class options that were given."""
-    out: dict[str, Any] = {}
-    if alternatives > 1:
-        out["alternatives"] = alternatives
-    if required is not None:
-        out["class"] = str(required)
-    if sides:
-        out["pass"] = {k: sides[k] for k in sorted(sides)}
-    return out

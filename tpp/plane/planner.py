@@ -22,7 +22,13 @@ from scara import Scara
 from tpp.core.alternatives import ClassPath, class_paths, closed_passages
 from tpp.core.graph import RoadmapGraph, connected_in_free_space
 from tpp.core.holes import holes_of
-from tpp.core.homotopy import Holes, Side, Signature
+from tpp.core.homotopy import (
+    Holes,
+    Side,
+    Signature,
+    class_constraints,
+    describe_constraints,
+)
 from tpp.core.plan import Method, PlanResult, PlanStatus, Waypoints
 from tpp.core.prm import prm_path
 from tpp.core.roadmap import skeleton_roadmap, tpp_roadmap
@@ -169,7 +175,7 @@ def plan_path(
             skeleton,
         )
         common["holes"] = holes
-        common["constraints"] = _constraints(alternatives, required, sides)
+        common["constraints"] = class_constraints(alternatives, required, sides)
         if not found:
             why = _why_not(space, holes, required, skeleton) if required is not None else ""
             return PlanResult(
@@ -178,7 +184,7 @@ def plan_path(
                 length=math.inf,
                 raw_points=np.zeros((0, 2)),
                 compute_time_s=time.perf_counter() - t0,
-                message="no collision-free path " + _describe(required, sides) + why,
+                message="no collision-free path " + describe_constraints(required, sides) + why,
                 **common,
             )
         points, raw = found[0].points, found[0].raw_points
@@ -265,24 +271,3 @@ def _why_not(
         + " and ".join(parts)
         + f", where the free space's grid (cells of {space.grid.cell} m) opens no passage"
     )
-
-
-def _describe(required: Signature | None, sides: Mapping[str, Side] | None) -> str:
-    """The class constraints in words, for messages."""
-    parts = [f"in class {required}"] if required is not None else []
-    parts += [f"passing {k} on the {v}" for k, v in sorted((sides or {}).items())]
-    return " and ".join(parts)
-
-
-def _constraints(
-    alternatives: int, required: Signature | None, sides: Mapping[str, Side] | None
-) -> dict[str, Any]:
-    """The ``parameters`` entries of the class options that were given."""
-    out: dict[str, Any] = {}
-    if alternatives > 1:
-        out["alternatives"] = alternatives
-    if required is not None:
-        out["class"] = str(required)
-    if sides:
-        out["pass"] = {k: sides[k] for k in sorted(sides)}
-    return out
