@@ -45,6 +45,7 @@ d3. Along a straight joint-space segment from ``q`` to ``q'`` every point moves 
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -60,6 +61,7 @@ __all__ = [
     "Prism",
     "PrismKind",
     "base_clearance",
+    "base_touches",
     "body_distances",
     "check_base_clear",
     "circle_prism",
@@ -71,6 +73,9 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+#: :func:`check_base_clear` needs exact distances only where a prism may touch the column.
+_TOUCH_M = 1e-9
 
 
 def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -124,7 +129,9 @@ def _segment_prism_xy(a: FloatArray, b: FloatArray, prism: Prism) -> FloatArray:
     return out
 
 
-def _solid_distance(sd_xy: FloatArray, z_bottom: FloatArray, height: float) -> FloatArray:
+def _solid_distance(
+    sd_xy: FloatArray, z_bottom: FloatArray, height: float | FloatArray
+) -> FloatArray:
     """Combine the plan-view signed distance and the heights into the solids' signed distance."""
     dz = z_bottom - height
     apart = (sd_xy > 0) | (dz > 0)
@@ -159,7 +166,9 @@ def _configurations(q: ArrayLike) -> tuple[FloatArray, bool]:
     return q2, single
 
 
-def body_distances(robot: Scara, q: ArrayLike, prisms: Sequence[Prism]) -> dict[str, FloatArray]:
+def body_distances(
+    robot: Scara, q: ArrayLike, prisms: Sequence[Prism], *, exact_below_m: float = np.inf
+) -> dict[str, FloatArray]:
     """Return the signed distance between each moving body and each prism.
 
     Parameters
@@ -169,6 +178,11 @@ def body_distances(robot: Scara, q: ArrayLike, prisms: Sequence[Prism]) -> dict[
     q : (N, 3) or (3,) array_like
         ``[theta1, theta2, d3]`` [rad, rad, m]; joint limits are not checked.
     prisms : sequence of Prism
+    exact_below_m : float
+        Where a prism's bounding disk (:func:`clearance_bounds`) is at least this far from a
+        body, the value is that lower bound instead of the exact distance; default: exact
+        everywhere. With many prisms and a small ``exact_below_m`` (a margin), only the few
+        near prisms cost an exact distance.
 
     Returns
     -------
@@ -180,9 +194,19 @@ def body_distances(robot: Scara, q: ArrayLike, prisms: Sequence[Prism]) -> dict[
     """
     q2, single = _configurations(q)
     out: dict[str, FloatArray] = {}
+    bounded = bool(np.isfinite(exact_below_m)) and len(prisms) > 0
+    disks = _disks(prisms) if bounded else None
     for name, (a, b, r, zb) in _footprints(robot, q2).items():
-        cols = [_solid_distance(_segment_prism_xy(a, b, p) - r, zb, p.height_m) for p in prisms]
-        d = np.stack(cols, axis=1) if cols else np.zeros((q2.shape[0], 0))
+        if disks is None:
+            cols = [_solid_distance(_segment_prism_xy(a, b, p) - r, zb, p.height_m) for p in prisms]
+            d = np.stack(cols, axis=1) if cols else np.zeros((q2.shape[0], 0))
+        else:
+            d = _disk_distances(a, b, r, zb, disks)
+            for k in np.nonzero(np.any(d < exact_below_m, axis=0))[0].tolist():
+                prism = prisms[k]
+                if prism.kind is not PrismKind.CIRCLE:  # a circle's disk is exact already
+                    sd = _segment_prism_xy(a, b, prism) - r
+                    d[:, k] = _solid_distance(sd, zb, prism.height_m)
         out[name] = d[0] if single else d
     return out
 
@@ -207,6 +231,37 @@ def _bounding_circle(prism: Prism) -> tuple[FloatArray, float]:
     v = prism.vertices()
     c = 0.5 * (v.min(axis=0) + v.max(axis=0))
     return c, float(np.max(np.hypot(*(v - c).T)))
+
+
+def _disks(prisms: Sequence[Prism]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The prisms' bounding disks and heights: centres ``(M, 2)``, radii and tops ``(M,)``."""
+    circle, rectangle = PrismKind.CIRCLE, PrismKind.RECTANGLE
+    centers = np.array([p.center_m for p in prisms], dtype=float).reshape(-1, 2)
+    radii = np.array(
+        [
+            p.radius_m if p.kind is circle else 0.5 * math.hypot(*p.size_m)  # circumcircle
+            for p in prisms
+        ],
+        dtype=float,
+    )
+    for k, prism in enumerate(prisms):
+        if prism.kind is not circle and prism.kind is not rectangle:
+            centers[k], radii[k] = _bounding_circle(prism)
+    return centers, radii, np.array([p.height_m for p in prisms], dtype=float)
+
+
+def _disk_distances(
+    a: FloatArray,
+    b: FloatArray,
+    r: float,
+    zb: FloatArray,
+    disks: tuple[FloatArray, FloatArray, FloatArray],
+) -> FloatArray:
+    """Lower bounds ``(N, M)`` on one body's distances to the prisms of ``disks`` (exact for
+    circles): the body's segments ``[a, b]`` ``(N, 2)``, radius ``r``, bottoms ``zb``."""
+    centers, radii, heights = disks
+    low_xy = _point_segment(centers[None, :, :], a[:, None, :], b[:, None, :]) - radii - r
+    return _solid_distance(low_xy, zb[:, None], heights[None, :])
 
 
 def clearance_bounds(
@@ -249,22 +304,33 @@ def clearance_bounds(
     return out
 
 
-def base_clearance(robot: Scara, prisms: Sequence[Prism]) -> FloatArray:
+def base_clearance(
+    robot: Scara, prisms: Sequence[Prism], *, exact_below_m: float = np.inf
+) -> FloatArray:
     """Return the signed distance between the fixed base column and each prism, ``(M,)`` [m].
 
     The column (:attr:`ArmBodies.base`) stands on the table like the prisms, so the value is the
     plan-view signed distance (negative: overlap; its depth capped by the prism's height).
+    ``exact_below_m`` as in :func:`body_distances`: a prism whose bounding disk is at least that
+    far gets the disk's distance, a lower bound.
     """
+    if not prisms:
+        return np.zeros(0)
     base = robot.bodies.base
     origin = np.zeros((1, 2))
     zb = np.full(1, base.z_range_m[0])
-    return np.array(
-        [
-            _solid_distance(_segment_prism_xy(origin, origin, p) - base.radius_m, zb, p.height_m)[0]
-            for p in prisms
-        ],
-        dtype=float,
-    )
+    d = _disk_distances(origin, origin, base.radius_m, zb, _disks(prisms))[0]
+    for k in np.nonzero(d < exact_below_m)[0].tolist():
+        if prisms[k].kind is not PrismKind.CIRCLE:
+            sd = _segment_prism_xy(origin, origin, prisms[k]) - base.radius_m
+            d[k] = _solid_distance(sd, zb, prisms[k].height_m)[0]
+    return np.asarray(d, dtype=float)
+
+
+def base_touches(robot: Scara, prisms: Sequence[Prism]) -> list[tuple[int, float]]:
+    """The prisms that touch or overlap the fixed base column: ``(index, signed distance)``."""
+    d = base_clearance(robot, prisms, exact_below_m=_TOUCH_M)
+    return [(int(k), float(d[k])) for k in np.nonzero(d <= 0.0)[0]]
 
 
 def check_base_clear(robot: Scara, prisms: Sequence[Prism]) -> None:
@@ -272,14 +338,13 @@ def check_base_clear(robot: Scara, prisms: Sequence[Prism]) -> None:
 
     Such an obstacle is bad input: the arm could never be collision-free.
     """
-    for i, d in enumerate(base_clearance(robot, prisms)):
-        if d <= 0:
-            name = prisms[i].name
-            which = f"prisms[{i}]" + ("" if name is None else f" ({name})")
-            raise ScaraError(
-                f"{which} touches the base column (signed distance {d:.6g} m, base radius "
-                f"{robot.bodies.base.radius_m:.6g} m)"
-            )
+    for i, d in base_touches(robot, prisms)[:1]:
+        name = prisms[i].name
+        which = f"prisms[{i}]" + ("" if name is None else f" ({name})")
+        raise ScaraError(
+            f"{which} touches the base column (signed distance {d:.6g} m, base radius "
+            f"{robot.bodies.base.radius_m:.6g} m)"
+        )
 
 
 def lipschitz_bounds(robot: Scara) -> dict[str, FloatArray]:

@@ -18,7 +18,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from scara.robot import ScaraError
 
-__all__ = ["Prism", "PrismKind", "circle_prism", "polygon_prism", "rectangle_prism"]
+__all__ = [
+    "Prism",
+    "PrismKind",
+    "circle_prism",
+    "polygon_fault",
+    "polygon_prism",
+    "rectangle_prism",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -172,6 +179,39 @@ def _is_convex(ccw: FloatArray) -> bool:
     return bool(np.all(cross >= -1e-12 * scale))
 
 
+def polygon_fault(vertices: ArrayLike) -> tuple[int | None, str] | None:
+    """Why finite vertices ``(K, 2)``, ``K >= 3``, in order are no simple polygon a prism can
+    stand on, or None: ``(index of the vertex at fault or None, reason)``.
+
+    This is the one polygon rule: the scenario files' check (:mod:`tpp.problem.sections`) applies
+    it too, so whatever a file may hold a prism takes.
+    """
+    verts = np.asarray(vertices, dtype=float)
+    edge = np.hypot(*(np.roll(verts, -1, axis=0) - verts).T)
+    if np.any(edge == 0):
+        return int(np.argmin(edge)), "repeats the next vertex"
+    if _area(verts) == 0:
+        return None, "enclose zero area"
+    # A vertex whose two edges fold back onto each other is a zero-width spike: self-overlapping
+    # in exact arithmetic, though rounding may hide it from the validity test below.
+    before = verts - np.roll(verts, 1, axis=0)
+    after = np.roll(verts, -1, axis=0) - verts
+    cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
+    dot = np.sum(before * after, axis=1)
+    spike = (np.abs(cross) <= 1e-9 * edge * np.roll(edge, 1)) & (dot < 0)
+    if np.any(spike):
+        return int(np.argmax(spike)), (
+            "is the tip of a zero-width spike (its two edges fold back onto each other, within "
+            "1e-9 rad)"
+        )
+    import shapely
+
+    reason = shapely.is_valid_reason(shapely.Polygon(verts))
+    if reason != "Valid Geometry":
+        return None, f"must form a simple polygon ({reason})"
+    return None
+
+
 def _check_polygon(label: str, vertices: Sequence[Sequence[float]]) -> FloatArray:
     try:
         verts = np.array(vertices, dtype=float)
@@ -185,27 +225,12 @@ def _check_polygon(label: str, vertices: Sequence[Sequence[float]]) -> FloatArra
         )
     if not np.all(np.isfinite(verts)):
         raise ScaraError(f"{label}: vertices_m must be finite numbers")
-    edge = np.hypot(*(np.roll(verts, -1, axis=0) - verts).T)
-    if np.any(edge == 0):
-        i = int(np.argmin(edge))
-        raise ScaraError(f"{label}: vertices_m[{i}] repeats the next vertex")
-    if _area(verts) == 0:
-        raise ScaraError(f"{label}: vertices_m enclose zero area")
-    # A vertex whose two edges fold back onto each other is a zero-width spike: self-overlapping
-    # in exact arithmetic, though rounding may hide it from the validity test below.
-    before = verts - np.roll(verts, 1, axis=0)
-    after = np.roll(verts, -1, axis=0) - verts
-    cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
-    dot = np.sum(before * after, axis=1)
-    spike = (np.abs(cross) <= 1e-9 * edge * np.roll(edge, 1)) & (dot < 0)
-    if np.any(spike):
-        i = int(np.argmax(spike))
-        raise ScaraError(f"{label}: vertices_m[{i}] is the tip of a zero-width spike")
-    import shapely
-
-    reason = shapely.is_valid_reason(shapely.Polygon(verts))
-    if reason != "Valid Geometry":
-        raise ScaraError(f"{label}: vertices_m must form a simple polygon ({reason})")
+    fault = polygon_fault(verts)
+    if fault is not None:
+        index, reason = fault
+        raise ScaraError(
+            f"{label}: vertices_m" + ("" if index is None else f"[{index}]") + f" {reason}"
+        )
     return verts
 
 

@@ -50,6 +50,11 @@ _SURROGATE = re.compile("[\ud800-\udfff]")
 
 def _check_text(obj: Any) -> None:
     """Refuse any key or string of the decoded object that holds a lone surrogate, naming it."""
+    try:  # one pass in C; only a file that holds one is walked to name the field
+        json.dumps(obj, ensure_ascii=False).encode("utf-8")
+        return
+    except (UnicodeEncodeError, TypeError, ValueError, RecursionError):
+        pass
     stack: list[tuple[str, Any]] = [("", obj)]
     while stack:
         path, value = stack.pop()

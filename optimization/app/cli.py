@@ -180,7 +180,8 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
         "result files of many runs and compares them with an earlier recording; classes: plan "
         "time with alternatives and what --objective time gains; arm: the whole arm (version 2) "
         "over generated scenarios, with independent checks; cycle: the standard pick-and-place "
-        "cycle against three references. Times are "
+        "cycle against three references; load: loading time of files of 10 000 obstacles and "
+        "30 000 keys. Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
@@ -189,14 +190,24 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
         "which",
         nargs="?",
         default="all",
-        choices=["all", "plan", "optimize", "report", "golden", "classes", "arm", "cycle"],
+        choices=[
+            "all",
+            "plan",
+            "optimize",
+            "report",
+            "golden",
+            "classes",
+            "arm",
+            "cycle",
+            "load",
+        ],
         help="which benchmark (default all: the full experiment)",
     )
     b.add_argument(
         "--count", type=finite(int, low=1), default=100, help="scenarios (all, plan, optimize)"
     )
     b.add_argument("--seed", type=finite(int, low=0), default=2023, help="generator seed")
-    b.add_argument("--runs", type=finite(int, low=1), default=7, help="repeats (report)")
+    b.add_argument("--runs", type=finite(int, low=1), default=7, help="repeats (report, load)")
     b.add_argument(
         "--out", metavar="DIR", help="output directory (all: default bench-out; golden: required)"
     )
@@ -288,6 +299,10 @@ def _bench(args: argparse.Namespace) -> int:
         from optimization.app.bench.cycle import main as cycle_bench
 
         return cycle_bench(obstacles=True)
+    if args.which == "load":
+        from optimization.app.bench.load import main as load_bench
+
+        return load_bench(runs=args.runs)
     from optimization.app.bench.report import main as report_bench
 
     return report_bench(runs=args.runs)

@@ -95,8 +95,9 @@ def plan_command(args: argparse.Namespace) -> int:
     except NoPathError:
         raise
     except ValueError as exc:
-        given = [o for o, v in (("--class", args.klass), ("--pass", passes)) if v]
+        given = [o for o, v in (("--class", args.klass is not None), ("--pass", passes)) if v]
         raise UsageError(f"{'/'.join(given) or '--alternatives'}: {exc}") from None
+    _check_samples(solution, args.dt)
     doc = result_document(
         solution,
         robot=robot,
@@ -119,6 +120,26 @@ def plan_command(args: argparse.Namespace) -> int:
             if path is not None:
                 print(f"{label}: {path}")
     return EXIT_OK
+
+
+#: The most trajectory samples a result file may hold (every leg of a cycle counted; about 250 MB
+#: of JSON): beyond, the --dt asked for is refused before anything is written.
+MAX_SAMPLES = 1_000_000
+
+
+def _check_samples(solution: Solution, dt_s: float) -> None:
+    """Refuse (naming ``--dt``) a sample period that gives more than :data:`MAX_SAMPLES`."""
+    if solution.cycle is not None:
+        motions = [leg.optimized.motion for leg in solution.cycle.legs]
+    else:
+        motions = [solution.outcome.motion if solution.outcome is not None else None]
+    duration = sum(m.duration_s for m in motions if m is not None)
+    samples = sum(int(m.duration_s / dt_s) + 2 for m in motions if m is not None)
+    if samples > MAX_SAMPLES:
+        raise UsageError(
+            f"--dt: {dt_s:g} s gives {samples:,} trajectory samples over the motion's "
+            f"{duration:.6g} s, over the limit of {MAX_SAMPLES:,} (a larger --dt)"
+        )
 
 
 def _summary(args: argparse.Namespace, solution: Solution, doc: dict[str, Any]) -> str:

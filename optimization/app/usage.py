@@ -9,6 +9,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from tpp.problem.files import not_regular
+
 __all__ = [
     "EXIT_FAILED",
     "EXIT_NO_PATH",
@@ -65,6 +67,9 @@ def check_writable(option: str, target: str | None) -> Path | None:
     parent = path.parent if str(path.parent) else Path(".")
     if path.is_dir():
         raise UsageError(f"{option}: {target} is a directory")
+    refusal = not_regular(path)
+    if refusal is not None:
+        raise UsageError(f"{option}: cannot write {target}: {refusal}")
     if not parent.is_dir():
         raise UsageError(f"{option}: directory {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK):

@@ -181,6 +181,26 @@ BAD_CASES: list[tuple[str, str, str]] = [
         "huge_vertex", {("obstacles", 2, "vertices", 1, 0): 1e154}, "obstacles[2].vertices[1][0]:"
     ),
     _case("huge_origin", {("map", "origin", 1): 2e3}, "map.origin[1]:"),
+    # Lengths below a nanometre (1e-300 m: the squared edge underflowed, numpy warned).
+    _case(
+        "tiny_rect", {("obstacles", 1, "size", 0): 1e-300}, "obstacles[1].size[0]: must be at least"
+    ),
+    _case("tiny_margin", {("safety_margin",): 1e-12}, "safety_margin: must be at least 1e-09 m"),
+    # At most 10 000 obstacles (a denser scene is a map image).
+    _case(
+        "too_many_obstacles",
+        {("obstacles",): [{"type": "circle", "center": [0.5, 0.5], "radius": 0.001}] * 10_001},
+        "obstacles: 10,001 obstacles, over the limit of 10,000",
+    ),
+    # Version 2's keys, points and heights in a version-1 file: say it may need "version": 2.
+    _case("v2_key_in_v1", {("payload_kg",): 1.0}, "payload_kg: unknown key in version 1"),
+    _case("v2_point_in_v1", {("start",): [0.15, 0.15, 0.1]}, "start: expected [x, y] in version 1"),
+    _case(
+        "v2_height_in_v1",
+        {("obstacles", 0, "height"): 0.1},
+        "obstacles[0].height: unknown key in version 1 (a version-2 key: the whole arm in 3-D "
+        'needs "version": 2)',
+    ),
     # Text no UTF-8 output can hold: a lone surrogate escape (valid JSON).
     _case("lone_surrogate_id", {("obstacles", 0, "id"): "b\ud800d"}, "obstacles[0].id:"),
     _case("lone_surrogate_name", {("name",): "x\udc80"}, "name:"),
@@ -191,6 +211,22 @@ BAD_CASES: list[tuple[str, str, str]] = [
         "obstacles[2].vertices:",
     ),
     _case("polygon_no_vertices", {("obstacles", 2, "vertices"): []}, "obstacles[2].vertices:"),
+    # A vertex that folds back 1e-11 m off its edge: shapely calls it valid, the prisms did not
+    # (version 2 crashed); one rule for both versions.
+    _case(
+        "polygon_spike",
+        {
+            ("obstacles", 2, "vertices"): [
+                [0.30, 0.40],
+                [0.40, 0.40],
+                [0.40, 0.50],
+                [0.35, 0.50],
+                [0.45, 0.50 + 1e-11],
+                [0.30, 0.50],
+            ]
+        },
+        "obstacles[2].vertices[3]: (0.35, 0.5) is the tip of a zero-width spike",
+    ),
     _case(
         "polygon_collinear",
         {("obstacles", 2, "vertices"): [[0.1, 0.4], [0.15, 0.45], [0.2, 0.5]]},

@@ -14,7 +14,11 @@ and the planning machinery of the plane (:mod:`tpp.core.roadmap`, :mod:`tpp.core
 is **proven** free with the bodies' speed bounds (:func:`scara.bodies.lipschitz_bounds`): no point
 of body ``k`` moves more than ``D_k = L_k . |b - a|`` along it, so its clearance stays ``>= (c_k(a)
 + c_k(b) - D_k) / 2``; the tool tip moves at most ``(l1 + l2) |d theta1| + l2 |d theta2|``, which
-bounds its distance to the map's sides the same way, and the joint box is convex. A segment that the
+bounds its distance to the map's sides the same way, and the joint box is convex. The map is a box
+too, so the tip's room is also at least the smaller of its ends' less the tip path's distance from
+its chord, at most ``(l1 d1^2 + l2 (d1 + d2)^2) / 8`` for joint steps ``d1, d2`` (the second
+derivative's bound over 8): second order in the step, this proves pieces that leave a tip resting
+on the map's edge, where the first-order bound never does. A segment that the
 bound does not prove is first tested at points ``SAMPLE_STEP_RAD`` apart (refused if one is not
 free), and each piece between them that the bound does not prove is halved, and its halves tested
 the same way, down to ``MAX_SPLITS`` levels; it is refused when a point on it is not free or the
@@ -65,6 +69,8 @@ EXACT_WITHIN_M = 0.05
 MAX_SPLITS = 10
 #: Largest joint step between the points at which a segment is first tested [rad].
 SAMPLE_STEP_RAD = 0.02
+#: The tool tip's column of :meth:`ArmChecker.rooms`.
+_TIP = 3
 
 Array = NDArray[np.float64]
 
@@ -155,11 +161,20 @@ class ArmChecker:
     elbow: int | None = None  # when the scenario fixes it: theta2 keeps its sign
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario3D, robot: Scara, d3_m: float) -> ArmChecker:
+    def from_scenario(
+        cls,
+        scenario: Scenario3D,
+        robot: Scara,
+        d3_m: float,
+        *,
+        prisms: tuple[Prism, ...] | None = None,
+    ) -> ArmChecker:
+        """The tests of ``scenario`` at ``d3_m``; ``prisms``: its :func:`prisms_of`, when the
+        caller has them already."""
         lo = np.asarray(scenario.map.origin, dtype=float)
         return cls(
             robot=robot,
-            prisms=prisms_of(scenario),
+            prisms=prisms_of(scenario) if prisms is None else prisms,
             margin_m=scenario.safety_margin_m,
             d3_m=float(d3_m),
             map_lo=lo,
@@ -287,9 +302,16 @@ class ArmChecker:
         last[:-1] = owner[1:] != owner[:-1]
         i = np.nonzero(~last & ok[owner])[0]
         owner, pa, pb, ra, rb = owner[i], points[i], points[i + 1], rooms[i], rooms[i + 1]
+        l1, l2 = self.robot.l1_m, self.robot.l2_m
         for _ in range(MAX_SPLITS + 1):
-            moved = np.abs(pb - pa) @ self.speeds.T  # (M, 5)
-            proven = np.all(ra + rb >= moved, axis=1)
+            step = pb - pa
+            moved = np.abs(step) @ self.speeds.T  # (M, 5)
+            by_column = ra + rb >= moved
+            # The map is a box: the tip's room along the piece is at least its ends' smaller one
+            # less the tip path's distance from its chord, at most max |p''| / 8.
+            bow = (l1 * step[:, 0] ** 2 + l2 * (step[:, 0] + step[:, 1]) ** 2) / 8.0
+            by_column[:, _TIP] |= np.minimum(ra[:, _TIP], rb[:, _TIP]) >= bow
+            proven = np.all(by_column, axis=1)
             owner, pa, pb, ra, rb = (x[~proven] for x in (owner, pa, pb, ra, rb))
             if owner.size == 0:
                 break
@@ -327,12 +349,13 @@ class ArmChecker:
         if np.any(tip < self.map_lo - HARD_TOL_M) or np.any(tip > self.map_hi + HARD_TOL_M):
             return f"the tool tip ({tip[0]:.6g}, {tip[1]:.6g}) is outside the map"
         full = np.array([[q2[0, 0], q2[0, 1], self.d3_m]])
-        dist = body_distances(self.robot, full, self.prisms)
+        dist = body_distances(self.robot, full, self.prisms, exact_below_m=self.margin_m)
         worst = None
-        for name in MOVING_BODIES:
-            for k, d in enumerate(dist[name][0]):
-                if d < self.margin_m and (worst is None or d < worst[0]):
-                    worst = (float(d), name, k)
+        for name in MOVING_BODIES:  # the nearest prism, the first body's on a tie
+            row = dist[name][0]
+            k = int(np.argmin(row)) if row.size else -1
+            if k >= 0 and row[k] < self.margin_m and (worst is None or row[k] < worst[0]):
+                worst = (float(row[k]), name, k)
         if worst is None:
             return None
         d, name, k = worst

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 
 from scara import Scara, UnreachableError, ik
-from scara.bodies import base_clearance
+from scara.bodies import base_touches
 from tpp.cspace.checker import ArmChecker, prisms_of
 from tpp.problem.cycle import Cycle, CycleScenario
 from tpp.problem.fields import error, fmt_point, join, show
@@ -31,15 +31,14 @@ def check_scenario3d(scenario: Scenario3D, robot: Scara) -> None:
     """
     prisms = prisms_of(scenario)
     count = len(scenario.obstacles)
-    for k, d in enumerate(base_clearance(robot, list(prisms))):
-        if d <= 0.0:
-            where = f"obstacles[{k}]" if k < count else "map_image"
-            raise error(
-                where,
-                f"touches or overlaps the base column (radius {robot.bodies.base.radius_m:.6g} m "
-                "about (0, 0))",
-            )
-    checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+    for k, _ in base_touches(robot, list(prisms))[:1]:
+        where = f"obstacles[{k}]" if k < count else "map_image"
+        raise error(
+            where,
+            f"touches or overlaps the base column (radius {robot.bodies.base.radius_m:.6g} m "
+            "about (0, 0))",
+        )
+    checker = ArmChecker.from_scenario(scenario, robot, 0.0, prisms=prisms)
     if isinstance(scenario, CycleScenario):
         check_cycle_free(
             scenario.cycle, checker, robot, path="cycle", first_elbow=scenario.start_elbow

@@ -25,6 +25,9 @@ from tpp.tolerances import SAME_POINT_TOL_M, STROKE_TOL_M
 __all__ = ["parse_cycle"]
 
 _CYCLE_REQUIRED = frozenset({"stations"})
+#: The most stations a cycle may have: its legs are planned and timed one by one, about a second
+#: each, so a cycle of more would run for many minutes.
+MAX_STATIONS = 256
 _CYCLE_OPTIONAL = frozenset({"depart_m", "approach_m", "closed", "lift_m"})
 _STATION_REQUIRED = frozenset({"id", "point"})
 _STATION_OPTIONAL = frozenset({"dwell_s", "payload_after_kg"})
@@ -131,6 +134,12 @@ def parse_cycle(obj: Any, path: str = "cycle", *, robot: Scara) -> Cycle:
     items = sequence(raw["stations"], spath)
     if len(items) < 2:
         raise error(spath, f"a cycle needs at least 2 stations, got {len(items)}")
+    if len(items) > MAX_STATIONS:
+        raise error(
+            spath,
+            f"{len(items):,} stations, over the limit of {MAX_STATIONS} (every leg is planned "
+            "and timed: split the cycle into several files)",
+        )
     stations: list[Station] = []
     seen: dict[str, int] = {}
     for i, item in enumerate(items):

@@ -21,7 +21,9 @@ from tpp.errors import ScenarioError
 
 __all__ = [
     "MAX_LENGTH_M",
+    "MIN_LENGTH_M",
     "JsonObject",
+    "coordinate",
     "error",
     "fmt_point",
     "join",
@@ -44,6 +46,8 @@ def show(value: Any, *, limit: int = 60) -> str:
         text = json.dumps(value, ensure_ascii=False, allow_nan=True)
     except (TypeError, ValueError):
         text = repr(value)
+    except RecursionError:
+        text = f"a {type(value).__name__} nested too deeply to show"
     text = " ".join(text.split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
@@ -116,6 +120,9 @@ def number(obj: Any, path: str) -> float:
 #: The largest length or coordinate a scenario may give [m]: a SCARA's cell is a couple of
 #: metres; far beyond it the geometry's arithmetic overflows (1e154 m squared is past a float).
 MAX_LENGTH_M = 1000.0
+#: The smallest length a scenario may give [m], a nanometre: far below it a squared length
+#: underflows and its inverse overflows (a rectangle of 1e-300 m).
+MIN_LENGTH_M = 1e-9
 
 
 def _within(value: float, obj: Any, path: str) -> float:
@@ -124,11 +131,18 @@ def _within(value: float, obj: Any, path: str) -> float:
     return value
 
 
+def coordinate(obj: Any, path: str) -> float:
+    """A coordinate [m] within :data:`MAX_LENGTH_M` of the origin."""
+    return _within(number(obj, path), obj, path)
+
+
 def positive(obj: Any, path: str) -> float:
-    """A length > 0 [m] (within :data:`MAX_LENGTH_M`)."""
+    """A length > 0 [m], from :data:`MIN_LENGTH_M` to :data:`MAX_LENGTH_M`."""
     value = number(obj, path)
     if value <= 0:
         raise error(path, f"must be > 0, got {show(obj)}")
+    if value < MIN_LENGTH_M:
+        raise error(path, f"must be at least {MIN_LENGTH_M:g} m (a nanometre), got {show(obj)}")
     return _within(value, obj, path)
 
 
@@ -155,4 +169,4 @@ def pair(obj: Any, path: str, item: Callable[[Any, str], float]) -> tuple[float,
 
 def point(obj: Any, path: str) -> tuple[float, float]:
     """Return an ``[x, y]`` point [m], each coordinate within :data:`MAX_LENGTH_M`."""
-    return pair(obj, path, lambda v, p: _within(number(v, p), v, p))
+    return pair(obj, path, coordinate)

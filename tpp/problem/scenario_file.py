@@ -11,9 +11,10 @@ of any version is :mod:`tpp.load`.
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from typing import Any
 
-from tpp.problem.fields import keys, point, positive, string
+from tpp.problem.fields import error, keys, point, positive, show, string
 from tpp.problem.scenario import Scenario
 from tpp.problem.sections import (
     map_image_name,
@@ -28,6 +29,34 @@ __all__ = ["parse_scenario_v1", "read_occupancy"]
 
 _TOP_REQUIRED = frozenset({"version", "map", "safety_margin", "start", "goal"})
 _TOP_OPTIONAL = frozenset({"name", "obstacles", "map_image", "start_elbow", "goal_elbow"})
+
+
+#: Version 2's own keys (docs/formats.md, "Version 2"): in a version-1 file, a sign that it needs
+#: ``"version": 2``.
+_VERSION_2_KEYS = ("payload_kg", "map_image_height", "cycle")
+_HINT = 'unknown key in version 1 (a version-2 key: the whole arm in 3-D needs "version": 2)'
+
+
+def _refuse_version_2(obj: Any) -> None:
+    """Refuse what only version 2 has (its keys, tool-tip points ``[x, y, z]``, obstacles'
+    heights), saying that the file may need ``"version": 2``."""
+    if not isinstance(obj, Mapping):
+        return
+    for key in _VERSION_2_KEYS:
+        if key in obj:
+            raise error(key, _HINT)
+    for key in ("start", "goal"):
+        value = obj.get(key)
+        if isinstance(value, list) and len(value) == 3:
+            raise error(
+                key,
+                f"expected [x, y] in version 1, got {show(value)}; a tool-tip point [x, y, z] "
+                'needs "version": 2',
+            )
+    obstacles = obj.get("obstacles")
+    for i, item in enumerate(obstacles if isinstance(obstacles, list) else ()):
+        if isinstance(item, Mapping) and "height" in item:
+            raise error(f"obstacles[{i}].height", _HINT)
 
 
 def parse_scenario_v1(obj: Any, *, base_dir: str | os.PathLike[str] | None = None) -> Scenario:
@@ -50,6 +79,7 @@ def parse_scenario_v1(obj: Any, *, base_dir: str | os.PathLike[str] | None = Non
     ScenarioError
         On any breach of the format, with a one-line message naming the field and the value.
     """
+    _refuse_version_2(obj)
     raw = keys(obj, "", _TOP_REQUIRED, _TOP_OPTIONAL)
     name = string(raw["name"], "name") if "name" in raw else None
     spec = parse_map_spec(raw["map"], "map")

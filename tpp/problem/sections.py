@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,10 @@ from numpy.typing import NDArray
 
 from scara import Scara
 from scara.dynamics import STANDARD_GRAVITY_M_S2
+from scara.prisms import polygon_fault
+from tpp.errors import ScenarioError
 from tpp.problem.fields import (
+    coordinate,
     error,
     fmt_point,
     join,
@@ -37,6 +41,7 @@ from tpp.tolerances import CELLS_RTOL, STROKE_TOL_M
 
 __all__ = [
     "MAX_MAP_CELLS",
+    "MAX_OBSTACLES",
     "map_image_name",
     "parse_elbow",
     "parse_elbows",
@@ -54,6 +59,8 @@ __all__ = [
 #: The most cells a map may have (2000 x 2000: a 1 mm grid on a 2 m square); a grid beyond it
 #: would take minutes and gigabytes to plan on.
 MAX_MAP_CELLS = 4_000_000
+#: The most obstacles a file may list (they load in about 0.4 s; a denser scene is a map image).
+MAX_OBSTACLES = 10_000
 
 
 def parse_map_spec(obj: Any, path: str) -> MapSpec:
@@ -119,6 +126,12 @@ def _polygon(raw: Mapping[str, Any], path: str) -> Polygon:
     shape = shapely.Polygon(verts)
     if not shape.is_valid:
         raise error(vpath, f"the polygon is not simple ({shapely.is_valid_reason(shape)})")
+    fault = polygon_fault(verts)  # the version-2 prisms' rule, the same for both versions
+    if fault is not None:
+        index, reason = fault
+        if index is None:
+            raise error(vpath, f"the vertices {reason}")
+        raise error(f"{vpath}[{index}]", f"{fmt_point(verts[index])} {reason}")
     return Polygon(vertices_m=verts, id=_ident(raw, path))
 
 
@@ -216,7 +229,17 @@ def read_occupancy(
 
     file = Path(path)
     try:
-        with Image.open(file) as opened:
+        with warnings.catch_warnings():
+            # Our own limit below, at the header, before any pixel is decoded.
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            opened = Image.open(file)
+        with opened:
+            if opened.width * opened.height > MAX_MAP_CELLS:
+                raise error(
+                    field_path,
+                    f"{file} has {opened.width} x {opened.height} pixels, over the limit of "
+                    f"{MAX_MAP_CELLS:,} cells of a map",
+                )
             opened.load()
             image_format = opened.format
             image = opened.convert("RGBA") if opened.mode in ("P", "PA") else opened
@@ -224,8 +247,12 @@ def read_occupancy(
             mode = image.mode
     except FileNotFoundError:
         raise error(field_path, f"image file not found: {file}") from None
+    except ScenarioError:
+        raise
     except (OSError, SyntaxError, ValueError, EOFError, Image.DecompressionBombError) as exc:
-        if isinstance(exc, UnidentifiedImageError):
+        if isinstance(exc, Image.DecompressionBombError):
+            reason = f"more pixels than Pillow opens; a map has at most {MAX_MAP_CELLS:,} cells"
+        elif isinstance(exc, UnidentifiedImageError):
             reason = "not an image file Pillow can identify"
         else:
             reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
@@ -246,6 +273,12 @@ def parse_obstacles(raw: Mapping[str, Any], *, height: bool = False) -> tuple[Ob
     """The scenario's optional ``obstacles`` list (each with its ``height`` in version 2), with
     every ``id`` given once."""
     items = sequence(raw["obstacles"], "obstacles") if "obstacles" in raw else ()
+    if len(items) > MAX_OBSTACLES:
+        raise error(
+            "obstacles",
+            f"{len(items):,} obstacles, over the limit of {MAX_OBSTACLES:,} (give a denser scene "
+            "as a map_image)",
+        )
     obstacles = tuple(
         parse_obstacle(o, f"obstacles[{i}]", height=height) for i, o in enumerate(items)
     )
@@ -297,7 +330,8 @@ def read_map_image(
 def tip_point(obj: Any, path: str, robot: Scara) -> tuple[float, float, float]:
     """A tool-tip point ``[x, y, z]`` [m] with ``z`` in the quill's stroke."""
     raw = sequence(obj, path, length=3, what="numbers")
-    x, y, z = (number(raw[i], f"{path}[{i}]") for i in range(3))
+    x, y = (coordinate(raw[i], f"{path}[{i}]") for i in range(2))
+    z = number(raw[2], f"{path}[2]")
     top = robot.bodies.tip_height_m
     low = top - robot.d3_max_m
     if not low - STROKE_TOL_M <= z <= top + STROKE_TOL_M:
