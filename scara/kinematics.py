@@ -149,7 +149,9 @@ def ik(robot: Scara, point: ArrayLike, *, elbow: int = 1) -> NDArray[np.float64]
     return q
 
 
-def ik_path(robot: Scara, points: ArrayLike, *, elbow: int | None = None) -> NDArray[np.float64]:
+def ik_path(
+    robot: Scara, points: ArrayLike, *, elbow: int | None = None, reach_tol_m: float = 0.0
+) -> NDArray[np.float64]:
     """Return joint angles for a whole path on one elbow branch (no flips between samples).
 
     Parameters
@@ -159,6 +161,10 @@ def ik_path(robot: Scara, points: ArrayLike, *, elbow: int | None = None) -> NDA
     elbow : {1, -1} or None
         Branch to use; ``None`` picks the branch that reaches every point, preferring the one
         with the smaller total joint travel (ties go to ``+1``).
+    reach_tol_m : float, keyword-only
+        A point at most this far outside the reach annulus ``[r_min, r_max]`` is taken as its
+        radial projection onto it (a tolerance of the workspace's edge, as a scenario's ends
+        may have one); default 0: none.
 
     Returns
     -------
@@ -173,6 +179,13 @@ def ik_path(robot: Scara, points: ArrayLike, *, elbow: int | None = None) -> NDA
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"points must have shape (N, 2), got {p.shape}")
+    if reach_tol_m > 0.0:
+        r = np.hypot(p[:, 0], p[:, 1])
+        lo, hi = robot.r_min_m, robot.r_max_m
+        near = ((r > hi) & (r <= hi + reach_tol_m)) | ((r < lo) & (r >= lo - reach_tol_m) & (r > 0))
+        if np.any(near):
+            p = p.copy()
+            p[near] *= (np.clip(r[near], lo, hi) / r[near])[:, None]
     branches = (elbow,) if elbow is not None else (1, -1)
     best: NDArray[np.float64] | None = None
     best_travel = np.inf

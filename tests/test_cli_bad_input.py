@@ -6,6 +6,7 @@ the version-2, cycle and output cases."""
 
 import copy
 import json
+import math
 import os
 from pathlib import Path
 
@@ -210,3 +211,28 @@ def test_a_sample_period_that_gives_too_many_samples_is_refused_before_writing(
     assert not out.exists()
     status, _, err = run(["plan", DEFAULT, "--dt", "0.1", "--out", out], capsys)
     assert status == 0, err
+
+
+def test_a_start_within_the_reach_tolerance_is_planned_as_one_on_the_reach(tmp_path, capsys):
+    """Defect 4: a start 5e-7 m outside the reach annulus (inside its documented 1e-6 m) loaded,
+    then the path-only result had no joint motion; it is the start on the annulus now, the same
+    verdict for the trajectory as the start exactly on it (the straight arm is singular)."""
+    outcomes = []
+    for radius in (0.65, 0.65 + 5e-7):
+        doc = {
+            "version": 1,
+            "map": {"size": [1.4, 1.4], "resolution": 0.01, "origin": [-0.7, -0.7]},
+            "safety_margin": 0.02,
+            "start": [radius * math.cos(0.3), radius * math.sin(0.3)],
+            "goal": [0.3, -0.3],
+            "obstacles": [],
+        }
+        path = _write(tmp_path, doc, f"reach{len(outcomes)}.json")
+        out = tmp_path / "r.json"
+        status, _, err = run(["plan", path, "--no-optimize", "--out", out], capsys)
+        assert status == 0, err
+        metrics = json.loads(out.read_text())["metrics"]
+        assert metrics["energy_j"] > 0 and metrics["max_jerk_deg_s3"] is not None
+        status, _, err = run(["plan", path, "--out", tmp_path / "t.json"], capsys)
+        outcomes.append((status, err.split(":")[1]))
+    assert outcomes[0] == outcomes[1]

@@ -41,6 +41,7 @@ from scara import (
     paper_torques,
 )
 from tpp.paper import SECONDS_PER_POINT
+from tpp.tolerances import HARD_TOL_M
 
 __all__ = ["SECONDS_PER_POINT", "joint_profile", "motion_metrics", "path_metrics"]
 
@@ -49,7 +50,7 @@ def joint_profile(
     points: NDArray[np.float64], robot: Scara, *, seconds_per_point: float = SECONDS_PER_POINT
 ) -> tuple[NDArray[np.float64], ...]:
     """Return ``t, q, qd, qdd, qddd`` (SI) of the path points under the timing convention."""
-    q = ik_path(robot, points)
+    q = ik_path(robot, points, reach_tol_m=HARD_TOL_M)
     t = np.arange(q.shape[0], dtype=float) * seconds_per_point
     if q.shape[0] < 2:
         zero = np.zeros_like(q)

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
 from scara import Scara, fk, ik_path, jacobian
+from tpp.tolerances import HARD_TOL_M
 
 __all__ = [
     "JointLine",
@@ -187,7 +188,7 @@ class LinePath:
         a, b = np.asarray(self.a), np.asarray(self.b)
         direction = (b - a) / self.length_m
         points = a + flat[:, None] * direction
-        q = ik_path(self.robot, points, elbow=self.elbow)
+        q = ik_path(self.robot, points, elbow=self.elbow, reach_tol_m=HARD_TOL_M)
         jac = jacobian(self.robot, q)
         q1: Array = np.linalg.solve(jac, np.broadcast_to(direction, q.shape)[..., None])[..., 0]
         r2, _ = _velocity_terms(self.robot, q, q1, np.zeros_like(q1))

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from optimization.core.paths import LinePath, SplinePath
 from optimization.plane.corridor import DiskCorridor
 from scara import Scara, UnreachableError, fk, ik_path
+from tpp.tolerances import HARD_TOL_M
 
 __all__ = ["CorridorRoute", "corridor_route", "polyline_segments"]
 
@@ -98,7 +99,7 @@ def corridor_route(
     u = np.linspace(0.0, length, max(math.ceil(length / _SAMPLE_SPACING_M), 8) + 1)
     samples = np.stack([np.interp(u, varc, vertices[:, i]) for i in range(2)], axis=1)
     try:
-        q = ik_path(robot, samples, elbow=elbow)
+        q = ik_path(robot, samples, elbow=elbow, reach_tol_m=HARD_TOL_M)
     except UnreachableError as exc:
         return CorridorRoute(None, disk_arc, 1, -math.inf, f"route not reachable: {exc}")
     elbow = 1 if float(np.median(q[:, 1])) >= 0 else -1
@@ -174,7 +175,7 @@ def polyline_segments(
         n = max(math.ceil(float(np.linalg.norm(b - a)) / 2e-3), 1)
         lam = np.arange(1, n + 1) / n
         dense.append(a + lam[:, None] * (b - a))
-    q = ik_path(robot, np.vstack(dense), elbow=elbow)
+    q = ik_path(robot, np.vstack(dense), elbow=elbow, reach_tol_m=HARD_TOL_M)
     branch = 1 if float(np.median(q[:, 1])) >= 0 else -1
     return tuple(
         LinePath(

@@ -34,6 +34,7 @@ from tpp.core.plan import Candidate, PlanResult
 from tpp.core.waypoints import densify
 from tpp.plane.geometry import ObstacleField
 from tpp.problem.scenario import Scenario
+from tpp.tolerances import HARD_TOL_M
 
 __all__ = ["Fastest", "Objective", "fastest_motion"]
 
@@ -80,7 +81,7 @@ def _branches(robot: Scara, points: np.ndarray, fixed: int | None) -> list[int]:
     out = []
     for elbow in (1, -1) if fixed is None else (fixed,):
         try:
-            ik_path(robot, dense, elbow=elbow)
+            ik_path(robot, dense, elbow=elbow, reach_tol_m=HARD_TOL_M)
         except UnreachableError:
             continue
         out.append(elbow)
