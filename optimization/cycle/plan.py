@@ -7,8 +7,12 @@ straight arm) when that motion is certified faster; the last leg of a closed cyc
 branch the first one left from, so the cycle can repeat. The changes of branch are kept only when
 the whole cycle is faster with them than with every leg on the branch it starts on (a later leg
 may have to change back), and that cycle is planned too when a change leaves a later leg with no
-motion. ``cycle_time_s`` is the sum of the leg durations and the dwell at every station where a
-leg ends.
+motion. When that cycle has a leg with no motion too (the first leg's natural branch can lock a
+later leg out: it cannot leave that branch, and the cycle is possible only on the other), the
+legs' branches are chosen for the whole cycle: every leg is planned and timed between each pair
+of branches at its two stations, and the fastest feasible chain wins; when none exists, the error
+names the furthest leg no chain passes and why. ``cycle_time_s`` is the sum of the leg durations
+and the dwell at every station where a leg ends.
 
 **Thermal check.** Every leg respects the peak torques; continuous cycling also needs the RMS of
 each joint's effort over the repeated cycle (dwells included, joint 3 holding its load against
@@ -156,6 +160,78 @@ def _legs(
     return done
 
 
+def _chain(
+    scenario: CycleScenario,
+    robot: Scara,
+    method: Method | str,
+    alpha: float | None,
+    seed: int,
+    certify_dt_s: float,
+    leg_options: dict[str, Any],
+) -> list[LegMotion]:
+    """The fastest chain of elbow branches at the stations, every leg planned and timed between
+    the two branches it joins (module docstring): for when the legs chosen one at a time lock
+    themselves out (a first leg's natural branch that a later leg cannot leave).
+
+    Raises
+    ------
+    NoPathError
+        Naming the furthest leg that no chain passes, and why on each pair of branches.
+    """
+    legs = scenario.cycle.legs()
+    motions: dict[tuple[int, int, int], LegMotion | str] = {}
+    stuck: dict[int, dict[str, None]] = {}
+
+    def motion(k: int, start: int, end: int) -> LegMotion | str:
+        if (k, start, end) not in motions:
+            found: LegMotion | str | None
+            try:
+                found = plan_leg(
+                    scenario,
+                    legs[k],
+                    start_elbow=start,
+                    goal_elbow=end,
+                    robot=robot,
+                    method=method,
+                    alpha=alpha,
+                    seed=seed,
+                    certify_dt_s=certify_dt_s,
+                    change_elbow=False,
+                    **leg_options,
+                )
+            except CertificationError as exc:
+                found = f"no certified motion ({exc})"
+            motions[k, start, end] = "no path" if found is None else found
+        return motions[k, start, end]
+
+    best: tuple[float, list[LegMotion]] | None = None
+    for first in (scenario.start_elbow,) if scenario.start_elbow is not None else (1, -1):
+        # The fastest chain so far that arrives at the next station on each branch.
+        arrived: dict[int, tuple[float, list[LegMotion]]] = {first: (0.0, [])}
+        for k in range(len(legs)):
+            closing = scenario.cycle.closed and k == len(legs) - 1
+            reached: dict[int, tuple[float, list[LegMotion]]] = {}
+            for start, (total, chain) in sorted(arrived.items(), reverse=True):
+                for end in (first,) if closing else (1, -1):
+                    got = motion(k, start, end)
+                    if isinstance(got, str):
+                        stuck.setdefault(k, {})[f"elbow {start:+d} to {end:+d}: {got}"] = None
+                        continue
+                    time_s = total + got.duration_s
+                    if end not in reached or time_s < reached[end][0] - 1e-12:
+                        reached[end] = (time_s, [*chain, got])
+            arrived = reached
+            if not arrived:
+                break
+        for total, chain in arrived.values():
+            if best is None or total < best[0] - 1e-12:
+                best = (total, chain)
+    if best is None:
+        k = max(stuck)
+        raise NoPathError(f"{legs[k].label} on any elbow branch ({'; '.join(stuck[k])})")
+    return best[1]
+
+
 def _changed(lm: LegMotion) -> bool:
     return lm.plan.elbows[0] != lm.plan.elbows[1]
 
@@ -192,8 +268,12 @@ def plan_cycle(
         done = _legs(*args, True, leg_options)
     except (NoPathError, CertificationError):
         # A leg that changed branch can leave a later one with no motion (the closing leg
-        # must return to the first branch): plan every leg on the branch it starts on.
-        done = _legs(*args, False, leg_options)
+        # must return to the first branch): plan every leg on the branch it starts on; when
+        # that fails too, search the chains of branches at the stations.
+        try:
+            done = _legs(*args, False, leg_options)
+        except (NoPathError, CertificationError):
+            done = _chain(*args, leg_options)
     else:
         if any(_changed(lm) for lm in done[1:]) or (
             done and scenario.start_elbow is not None and _changed(done[0])

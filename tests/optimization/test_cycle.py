@@ -410,10 +410,17 @@ def walled_doc():
     return doc
 
 
+#: The chain search's reasons when the wall stops every leg on every pair of branches.
+_EVERY_PAIR = "; ".join(
+    f"elbow {a:+d} to {b:+d}: no path" for a, b in ((1, 1), (1, -1), (-1, 1), (-1, -1))
+)
+
+
 def test_a_leg_with_no_path_is_named():
     scenario = parse_scenario(walled_doc(), robot=ROBOT)  # every station is free
-    with pytest.raises(NoPathError, match=r"^from pick to place$"):
+    with pytest.raises(NoPathError) as info:
         plan_cycle(scenario, robot=ROBOT)
+    assert str(info.value) == "from pick to place on any elbow branch (" + _EVERY_PAIR + ")"
 
 
 def test_the_cli_exits_3_naming_the_leg_with_no_path(tmp_path, capsys):
@@ -424,5 +431,7 @@ def test_the_cli_exits_3_naming_the_leg_with_no_path(tmp_path, capsys):
     out = tmp_path / "r.json"
     assert main(["plan", str(scen), "--out", str(out)]) == 3
     captured = capsys.readouterr()
-    assert captured.err == "error: no path from pick to place\n"
+    assert captured.err == (
+        "error: no path from pick to place on any elbow branch (" + _EVERY_PAIR + ")\n"
+    )
     assert not out.exists()
