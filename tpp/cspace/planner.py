@@ -271,24 +271,38 @@ def plan_arm_path(
             maps[z] = _Layer(
                 space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges, waypoints
             )
+            if skeletons:
+                maps[z].use_skeleton()
         return maps[z]
 
-    for bound, z, d3, qs, qg in todo:
-        elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
-        if best is not None and bound >= best[0]:
-            candidates.append(Candidate(math.nan, elbows=elbows, tip_z_m=z))
-            continue
-        traverse = layer_at(z, d3)
-        path = traverse.path(qs, qg)
-        if path is None:
-            candidates.append(Candidate(math.inf, elbows=elbows, length=math.inf, tip_z_m=z))
-            continue
-        q = motion_waypoints(path, d3_s, d3, d3_g)
-        est = estimated_time_s(robot, q)
-        candidates.append(Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z))
-        if best is None or est < best[0] - 1e-12:
-            best = (est, q, z, traverse.space)
-            best_pair = (qs, qg)
+    # TPP's relaxed roadmap can lose a connection its skeleton has (a crowded map): on the last
+    # grid, when no pair finds a path, every layer searches its skeleton too before "no path".
+    last_grid = exact_edges and resolution_rad / 2.0 < finest_rad * (1 - 1e-9)
+    skeletons: list[bool] = []
+    for skeleton in (False, True):
+        if skeleton:
+            if best is not None or method is not Method.TPP or not last_grid:
+                break
+            candidates.clear()
+            skeletons.append(True)
+            for layer in maps.values():
+                layer.use_skeleton()
+        for bound, z, d3, qs, qg in todo:
+            elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
+            if best is not None and bound >= best[0]:
+                candidates.append(Candidate(math.nan, elbows=elbows, tip_z_m=z))
+                continue
+            traverse = layer_at(z, d3)
+            path = traverse.path(qs, qg)
+            if path is None:
+                candidates.append(Candidate(math.inf, elbows=elbows, length=math.inf, tip_z_m=z))
+                continue
+            q = motion_waypoints(path, d3_s, d3, d3_g)
+            est = estimated_time_s(robot, q)
+            candidates.append(Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z))
+            if best is None or est < best[0] - 1e-12:
+                best = (est, q, z, traverse.space)
+                best_pair = (qs, qg)
     candidates.sort(key=lambda c: (c.tip_z_m, *(-e for e in c.elbows or ())))
     elapsed = time.perf_counter() - t0
     retry = None
@@ -324,7 +338,10 @@ def plan_arm_path(
         resolution_rad=resolution_rad,
     )
     if best is None:
-        return _no_path(_no_path_reason(starts, goals), elapsed, common)
+        why = _no_path_reason(starts, goals)
+        if starts and goals:
+            why += f" (tried {_tried(method, resolution_rad, exact_edges, finest_rad)})"
+        return _no_path(why, elapsed, common)
     _, q, z, space = best
     points = tip_points(robot, q)
     plan = ArmPlan(
@@ -364,6 +381,25 @@ def _no_path(why: str, elapsed: float, common: dict[str, Any]) -> ArmPlan:
         message=why,
         **common,
     )
+
+
+def _tried(method: Method, resolution_rad: float, exact_edges: bool, finest_rad: float) -> str:
+    """What the planner tried before saying "no path" (:func:`plan_arm_path`'s retries: grids
+    from the default down to ``finest_rad``, then the same grids with exact edges, then TPP's
+    skeletons on the last)."""
+    if method is Method.PRM:
+        return f"PRM's roadmap on a grid of {math.degrees(resolution_rad):.3g} degrees"
+    what = "TPP's roadmap" if method is Method.TPP else "the skeleton (TPP*)"
+    if not exact_edges:
+        return f"{what} on a grid of {math.degrees(resolution_rad):.3g} degrees"
+    grids = [max(DEFAULT_RESOLUTION_RAD, resolution_rad)]
+    while grids[-1] / 2.0 >= finest_rad * (1 - 1e-9):
+        grids.append(grids[-1] / 2.0)
+    sizes = " and ".join(f"{math.degrees(g):.3g}" for g in grids)
+    tried = (
+        f"{what} on grids of {sizes} degrees, then again with every edge near an obstacle proven"
+    )
+    return tried + (", then its skeleton on the last" if method is Method.TPP else "")
 
 
 def _no_path_reason(starts: list[NDArray[np.float64]], goals: list[NDArray[np.float64]]) -> str:
@@ -408,6 +444,14 @@ class _Layer:
         self._edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
         self._graphs: dict[bytes, RoadmapGraph] = {}
         self._paths: dict[bytes, NDArray[np.float64] | None] = {}
+        self._skeleton_edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_]] | None = None
+        self._skeleton = False
+
+    def use_skeleton(self) -> None:
+        """From now on, a pair the roadmap does not join is searched on the skeleton too (TPP's
+        fallback, :meth:`_skeleton_graph`); the pairs it did not join are searched again."""
+        self._skeleton = self.method is Method.TPP
+        self._paths = {key: path for key, path in self._paths.items() if path is not None}
 
     def _build(self) -> None:
         """The TPP (TPP*: skeleton) roadmap and its edges; PRM's layer builds TPP's with the
@@ -440,6 +484,21 @@ class _Layer:
             self._graphs[key] = RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
         return self._graphs[key]
 
+    def _skeleton_graph(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> RoadmapGraph:
+        """TPP's fallback on this layer: the skeleton's own graph (TPP*'s) joining ``qs`` and
+        ``qg``, for a connection the relaxed roadmap lost."""
+        self._build()
+        assert self._roadmap is not None
+        if self._skeleton_edges is None:
+            skeleton = self._roadmap[1]
+            edges, cells = grid_edges(skeleton, self.space, exact=self.exact_edges)
+            lattice = stride_mask(cells, self.space.grid.cell)
+            self._skeleton_edges = (edges, self.space.nodes(cells), lattice)
+        edges, xy, lattice = self._skeleton_edges
+        on_anchor = np.ones(xy.shape[0], dtype=bool)
+        links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
+        return RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
+
     def _ends_free(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> bool:
         checker = self.space.checker
         return bool(checker.points_free(qs[None])[0] and checker.points_free(qg[None])[0])
@@ -471,6 +530,8 @@ class _Layer:
             raw, _, _ = prm_path(space, qs, qg, rng, *self.prm)
         else:
             raw = self._graph(qs, qg).path()
+            if raw is None and self._skeleton:
+                raw = self._skeleton_graph(qs, qg).path()
         if raw is None or self.waypoints is Waypoints.RAW:
             return raw
         # No tightening: it cuts corners into more vertices, and the trajectory stops at each.
