@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-import tpp.cspace.planner as planner
 from tpp.core.plan import PlanStatus
+from tpp.cspace.layer import RoadmapLayer
 from tpp.cspace.planner import plan_arm_path
 from tpp.load import parse_scenario
 
@@ -33,14 +33,14 @@ def test_tpp_finds_the_connection_its_relaxed_roadmap_lost(path, monkeypatch):
     found = plan_arm_path(scenario, "tpp")
     assert star.status is PlanStatus.OK and found.status is PlanStatus.OK
     # The precondition: without the skeleton, TPP's roadmap alone finds nothing on any grid.
-    monkeypatch.setattr(planner._Layer, "_skeleton_graph", lambda self, qs, qg: _NoPath())
+    monkeypatch.setattr(RoadmapLayer, "_skeleton_graph", lambda self, qs, qg: _NoPath())
     lost = plan_arm_path(scenario, "tpp")
     assert lost.status is PlanStatus.NO_PATH
 
 
 def test_no_path_says_what_was_tried(monkeypatch):
     scenario = _scene(SCENES[0])
-    monkeypatch.setattr(planner._Layer, "_skeleton_graph", lambda self, qs, qg: _NoPath())
+    monkeypatch.setattr(RoadmapLayer, "_skeleton_graph", lambda self, qs, qg: _NoPath())
     got = plan_arm_path(scenario, "tpp")
     assert got.message == (
         "start and goal are not connected in the arm's free space (tried TPP's roadmap on grids "

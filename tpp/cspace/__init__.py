@@ -6,6 +6,6 @@ tests of configurations and joint-space segments), :mod:`~tpp.cspace.space` (the
 joint box at one quill height, a :class:`~tpp.core.space.FreeSpace`), :mod:`~tpp.cspace.bridges`
 (cells across necks narrower than a cell, from the grid's rooms), :mod:`~tpp.cspace.estimate` (the
 planner's estimate of a motion's time), :mod:`~tpp.cspace.validate` (a scenario's ends and
-stations, and the base column), :mod:`~tpp.cspace.planner` (traverse heights and elbows, TPP, TPP*
-and PRM on the maps).
+stations, and the base column), :mod:`~tpp.cspace.layer` (one height's roadmap and its searches),
+:mod:`~tpp.cspace.planner` (traverse heights and elbows, TPP, TPP* and PRM on the maps).
 """

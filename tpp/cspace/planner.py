@@ -58,18 +58,15 @@ from numpy.typing import NDArray
 
 from scara import Scara, UnreachableError, ik
 from scara.kinematics import tip_points
-from tpp.core.graph import RoadmapGraph, connections, stride_mask
 from tpp.core.homotopy import Side, Signature, class_constraints, describe_constraints
 from tpp.core.plan import Candidate, Method, PlanResult, PlanStatus, Waypoints
-from tpp.core.prm import prm_path
-from tpp.core.roadmap import Edges, grid_edges, skeleton_roadmap, tpp_roadmap
 from tpp.core.space import FreeSpace
-from tpp.core.waypoints import path_length, shortcut
+from tpp.core.waypoints import path_length
 from tpp.cspace.checker import ArmChecker
 from tpp.cspace.classes import ArmClassPath
 from tpp.cspace.estimate import estimated_time_s
+from tpp.cspace.layer import DEFAULT_ALPHA_3D, RoadmapLayer
 from tpp.cspace.search import (
-    SHORTCUT_WINDOW,
     ClassSearch,
     motion_waypoints,
 )
@@ -84,8 +81,6 @@ __all__ = ["DEFAULT_ALPHA_3D", "ArmPlan", "layers_of", "plan_arm_path"]
 
 #: The finest grid tried before there is said to be no path [rad] (1 degree).
 FINEST_RESOLUTION_RAD = math.radians(1.0)
-#: Default TPP relaxation on configuration-space maps (units of 0.01 rad).
-DEFAULT_ALPHA_3D = 4.0
 #: PRM defaults in configuration space: samples and neighbour radius [rad].
 PRM_SAMPLES_3D = 1500
 PRM_RADIUS_RAD = 0.35
@@ -241,7 +236,7 @@ def plan_arm_path(
     best: tuple[float, NDArray[np.float64], float, FreeSpace] | None = None
     best_pair: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
     links: dict[str, NDArray[np.float64]] = {}
-    maps: dict[float, _Layer] = {}
+    maps: dict[float, RoadmapLayer] = {}
     # Each layer and elbow pair, in order of a lower bound on its estimate (the vertical moves
     # plus the straight joint-space move); one whose bound cannot beat the best found is not
     # planned at all.
@@ -257,7 +252,7 @@ def plan_arm_path(
     # Bridge cells on the last grid tried only (docstring): they never change a path found without.
     last = exact_edges and resolution_rad / 2.0 < finest_rad * (1 - 1e-9)
 
-    def layer_at(z: float, d3: float) -> _Layer:
+    def layer_at(z: float, d3: float) -> RoadmapLayer:
         if z not in maps:
             space = arm_space(
                 scenario,
@@ -268,7 +263,7 @@ def plan_arm_path(
                 links=links,
                 make_bridges=last,
             )
-            maps[z] = _Layer(
+            maps[z] = RoadmapLayer(
                 space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges, waypoints
             )
             if skeletons:
@@ -417,122 +412,3 @@ def _no_path_reason(starts: list[NDArray[np.float64]], goals: list[NDArray[np.fl
             "way does"
         )
     return why
-
-
-class _Layer:
-    """One layer's roadmap, built on first use, searched for each pair of end configurations."""
-
-    def __init__(
-        self,
-        space: FreeSpace,
-        method: Method,
-        alpha: float,
-        seed: int,
-        prm_samples: int,
-        prm_radius_rad: float,
-        exact_edges: bool = False,
-        waypoints: Waypoints = Waypoints.SHORTCUT,
-    ) -> None:
-        self.space = space
-        self.exact_edges = exact_edges
-        self.method = method
-        self.alpha = alpha
-        self.seed = seed
-        self.prm = (prm_samples, prm_radius_rad)
-        self.waypoints = waypoints
-        self._roadmap: tuple[NDArray[np.bool_], NDArray[np.bool_]] | None = None
-        self._edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]
-        self._graphs: dict[bytes, RoadmapGraph] = {}
-        self._paths: dict[bytes, NDArray[np.float64] | None] = {}
-        self._skeleton_edges: tuple[Edges, NDArray[np.float64], NDArray[np.bool_]] | None = None
-        self._skeleton = False
-
-    def use_skeleton(self) -> None:
-        """From now on, a pair the roadmap does not join is searched on the skeleton too (TPP's
-        fallback, :meth:`_skeleton_graph`); the pairs it did not join are searched again."""
-        self._skeleton = self.method is Method.TPP
-        self._paths = {key: path for key, path in self._paths.items() if path is not None}
-
-    def _build(self) -> None:
-        """The TPP (TPP*: skeleton) roadmap and its edges; PRM's layer builds TPP's with the
-        default relaxation, for the class search."""
-        if self._roadmap is not None:
-            return
-        space = self.space
-        skeleton = skeleton_roadmap(space)
-        alpha = self.alpha if self.method is Method.TPP else DEFAULT_ALPHA_3D
-        roadmap = (
-            skeleton
-            if self.method is Method.TPP_STAR
-            else tpp_roadmap(space, alpha, skeleton=skeleton)
-        )
-        self._roadmap = (roadmap, skeleton)
-        edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
-        xy = space.nodes(cells)
-        lattice = stride_mask(cells, space.grid.cell)
-        # Any roadmap node may take the ends' links (in the plane only the skeleton's, so that
-        # the links do not depend on alpha): the nearest visible one is close.
-        self._edges = (edges, xy, lattice, np.ones(cells.shape[0], dtype=bool))
-
-    def _graph(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> RoadmapGraph:
-        """The layer's roadmap graph with ``qs`` and ``qg`` joined to it (edges built once)."""
-        key = np.concatenate([qs, qg]).tobytes()
-        if key not in self._graphs:
-            self._build()
-            edges, xy, lattice, on_anchor = self._edges
-            links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
-            self._graphs[key] = RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
-        return self._graphs[key]
-
-    def _skeleton_graph(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> RoadmapGraph:
-        """TPP's fallback on this layer: the skeleton's own graph (TPP*'s) joining ``qs`` and
-        ``qg``, for a connection the relaxed roadmap lost."""
-        self._build()
-        assert self._roadmap is not None
-        if self._skeleton_edges is None:
-            skeleton = self._roadmap[1]
-            edges, cells = grid_edges(skeleton, self.space, exact=self.exact_edges)
-            lattice = stride_mask(cells, self.space.grid.cell)
-            self._skeleton_edges = (edges, self.space.nodes(cells), lattice)
-        edges, xy, lattice = self._skeleton_edges
-        on_anchor = np.ones(xy.shape[0], dtype=bool)
-        links_s, links_g, direct = connections(qs, qg, xy, self.space, lattice, on_anchor)
-        return RoadmapGraph(edges, xy, qs, qg, (links_s, links_g), direct)
-
-    def _ends_free(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> bool:
-        checker = self.space.checker
-        return bool(checker.points_free(qs[None])[0] and checker.points_free(qg[None])[0])
-
-    def search_graph(
-        self, qs: NDArray[np.float64], qg: NDArray[np.float64]
-    ) -> tuple[RoadmapGraph, NDArray[np.bool_]] | None:
-        """The roadmap graph joining ``qs`` and ``qg`` and the map's skeleton, for the class
-        search; None when an end is not free on this layer."""
-        if not self._ends_free(qs, qg):
-            return None
-        graph = self._graph(qs, qg)
-        assert self._roadmap is not None
-        return graph, self._roadmap[1]
-
-    def path(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        """The planned traverse from ``qs`` to ``qg`` (None: no path), computed once."""
-        key = np.concatenate([qs, qg]).tobytes()
-        if key not in self._paths:
-            self._paths[key] = self._plan(qs, qg)
-        return self._paths[key]
-
-    def _plan(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        space = self.space
-        if not self._ends_free(qs, qg):
-            return None
-        if self.method is Method.PRM:
-            rng = np.random.default_rng(self.seed)
-            raw, _, _ = prm_path(space, qs, qg, rng, *self.prm)
-        else:
-            raw = self._graph(qs, qg).path()
-            if raw is None and self._skeleton:
-                raw = self._skeleton_graph(qs, qg).path()
-        if raw is None or self.waypoints is Waypoints.RAW:
-            return raw
-        # No tightening: it cuts corners into more vertices, and the trajectory stops at each.
-        return shortcut(raw, space.checker, window=SHORTCUT_WINDOW)
