@@ -272,11 +272,10 @@ def plan_arm_path(
 
     # TPP's relaxed roadmap can lose a connection its skeleton has (a crowded map): on the last
     # grid, when no pair finds a path, every layer searches its skeleton too before "no path".
-    last_grid = exact_edges and resolution_rad / 2.0 < finest_rad * (1 - 1e-9)
-    skeletons: list[bool] = []
+    skeletons: list[bool] = []  # [True] once they do (layers made later then do it too)
     for skeleton in (False, True):
         if skeleton:
-            if best is not None or method is not Method.TPP or not last_grid:
+            if best is not None or method is not Method.TPP or not last:
                 break
             candidates.clear()
             skeletons.append(True)
