@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -121,16 +123,34 @@ def _slowed(lm: LegMotion, scenario: Scenario3D, robot: Scara, factor: float) ->
     return dataclasses.replace(lm, optimized=optimized)
 
 
-def _legs(
+#: A leg's planning and timing with the cycle's options bound (:func:`_leg_planner`): the leg and
+#: its start, goal and change_elbow left to give.
+LegPlanner = Callable[..., LegMotion | None]
+
+
+def _leg_planner(
     scenario: CycleScenario,
     robot: Scara,
     method: Method | str,
     alpha: float | None,
     seed: int,
     certify_dt_s: float,
-    change_elbow: bool,
-    leg_options: dict[str, Any],
-) -> list[LegMotion]:
+    **leg_options: Any,
+) -> LegPlanner:
+    """:func:`plan_leg` on ``scenario`` with the cycle's planner, timing and leg options."""
+    return functools.partial(
+        plan_leg,
+        scenario,
+        robot=robot,
+        method=method,
+        alpha=alpha,
+        seed=seed,
+        certify_dt_s=certify_dt_s,
+        **leg_options,
+    )
+
+
+def _legs(scenario: CycleScenario, timed_leg: LegPlanner, change_elbow: bool) -> list[LegMotion]:
     """Every leg planned and timed in order (module docstring)."""
     legs = scenario.cycle.legs()
     elbow = scenario.start_elbow
@@ -138,18 +158,11 @@ def _legs(
     done: list[LegMotion] = []
     for k, leg in enumerate(legs):
         closing = scenario.cycle.closed and k == len(legs) - 1
-        lm = plan_leg(
-            scenario,
+        lm = timed_leg(
             leg,
             start_elbow=elbow,
             goal_elbow=first if closing else None,
-            robot=robot,
-            method=method,
-            alpha=alpha,
-            seed=seed,
-            certify_dt_s=certify_dt_s,
             change_elbow=change_elbow,
-            **leg_options,
         )
         if lm is None:
             raise NoPathError(leg.label)
@@ -160,15 +173,7 @@ def _legs(
     return done
 
 
-def _chain(
-    scenario: CycleScenario,
-    robot: Scara,
-    method: Method | str,
-    alpha: float | None,
-    seed: int,
-    certify_dt_s: float,
-    leg_options: dict[str, Any],
-) -> list[LegMotion]:
+def _chain(scenario: CycleScenario, timed_leg: LegPlanner) -> list[LegMotion]:
     """The fastest chain of elbow branches at the stations, every leg planned and timed between
     the two branches it joins (module docstring): for when the legs chosen one at a time lock
     themselves out (a first leg's natural branch that a later leg cannot leave).
@@ -186,19 +191,7 @@ def _chain(
         if (k, start, end) not in motions:
             found: LegMotion | str | None
             try:
-                found = plan_leg(
-                    scenario,
-                    legs[k],
-                    start_elbow=start,
-                    goal_elbow=end,
-                    robot=robot,
-                    method=method,
-                    alpha=alpha,
-                    seed=seed,
-                    certify_dt_s=certify_dt_s,
-                    change_elbow=False,
-                    **leg_options,
-                )
+                found = timed_leg(legs[k], start_elbow=start, goal_elbow=end, change_elbow=False)
             except CertificationError as exc:
                 found = f"no certified motion ({exc})"
             motions[k, start, end] = "no path" if found is None else found
@@ -263,24 +256,24 @@ def plan_cycle(
     t0 = time.perf_counter()
     robot = robot or Scara()
     thermal = Thermal(thermal)
-    args = (scenario, robot, method, alpha, seed, certify_dt_s)
+    timed_leg = _leg_planner(scenario, robot, method, alpha, seed, certify_dt_s, **leg_options)
     try:
-        done = _legs(*args, True, leg_options)
+        done = _legs(scenario, timed_leg, True)
     except (NoPathError, CertificationError):
         # A leg that changed branch can leave a later one with no motion (the closing leg
         # must return to the first branch): plan every leg on the branch it starts on; when
         # that fails too, search the chains of branches at the stations.
         try:
-            done = _legs(*args, False, leg_options)
+            done = _legs(scenario, timed_leg, False)
         except (NoPathError, CertificationError):
-            done = _chain(*args, leg_options)
+            done = _chain(scenario, timed_leg)
     else:
         if any(_changed(lm) for lm in done[1:]) or (
             done and scenario.start_elbow is not None and _changed(done[0])
         ):
             # Each leg chose its branch for itself; the cycle keeps the changes only when the
             # whole cycle is faster (a later leg may have to change back).
-            kept = _legs(*args, False, leg_options)
+            kept = _legs(scenario, timed_leg, False)
             if sum(lm.duration_s for lm in done) >= sum(lm.duration_s for lm in kept):
                 done = kept
     timed = tuple(done)

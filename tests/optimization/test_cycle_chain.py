@@ -6,7 +6,7 @@ on -1 is collision-free; the legs' branches are then chosen for the whole cycle.
 
 import pytest
 
-from optimization.cycle.plan import _legs, plan_cycle
+from optimization.cycle.plan import _leg_planner, _legs, plan_cycle
 from scara import Scara
 from tpp.errors import NoPathError
 from tpp.load import parse_scenario
@@ -44,10 +44,10 @@ def lockout():
 
 def test_the_legs_chosen_one_at_a_time_lock_themselves_out(lockout):
     """The scene is what it claims: leg by leg (as before), no path from B to C."""
-    args = (lockout, ROBOT, "tpp", None, 0, 1e-3)
+    timed_leg = _leg_planner(lockout, ROBOT, "tpp", None, 0, 1e-3)
     for change_elbow in (True, False):
         with pytest.raises(NoPathError, match="from B to C"):
-            _legs(*args, change_elbow, {})
+            _legs(lockout, timed_leg, change_elbow)
 
 
 def test_a_cycle_that_locks_itself_out_leg_by_leg_is_planned_on_the_other_branch(lockout):
