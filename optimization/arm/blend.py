@@ -11,6 +11,12 @@ and it leaves the start and reaches the goal along the first and last segments (
 stays vertical over its first control points). toppra times it as one path (velocity,
 acceleration, effort) and the profile is smoothed as for a segment; that motion does not stop
 at the vertices, but its jerk and torque are not bounded yet (the refinement does that).
+
+The knots are uniform first. A corner that only a tiny spacing blends (a rise of a few
+millimetres beside a traverse of a radian) makes the path's speed ``q'(u)`` vary a
+thousandfold and toppra's controllable sets break down there; then the same control points get
+knots spaced as the control polygon (the parameter near arc length), timed on a grid with as
+many points in every knot span. The path keeps every property above: they hold for any knots.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -137,19 +144,49 @@ def blended_seed(
         return None
     cp = np.vstack(polygon)
     n = cp.shape[0]
-    knots = clamped_uniform_knots(n, _RUN, 0.0, float(n - DEGREE))
-    path = _SplineJointPath(BSpline(knots, cp, DEGREE))
 
     def idyn(qq: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> Array:
         return efforts(robot, limits, np.asarray(qq), np.asarray(qd), np.asarray(qdd))
 
     # toppra's interpolated discretisation sometimes finds a tight corner uncontrollable on one
-    # grid and not on another; the seed only needs one of them.
-    for grid in (num_grid, 150, 100):
-        profile = time_optimal(path, robot, inverse_dynamics_fn=idyn, num_grid=grid, limits=limits)
+    # grid and not on another; the seed only needs one of them. Uniform knots first (the path
+    # of every seed so far); a corner blended within a tiny spacing beside long segments makes
+    # the path's speed q'(u) vary a thousandfold there and toppra's controllable sets break
+    # down numerically (a NaN bound, then "not controllable"), so the same control points with
+    # knots spaced as the control polygon (the parameter near arc length) and a grid as dense
+    # in every knot span come last.
+    uniform = _SplineJointPath(
+        BSpline(clamped_uniform_knots(n, _RUN, 0.0, float(n - DEGREE)), cp, DEGREE)
+    )
+    chord = _SplineJointPath(BSpline(_chord_knots(cp), cp, DEGREE))
+    tries: list[tuple[_SplineJointPath, dict[str, Any]]] = [
+        (uniform, {"num_grid": g}) for g in (num_grid, 150, 100)
+    ]
+    tries.append((chord, {"gridpoints": _span_grid(chord.spline.t, num_grid)}))
+    for path, grid in tries:
+        profile = time_optimal(path, robot, inverse_dynamics_fn=idyn, limits=limits, **grid)
         if profile.ok:
             break
     else:
         return None
     w = min(0.1, 0.25 * profile.duration_s)
     return PathMotion(path, smoothed_law(profile, windows_s=(w, 2.0 * w)))
+
+
+def _chord_knots(cp: Array) -> Array:
+    """Clamped knots for the control points ``cp`` ``(n, dof)`` that follow the control
+    polygon's length: each interior knot the mean of ``DEGREE`` consecutive cumulative chord
+    lengths (de Boor's averaging), so the parameter runs near arc length."""
+    chords = np.linalg.norm(np.diff(cp, axis=0), axis=1)
+    t = np.concatenate([[0.0], np.cumsum(np.maximum(chords, 1e-12))])
+    n = cp.shape[0]
+    inner = [float(t[j : j + DEGREE].mean()) for j in range(1, n - DEGREE)]
+    return np.concatenate([np.zeros(_RUN), inner, np.full(_RUN, t[-1])])
+
+
+def _span_grid(knots: Array, num_grid: int) -> Array:
+    """About ``num_grid`` grid points, as many in every nonzero knot span."""
+    edges = np.unique(knots)
+    per = max(2, math.ceil(num_grid / (edges.size - 1)))
+    inside = [np.linspace(a, b, per + 1)[:-1] for a, b in itertools.pairwise(edges)]
+    return np.concatenate([*inside, edges[-1:]])

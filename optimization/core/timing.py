@@ -142,6 +142,7 @@ def time_optimal(
     inverse_dynamics_fn: InverseDynamics,
     num_grid: int = 300,
     limits: JointLimits | None = None,
+    gridpoints: ArrayLike | None = None,
 ) -> TimeOptimal:
     """Return toppra's time-optimal rest-to-rest profile of ``path``.
 
@@ -158,6 +159,9 @@ def time_optimal(
     limits : JointLimits, keyword-only
         Per-joint symmetric bounds, one entry per joint of ``path``; default the robot's joints
         1-2 (:meth:`JointLimits.plane`). The three-joint arm passes joint 3's too.
+    gridpoints : array_like, keyword-only
+        The grid itself, increasing from one end of the path interval to the other (a path
+        whose parameter runs unevenly wants more points where it does); replaces ``num_grid``.
 
     Returns
     -------
@@ -172,7 +176,10 @@ def time_optimal(
 
     logging.getLogger("toppra").setLevel(logging.ERROR)
     lo, hi = (float(x) for x in path.path_interval)
-    grid = np.linspace(lo, hi, max(int(num_grid), 3))
+    if gridpoints is None:
+        grid = np.linspace(lo, hi, max(int(num_grid), 3))
+    else:
+        grid = np.asarray(gridpoints, dtype=float)
     nan = np.full(grid.shape, np.nan)
 
     def failed(message: str) -> TimeOptimal:

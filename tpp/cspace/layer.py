@@ -127,6 +127,21 @@ class RoadmapLayer:
             self._paths[key] = self._plan(qs, qg)
         return self._paths[key]
 
+    def skeleton_path(
+        self, qs: NDArray[np.float64], qg: NDArray[np.float64]
+    ) -> NDArray[np.float64] | None:
+        """The traverse on the skeleton's own graph (TPP*'s), shortcut as :meth:`path` does;
+        None when it joins nothing or for another method than TPP."""
+        if self.method is not Method.TPP or not self._ends_free(qs, qg):
+            return None
+        key = b"skeleton" + np.concatenate([qs, qg]).tobytes()
+        if key not in self._paths:
+            raw = self._skeleton_graph(qs, qg).path()
+            if raw is not None and self.waypoints is Waypoints.SHORTCUT:
+                raw = shortcut(raw, self.space.checker, window=SHORTCUT_WINDOW)
+            self._paths[key] = raw
+        return self._paths[key]
+
     def _plan(self, qs: NDArray[np.float64], qg: NDArray[np.float64]) -> NDArray[np.float64] | None:
         space = self.space
         if not self._ends_free(qs, qg):

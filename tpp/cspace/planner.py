@@ -86,6 +86,9 @@ PRM_SAMPLES_3D = 1500
 PRM_RADIUS_RAD = 0.35
 #: A traverse height clears an obstacle's top by the margin plus this [m].
 _CLEAR_EXTRA_M = 1e-4
+#: TPP takes its skeleton's path instead of its roadmap's when that is estimated this many
+#: times faster (a clear gain: the estimate ignores the blends).
+SKELETON_GAIN = 1.2
 
 
 @dataclass(frozen=True)
@@ -296,6 +299,22 @@ def plan_arm_path(
             candidates.append(Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z))
             if best is None or est < best[0] - 1e-12:
                 best = (est, q, z, traverse.space)
+                best_pair = (qs, qg)
+    if best is not None and method is Method.TPP:
+        # The relaxed roadmap can also keep a connection only the long way round (another
+        # elbow pair, a detour) that its skeleton has short: where the skeleton's motion is
+        # estimated clearly faster, it is the plan.
+        for bound, z, d3, qs, qg in todo:
+            if bound * SKELETON_GAIN >= best[0]:
+                continue
+            layer = layer_at(z, d3)
+            path = layer.skeleton_path(qs, qg)
+            if path is None:
+                continue
+            q = motion_waypoints(path, d3_s, d3, d3_g)
+            est = estimated_time_s(robot, q)
+            if est * SKELETON_GAIN < best[0]:
+                best = (est, q, z, layer.space)
                 best_pair = (qs, qg)
     candidates.sort(key=lambda c: (c.tip_z_m, *(-e for e in c.elbows or ())))
     elapsed = time.perf_counter() - t0

@@ -10,6 +10,10 @@ pipeline:
   every 0.2 ms, ten times denser than the certificate's grid before its refinement) through
   :func:`scara.bodies.body_distances`, every body against every obstacle solid, and the joint
   limits; no bound, no planner code;
+- **the route and the duration, against the other planners**: each certified motion's route
+  (the polyline route stops at every vertex: the fallback), and its duration against the best
+  certified duration of the three planners (TPP, TPP* and PRM, each planned and optimised the
+  same way) on the same scenario;
 - **no path, correctly**: where the planner reports none, a finer search that errs the other
   way: the arm's configurations on a 0.5 degree grid with the quill fully up (the freest it can
   be), a cell counted free when its centre is (optimistic: a thin wall between centres is
@@ -40,12 +44,14 @@ from tpp.cspace.planner import plan_arm_path
 from tpp.generate.arm import random_scenarios3d
 from tpp.problem.scenario3d import Scenario3D
 
-__all__ = ["ArmRow", "main", "no_path_confirmed", "run"]
+__all__ = ["ArmRow", "against_best", "certified_duration", "main", "no_path_confirmed", "run"]
 
 #: Step of the independent clearance check along the written trajectory [s].
 CHECK_DT_S = 2e-4
 #: Cell of the optimistic search that confirms a reported "no path" [rad].
 CONFIRM_CELL_RAD = math.radians(0.5)
+#: The target of the duration against the best of the three planners (issue 22).
+RATIO_TARGET = 1.5
 
 
 @dataclass(frozen=True)
@@ -59,6 +65,29 @@ class ArmRow:
     clearance_m: float  # the smallest, over the bodies, checked independently
     confirmed: bool  # no path: the optimistic search agrees; else True
     polyline_s: float = math.nan  # the polyline route's certified duration, for comparison
+    #: The certified durations of TPP* and PRM on the same scenario (nan: none certified) [s].
+    peers: tuple[tuple[str, float], ...] = ()
+
+    def best_s(self) -> float:
+        """The best certified duration of the three planners (nan when none is) [s]."""
+        durations = [d for d in (self.duration_s, *dict(self.peers).values()) if d == d]
+        return min(durations, default=math.nan)
+
+
+#: The planners measured beside TPP, for the duration against the best of three.
+PEERS = ("tpp-star", "prm")
+
+
+def certified_duration(scenario: Scenario3D, method: str, robot: Scara) -> float:
+    """The duration of the certified motion that ``method`` plans and the pipeline optimises,
+    or nan when it gives none [s]."""
+    planned = plan_arm_path(scenario, method, robot=robot)
+    if planned.status is not PlanStatus.OK:
+        return math.nan
+    try:
+        return optimize_arm(scenario, planned, robot=robot).duration_s
+    except CertificationError:
+        return math.nan
 
 
 def independent_clearance(scenario: Scenario3D, motion: object, robot: Scara) -> float:
@@ -121,10 +150,21 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
             planned = plan_arm_path(s, robot=robot)
             times.append(time.perf_counter() - t0)
         plan_s = statistics.median(times)
+        peers = tuple((m, certified_duration(s, m, robot)) for m in PEERS)
         if planned.status is not PlanStatus.OK:
             confirmed = no_path_confirmed(s, robot)
             rows.append(
-                ArmRow(s.name or "", "no_path", plan_s, plan_s, math.nan, "", math.nan, confirmed)
+                ArmRow(
+                    s.name or "",
+                    "no_path",
+                    plan_s,
+                    plan_s,
+                    math.nan,
+                    "",
+                    math.nan,
+                    confirmed,
+                    peers=peers,
+                )
             )
             continue
         t0 = time.perf_counter()
@@ -142,6 +182,7 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
                     "",
                     math.nan,
                     True,
+                    peers=peers,
                 )
             )
             continue
@@ -162,9 +203,43 @@ def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:
                 clear,
                 True,
                 polyline,
+                peers,
             )
         )
     return rows
+
+
+def _spread(values: list[float]) -> str:
+    if not values:
+        return "none"
+    return (
+        f"median {statistics.median(values):.3f}, p95 {np.percentile(values, 95):.3f}, "
+        f"max {max(values):.3f}"
+    )
+
+
+def against_best(rows: list[ArmRow]) -> list[str]:
+    """Each planner's certified duration over the best of the three on the same scenario,
+    and the "no path" answers of TPP where another planner certified a motion."""
+    lines = []
+    for method in ("tpp", *PEERS):
+        ratios = []
+        for r in rows:
+            best = r.best_s()
+            d = r.duration_s if method == "tpp" else dict(r.peers).get(method, math.nan)
+            if d == d and best == best:
+                ratios.append(d / best)
+        over = sum(x > RATIO_TARGET for x in ratios)
+        lines.append(
+            f"duration / best of the three planners, {method} ({len(ratios)} certified): "
+            f"{_spread(ratios)}; over {RATIO_TARGET}: {over}"
+        )
+    missed = [r.name for r in rows if r.status != "certified" and r.best_s() == r.best_s()]
+    lines.append(
+        f"tpp without a certified motion where another planner has one: {len(missed)}"
+        + (f" ({', '.join(missed)})" if missed else "")
+    )
+    return lines
 
 
 def report(rows: list[ArmRow]) -> str:
@@ -174,7 +249,7 @@ def report(rows: list[ArmRow]) -> str:
         f"{r.end_to_end_s:6.3f} s"
         + (
             f"  duration {r.duration_s:6.3f} s  {r.route:>15}  clearance "
-            f"{r.clearance_m * 1e3:7.2f} mm"
+            f"{r.clearance_m * 1e3:7.2f} mm  / best of three {r.duration_s / r.best_s():5.3f}"
             if r.status == "certified"
             else ""
         )
@@ -206,10 +281,11 @@ def report(rows: list[ArmRow]) -> str:
         routes = Counter(r.route for r in done)
         lines.append(
             "routes: "
-            + ", ".join(f"{k} {v}" for k, v in sorted(routes.items()))
+            + ", ".join(f"{k} {v} ({100 * v / len(done):.1f} %)" for k, v in sorted(routes.items()))
             + "; smallest clearance checked independently: "
             + f"{min(r.clearance_m for r in done) * 1e3:.3f} [mm]"
         )
+    lines += against_best(rows)
     return "\n".join(lines)
 
 
@@ -219,4 +295,5 @@ def main(count: int = 200, seed: int = 2023) -> int:
     print(report(rows))
     bad = [r for r in rows if r.status == "failed" or not r.confirmed]
     bad += [r for r in rows if r.status == "certified" and r.clearance_m < 0.0]
+    bad += [r for r in rows if r.status != "certified" and r.best_s() == r.best_s()]
     return 1 if bad else 0
