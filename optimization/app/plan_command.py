@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 from typing import Any
 
 from optimization.app.usage import EXIT_OK, UsageError, check_writable, sides
@@ -105,6 +106,9 @@ def plan_command(args: argparse.Namespace) -> int:
         plan_s=load_s + solution.plan_s,
         total_s=time.perf_counter() - t_start,
     )
+    if scenario.map_image is not None:  # the result is read without the scenario's folder
+        image = Path(args.scenario).resolve().parent / scenario.map_image
+        doc["scenario"]["map_image"] = str(image)
     text = dumps_result(doc)
     summary = None if args.quiet else _summary(args, solution, doc)
     # Both files only once everything is computed (the summary too); each replaced atomically.

@@ -77,6 +77,23 @@ class CycleResult:
         moving = sum(leg.duration_s for leg in self.legs)
         return moving + self.scenario.cycle.dwell_s() + self.extra_dwell_s
 
+    def leg_dwells(self) -> list[float]:
+        """The rest after each leg [s]: its end station's ``dwell_s``, and the thermal fix's
+        extra rest (:attr:`extra_dwell_s`) after the first leg whose rest holds the least
+        weight (the payload of the leg that follows: it holds what it picked)."""
+        dwell = [lm.leg.end.dwell_s for lm in self.legs]
+        if self.extra_dwell_s > 0:
+            held = [_held_after(self.legs, k) for k in range(len(self.legs))]
+            dwell[held.index(min(held))] += self.extra_dwell_s
+        return dwell
+
+
+def _held_after(legs: tuple[LegMotion, ...], k: int) -> float:
+    """The payload held while resting after leg ``k`` [kg] (:func:`thermal_legs`)."""
+    if k + 1 == len(legs) and legs[k].leg.end.id != legs[0].leg.start.id:
+        return legs[k].leg.payload_kg  # an open cycle's end: it keeps what it carried
+    return legs[(k + 1) % len(legs)].leg.payload_kg
+
 
 def thermal_legs(
     legs: tuple[LegMotion, ...], robot: Scara, *, dt_s: float = 1e-3
@@ -89,9 +106,7 @@ def thermal_legs(
         t = sample_times(motion.duration_s, dt_s)
         q, qd, qdd, _ = motion.evaluate(t)
         tau = efforts(robot, lm.optimized.limits, q, qd, qdd)
-        after = legs[(k + 1) % len(legs)].leg.payload_kg
-        if k + 1 == len(legs) and lm.leg.end.id != legs[0].leg.start.id:
-            after = lm.leg.payload_kg  # an open cycle's end: it keeps what it carried
+        after = _held_after(legs, k)
         out.append(
             ThermalLeg(
                 t=t,

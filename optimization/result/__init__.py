@@ -23,6 +23,7 @@ from optimization.solve import Objective, Solution
 from scara import Scara
 from tpp.core.plan import Candidate, PlanResult
 from tpp.cspace.planner import ArmPlan
+from tpp.problem.scene import Scene
 
 __all__ = ["dumps_result", "result_document", "write_result"]
 
@@ -36,6 +37,7 @@ def result_document(
     plan_s: float | None = None,
     total_s: float | None = None,
     candidates: Sequence[Candidate] = (),
+    scenario: Scene | None = None,
 ) -> dict[str, Any]:
     """Return the result document of one run (``docs/formats.md``).
 
@@ -57,6 +59,9 @@ def result_document(
         by the caller, for the ``timing`` block (the plane: none without them).
     candidates : sequence of Candidate, keyword-only
         What ``--objective time`` weighed, listed as ``alternatives``.
+    scenario : Scene, keyword-only
+        The problem, written as the ``scenario`` block (what ``scara-tpp export`` certifies
+        against); a solution's and a cycle's own by default.
 
     Raises
     ------
@@ -77,15 +82,17 @@ def result_document(
             plan_s=solution.plan_s if plan_s is None else plan_s,
             total_s=solution.total_s if total_s is None else total_s,
             candidates=solution.candidates,
+            scenario=scenario or solution.scenario,
         )
         if solution.objective is Objective.TIME:
             doc["parameters"]["objective"] = "time"
         return doc
     step = dt_s if dt_s is not None else (optimized.dt_s if optimized is not None else 0.01)
     if isinstance(planned, CycleResult):
-        return cycle_document(planned, robot=robot, dt_s=step, total_s=total_s or 0.0)
+        doc = cycle_document(planned, robot=robot, dt_s=step, total_s=total_s or 0.0)
+        return _with_scenario(doc, scenario or planned.scenario)
     if isinstance(planned, ArmPlan):
-        return arm_document(
+        doc = arm_document(
             planned,
             robot=robot,
             optimized=optimized,
@@ -94,7 +101,8 @@ def result_document(
             total_s=total_s or 0.0,
             candidates=candidates,
         )
-    return plane_document(
+        return _with_scenario(doc, scenario)
+    doc = plane_document(
         planned,
         robot=robot,
         optimized=optimized,
@@ -102,3 +110,10 @@ def result_document(
         total_s=total_s,
         candidates=candidates,
     )
+    return _with_scenario(doc, scenario)
+
+
+def _with_scenario(doc: dict[str, Any], scenario: Scene | None) -> dict[str, Any]:
+    if scenario is not None:
+        doc["scenario"] = scenario.to_json()
+    return doc

@@ -19,7 +19,7 @@ from typing import Any
 
 from optimization.core.certificate import Certificate
 from optimization.core.outcome import Outcome
-from optimization.result.common import finite_or_none, solver_json
+from optimization.result.common import finite_or_none, knots_json, solver_json
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from tpp.core.plan import Candidate
 from tpp.core.waypoints import path_length
@@ -82,7 +82,11 @@ def trajectory_block(optimized: Outcome, dt_s: float) -> dict[str, Any]:
     energy = mechanical_energy_j(t, tau, qd)
     metrics["energy_j"] = energy
     metrics["energy_kwh"] = energy / J_PER_KWH
-    return {"trajectory": {**traj.to_json(), "metrics": metrics}, "metrics": metrics}
+    knots = knots_json(optimized.certified_motion)
+    return {
+        "trajectory": {**traj.to_json(), "metrics": metrics, "knots": knots},
+        "metrics": metrics,
+    }
 
 
 def certificate_json(cert: Certificate) -> dict[str, Any]:

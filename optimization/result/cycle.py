@@ -50,7 +50,7 @@ def cycle_document(
     scenario = result.scenario
     prisms = prisms_of(scenario)
     legs = []
-    for lm in result.legs:
+    for lm, dwell in zip(result.legs, result.leg_dwells(), strict=True):
         opt = lm.optimized
         block = trajectory_block(opt, dt_s)
         assert opt.motion is not None
@@ -61,6 +61,7 @@ def cycle_document(
                 "from": lm.leg.start.id,
                 "to": lm.leg.end.id,
                 "payload_kg": lm.leg.payload_kg,
+                "dwell_s": dwell,
                 "path": {
                     "points": plan.points.tolist(),
                     "q": plan.q.tolist(),

@@ -19,7 +19,7 @@ from optimization.core.outcome import Outcome
 from optimization.core.samples import trajectory_metrics
 from optimization.errors import CertificationError
 from optimization.plane.corridor import DiskCorridor
-from optimization.result.common import finite_or_none, solver_json
+from optimization.result.common import finite_or_none, knots_json, solver_json
 from scara import Scara
 from tpp.core.plan import Candidate, Method, PlanResult
 from tpp.metrics import path_metrics
@@ -69,6 +69,7 @@ def _trajectory_json(optimized: Outcome) -> dict[str, Any]:
         raise CertificationError(f"no certified trajectory: {optimized.detail}")
     out = optimized.trajectory.to_json()
     out["metrics"] = trajectory_metrics(optimized.trajectory, compute_time_s=optimized.times.total)
+    out["knots"] = knots_json(optimized.certified_motion)
     return out
 
 
