@@ -50,10 +50,10 @@ def test_export_setpoints_writes_the_controller_period_with_units(tmp_path):
     with (tmp_path / "sp.csv").open() as fh:
         rows = list(csv.reader(fh))
     header, data = rows[0], np.array(rows[1:], dtype=float)
-    assert header[0] == "t [s]" and "theta1 [rad]" in header and "tau2 [N m]" in header
-    steps = np.diff(data[:, 0])
-    np.testing.assert_allclose(steps[:-1], 0.004, atol=1e-6)
-    assert 0 < steps[-1] <= 0.004 + 1e-6
+    assert header[:3] == ["t [s]", "joint1 [rad]", "joint2 [rad]"]
+    assert header[-1] == "joint2_effort [N m]"
+    # One row per controller cycle, the last one at or after the end, at rest.
+    np.testing.assert_allclose(np.diff(data[:, 0]), 0.004, atol=1e-9)
     robot = Scara()
     assert np.all(np.abs(data[:, 3:5]) <= np.array(robot.velocity) * (1 + 1e-9))
     assert np.all(np.abs(data[:, 7:9]) <= np.array(robot.torque) * (1 + 1e-9))
@@ -71,6 +71,7 @@ def test_export_rejects_a_bad_period(tmp_path):
     )
     assert proc.returncode == 2
     assert "--period" in proc.stderr
+    assert not (tmp_path / "setpoints.csv").exists()
 
 
 def test_export_setpoints_of_a_cycle_marks_legs_and_dwells(tmp_path):
@@ -78,17 +79,17 @@ def test_export_setpoints_of_a_cycle_marks_legs_and_dwells(tmp_path):
     run_example("export_setpoints.py", str(scene), "--out", "cycle.csv", cwd=tmp_path)
     with (tmp_path / "cycle.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert {"d3 [m]", "f3 [N]", "z [m]", "leg", "segment"} <= set(rows[0])
+    assert {"joint3 [m]", "joint3_effort [N]", "leg", "segment"} <= set(rows[0])
     t = np.array([float(r["t [s]"]) for r in rows])
-    assert np.all(np.diff(t) > 0) and np.all(np.diff(t) <= 0.004 + 1e-9)
+    np.testing.assert_allclose(np.diff(t), 0.004, atol=1e-9)
     kinds = [(r["leg"], r["segment"]) for r in rows]
     # Each leg moves, then dwells (0.1 s at each station), in this order.
     firsts = [k for i, k in enumerate(kinds) if i == 0 or kinds[i - 1] != k]
     assert firsts == [("0", "move"), ("0", "dwell"), ("1", "move"), ("1", "dwell")]
     # Leaving pick it carries 1 kg; resting at pick at the end it holds what it picks there.
     g, m3 = 9.81, Scara().m3_kg
-    assert abs(float(rows[0]["f3 [N]"]) + (m3 + 1.0) * g) < 1e-9
-    assert abs(float(rows[-1]["f3 [N]"]) + (m3 + 1.0) * g) < 1e-9
+    assert abs(float(rows[0]["joint3_effort [N]"]) + (m3 + 1.0) * g) < 1e-9
+    assert abs(float(rows[-1]["joint3_effort [N]"]) + (m3 + 1.0) * g) < 1e-9
 
 
 def test_plan_arm_writes_a_version_2_result_with_each_bodys_clearance(tmp_path):

@@ -39,7 +39,8 @@ _TRAJECTORY = _TPP | {"optimization.errors", "optimization.core"}
 #: problem values and formats, then the grid core, then the two planning spaces (neither imports
 #: the other), then reading and planning any problem, then the generators; the trajectory core,
 #: then the plane and the arm (neither imports the other), cycles (on the arm), the one
-#: optimisation entry, the result files, the package's API, and on top the application.
+#: optimisation entry, the result files, reading them back for a controller (the exports), the
+#: package's API, and on top the application.
 UNITS: dict[str, set[str]] = {
     "tpp.errors": {"tpp.errors"},
     "tpp.tolerances": {"tpp.tolerances"},
@@ -63,9 +64,11 @@ UNITS: dict[str, set[str]] = {
     "optimization.result": _TRAJECTORY
     | {"optimization.plane", "optimization.arm", "optimization.cycle", "optimization.solve"}
     | {"optimization.result"},
+    "optimization.export": _TRAJECTORY
+    | {"optimization.plane", "optimization.arm", "optimization.export"},
     "optimization": _TRAJECTORY
     | {"optimization.plane", "optimization.arm", "optimization.cycle", "optimization.solve"}
-    | {"optimization.result", "optimization"},
+    | {"optimization.result", "optimization.export", "optimization"},
 }
 #: The value modules of the problem (the data type is the schema): light, no geometry, no robot.
 VALUE_MODULES = (

@@ -1,4 +1,5 @@
-"""The ``scara-tpp`` command: plan, generate scenarios, run the benchmarks.
+"""The ``scara-tpp`` command: plan, export for a controller, serve planning over OPC UA,
+generate scenarios, run the benchmarks.
 
 Exit status: 0 success; 1 the pipeline could not produce a certified trajectory; 2 bad input or
 usage (one ``error:`` line on stderr, no traceback); 3 no collision-free path. Nothing is written
@@ -64,10 +65,15 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
         epilog=_PLAN_EXAMPLES + _SCEN_EXAMPLES + _BENCH_EXAMPLES,
     )
-    sub = parser.add_subparsers(dest="command", metavar="{plan,scenarios,bench}")
+    sub = parser.add_subparsers(dest="command", metavar="{plan,export,serve,scenarios,bench}")
     sub.required = True
 
+    from optimization.app.export_command import add_export
+    from optimization.app.serve import add_serve
+
     _add_plan(sub, fmt)
+    add_export(sub, fmt)
+    add_serve(sub, fmt)
     _add_scenarios(sub, fmt)
     _add_bench(sub, fmt)
     return parser
@@ -181,7 +187,8 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
         "time with alternatives and what --objective time gains; arm: the whole arm (version 2) "
         "over generated scenarios, with independent checks; cycle: the standard pick-and-place "
         "cycle against three references; load: loading time of files of 10 000 obstacles and "
-        "30 000 keys. Times are "
+        "30 000 keys; serve: the planning server's latency against the command line and the "
+        "in-process call. Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
@@ -200,6 +207,7 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
             "arm",
             "cycle",
             "load",
+            "serve",
         ],
         help="which benchmark (default all: the full experiment)",
     )
@@ -303,6 +311,10 @@ def _bench(args: argparse.Namespace) -> int:
         from optimization.app.bench.load import main as load_bench
 
         return load_bench(runs=args.runs)
+    if args.which == "serve":
+        from optimization.app.bench.serve import main as serve_bench
+
+        return serve_bench()
     from optimization.app.bench.report import main as report_bench
 
     return report_bench(runs=args.runs)
@@ -319,6 +331,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             from optimization.app.plan_command import plan_command
 
             return plan_command(args)
+        if args.command == "export":
+            from optimization.app.export_command import export_command
+
+            return export_command(args)
+        if args.command == "serve":
+            from optimization.app.serve import serve_command
+
+            return serve_command(args)
         if args.command == "scenarios":
             return _scenarios(args)
         return _bench(args)

@@ -1,0 +1,276 @@
+"""A result file read back as what an export needs: its motions, their problem, their limits.
+
+:func:`read_result` takes a decoded result document (version 1, version 2, a cycle) and returns
+a :class:`Source`: the scenario the result embeds (its ``scenario`` block: the obstacles the
+executed motion is certified against), and one :class:`Piece` per motion (a cycle: per leg, in
+order, each with the rest that follows it). A piece's ``reference`` is the certified trajectory
+as the file holds it: its samples (position, velocity and acceleration at every one) joined by
+the quintic that matches them at both ends (:class:`~optimization.export.executed.Interpolated`),
+exact at the samples. A document that is not such a result raises
+:class:`~tpp.errors.ScenarioError` naming the field.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from optimization.arm.checks import arm_certificate
+from optimization.core.certificate import Certificate
+from optimization.core.limits import JointLimits
+from optimization.core.motion import Motion
+from optimization.export.executed import Interpolated
+from optimization.plane.checks import plane_certificate
+from scara import Scara
+from scara.urdf import urdf_text, urdf_text_3d
+from tpp.cspace.checker import prisms_of
+from tpp.errors import ScenarioError
+from tpp.load import parse_scenario
+from tpp.problem.cycle import CycleScenario
+from tpp.problem.scenario import Scenario
+from tpp.problem.scenario3d import Scenario3D
+
+__all__ = ["Piece", "Source", "joint_names", "read_result"]
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One motion of a result: a plan's, or a cycle leg's (``label`` ``"from A to B"``)."""
+
+    label: str
+    reference: Interpolated
+    limits: JointLimits
+    scenario: Scenario | Scenario3D
+    keep_m: tuple[float, float] | None = None
+    dwell_after_s: float = 0.0
+    #: The reference's points an export must keep: the ends and the motion's knots.
+    required: NDArray[np.bool_] | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return self.reference.duration_s
+
+
+@dataclass(frozen=True)
+class Source:
+    """A result file's motions in order, the problem they solve and the robot's joint names."""
+
+    version: int
+    pieces: tuple[Piece, ...]
+    joint_names: tuple[str, ...]
+    robot: Scara
+    is_cycle: bool
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_names)
+
+    def certificate(self, piece: Piece, motion: Motion) -> Certificate:
+        """The toolkit's certificate of ``motion`` as ``piece``'s: every limit, the clearance
+        against the true obstacles, the joint box and the map, the ends at rest where the
+        piece's are, a leg's vertical depart and approach."""
+        ref = piece.reference
+        start, goal = ref.q[0], ref.q[-1]
+        if self.version == 1:
+            assert isinstance(piece.scenario, Scenario)
+            return plane_certificate(motion, piece.scenario, robot=self.robot)
+        assert isinstance(piece.scenario, Scenario3D)
+        return arm_certificate(
+            motion,
+            piece.scenario,
+            robot=self.robot,
+            limits=piece.limits,
+            start=start,
+            goal=goal,
+            keep_m=piece.keep_m,
+            prisms=_prisms(piece.scenario),
+        )
+
+
+_PRISMS: dict[int, Any] = {}
+
+
+def _prisms(scenario: Scenario3D) -> Any:
+    key = id(scenario)
+    if key not in _PRISMS:
+        _PRISMS.clear()
+        _PRISMS[key] = prisms_of(scenario)
+    return _PRISMS[key]
+
+
+def joint_names(robot: Scara, dof: int) -> tuple[str, ...]:
+    """The URDF's moving joints in order (revolute and prismatic), the first ``dof``."""
+    text = urdf_text(robot) if dof == 2 else urdf_text_3d(robot)
+    root = ET.fromstring(text)
+    names = [
+        j.get("name", "")
+        for j in root.iter("joint")
+        if j.get("type") in ("revolute", "prismatic", "continuous")
+    ]
+    return tuple(names[:dof])
+
+
+def _field(doc: Any, key: str, where: str) -> Any:
+    if not isinstance(doc, dict) or key not in doc:
+        raise ScenarioError(f"{where}{key}: missing")
+    return doc[key]
+
+
+def _trajectory(block: Any, where: str, dof: int) -> tuple[Interpolated, NDArray[np.bool_]]:
+    """The quintic through a ``trajectory`` block's samples and knots (module docstring), and
+    which of its points are the ends or knots."""
+    arrays = {}
+    for key in ("t", "q", "qd", "qdd"):
+        value = _field(block, key, where)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise ScenarioError(f"{where}{key}: not an array of numbers") from None
+        if not np.all(np.isfinite(arr)):
+            raise ScenarioError(f"{where}{key}: holds a value that is not a finite number")
+        arrays[key] = arr
+    t = arrays["t"]
+    if t.ndim != 1 or t.size < 2:
+        raise ScenarioError(f"{where}t: needs two or more samples")
+    if not np.all(np.diff(t) > 0.0) or t[0] != 0.0:
+        raise ScenarioError(f"{where}t: must start at 0 and increase")
+    for key in ("q", "qd", "qdd"):
+        if arrays[key].shape != (t.size, dof):
+            raise ScenarioError(
+                f"{where}{key}: needs {t.size} rows of {dof} numbers, got shape "
+                f"{list(arrays[key].shape)}"
+            )
+    q, qd, qdd = arrays["q"], arrays["qd"], arrays["qdd"]
+    required = np.zeros(t.size, dtype=bool)
+    knots = block.get("knots")
+    if knots is not None:
+        t, q, qd, qdd, required = _with_knots(
+            t, q, qd, qdd, _knots(knots, f"{where}knots.", dof, t[-1])
+        )
+    required[[0, -1]] = True
+    return Interpolated.through(t, q, qd, qdd, 5), required
+
+
+#: A sample this close to a knot gives way to it: a quintic over a shorter step amplifies the
+#: rounding of its ends (its jerk divides by the step cubed) [s].
+KNOT_GAP_S = 2e-4
+
+
+def _knots(block: Any, where: str, dof: int, duration: float) -> tuple[Array, ...]:
+    out = []
+    for key in ("t", "q", "qd", "qdd"):
+        try:
+            arr = np.asarray(_field(block, key, where), dtype=float)
+        except (TypeError, ValueError):
+            raise ScenarioError(f"{where}{key}: not an array of numbers") from None
+        if not np.all(np.isfinite(arr)):
+            raise ScenarioError(f"{where}{key}: holds a value that is not a finite number")
+        out.append(arr)
+    t = out[0]
+    if t.ndim != 1 or np.any(np.diff(t) <= 0) or np.any((t <= 0) | (t >= duration)):
+        raise ScenarioError(f"{where}t: must increase strictly inside the motion's duration")
+    rows = []
+    for key, arr in zip(("q", "qd", "qdd"), out[1:], strict=True):
+        if t.size == 0:
+            rows.append(np.zeros((0, dof)))
+        elif arr.shape != (t.size, dof):
+            raise ScenarioError(f"{where}{key}: needs {t.size} rows of {dof} numbers")
+        else:
+            rows.append(arr)
+    return (*rows, t)
+
+
+def _with_knots(
+    t: Array, q: Array, qd: Array, qdd: Array, knots: tuple[Array, ...]
+) -> tuple[Array, Array, Array, Array, NDArray[np.bool_]]:
+    """The samples and the knots in time order, a sample within ``KNOT_GAP_S`` of a knot (or a
+    knot within it of the one before) left out; the ends are kept."""
+    kq, kqd, kqdd, kt = knots
+    if kt.size == 0:
+        return t, q, qd, qdd, np.zeros(t.size, dtype=bool)
+    keep = np.concatenate([[True], np.diff(kt) > KNOT_GAP_S])
+    keep &= (kt > KNOT_GAP_S) & (kt < t[-1] - KNOT_GAP_S)
+    kt, kq, kqd, kqdd = kt[keep], kq[keep], kqd[keep], kqdd[keep]
+    near = np.zeros(t.size, dtype=bool)
+    if kt.size:
+        at = np.clip(np.searchsorted(kt, t), 1, kt.size) - 1
+        gap = np.minimum(np.abs(t - kt[at]), np.abs(t - kt[np.minimum(at + 1, kt.size - 1)]))
+        near = gap < KNOT_GAP_S
+    near[[0, -1]] = False
+    tt = np.concatenate([t[~near], kt])
+    order = np.argsort(tt, kind="stable")
+    stack = [np.concatenate([a[~near], b])[order] for a, b in ((q, kq), (qd, kqd), (qdd, kqdd))]
+    is_knot = np.concatenate([np.zeros(int((~near).sum()), dtype=bool), np.ones(kt.size, bool)])
+    return tt[order], stack[0], stack[1], stack[2], is_knot[order]
+
+
+def read_result(doc: Any, *, robot: Scara | None = None) -> Source:
+    """The :class:`Source` of a decoded result document (module docstring)."""
+    robot = robot or Scara()
+    if not isinstance(doc, dict):
+        raise ScenarioError("result: not a JSON object")
+    version = _field(doc, "version", "")
+    if version not in (1, 2):
+        raise ScenarioError(f"version: must be 1 or 2, got {version!r}")
+    if doc.get("status") != "ok":
+        raise ScenarioError(f'status: must be "ok", got {doc.get("status")!r}')
+    if "scenario" not in doc:
+        raise ScenarioError(
+            "scenario: missing (a result file written before results carried their scenario: "
+            "plan it again)"
+        )
+    try:
+        scenario = parse_scenario(doc["scenario"], robot=robot)
+    except ScenarioError as exc:
+        raise ScenarioError(f"scenario.{exc}") from None
+    if scenario.version != version:
+        raise ScenarioError(f"scenario.version: {scenario.version}, the result's is {version}")
+    dof = 2 if version == 1 else 3
+    names = joint_names(robot, dof)
+    if isinstance(scenario, CycleScenario):
+        legs = _field(doc, "legs", "")
+        planned = scenario.cycle.legs()
+        if not isinstance(legs, list) or len(legs) != len(planned):
+            raise ScenarioError(f"legs: needs {len(planned)} legs, one per leg of the cycle")
+        pieces = []
+        for i, (block, leg) in enumerate(zip(legs, planned, strict=True)):
+            where = f"legs[{i}]."
+            if (block.get("from"), block.get("to")) != (leg.start.id, leg.end.id):
+                raise ScenarioError(f"{where}from: not the cycle's leg {leg.label}")
+            dwell = block.get("dwell_s", leg.end.dwell_s)
+            if not isinstance(dwell, (int, float)) or not math.isfinite(dwell) or dwell < 0:
+                raise ScenarioError(f"{where}dwell_s: must be a number >= 0, got {dwell!r}")
+            reference, required = _trajectory(
+                _field(block, "trajectory", where), f"{where}trajectory.", dof
+            )
+            pieces.append(
+                Piece(
+                    leg.label,
+                    reference,
+                    JointLimits.arm(robot, leg.payload_kg),
+                    scenario.leg_scenario(leg, None, None),
+                    (leg.depart_m, leg.approach_m),
+                    float(dwell),
+                    required,
+                )
+            )
+        return Source(version, tuple(pieces), names, robot, True)
+    if "trajectory" not in doc:
+        raise ScenarioError(
+            "trajectory: missing (a path-only result: plan it without --no-optimize)"
+        )
+    reference, required = _trajectory(doc["trajectory"], "trajectory.", dof)
+    if version == 1:
+        limits = JointLimits.plane(robot)
+    else:
+        assert isinstance(scenario, Scenario3D)
+        limits = JointLimits.arm(robot, scenario.payload_kg)
+    piece = Piece("motion", reference, limits, scenario, required=required)
+    return Source(version, (piece,), names, robot, False)
