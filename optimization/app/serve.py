@@ -104,6 +104,11 @@ def check_options(options: ServeOptions) -> None:
             f"--host: {options.host} is not a loopback address: listening there needs "
             "--allow-remote"
         )
+    if options.allow_remote and not options.anonymous and not options.users:
+        raise UsageError(
+            "--allow-remote: anonymous sessions may not call the methods then: give --users "
+            "(or --anonymous to let them)"
+        )
     if (options.certificate is None) != (options.private_key is None):
         raise UsageError("--certificate: needs --private-key, and the other way round")
     for option, path in (

@@ -173,6 +173,8 @@ def test_a_second_request_while_planning_is_told_busy():
 def test_a_remote_bind_needs_allow_remote(capsys):
     with pytest.raises(UsageError, match="--allow-remote"):
         PlanningServer(ServeOptions(host="0.0.0.0"))
+    with pytest.raises(UsageError, match="--users"):  # a remote server nobody may call
+        PlanningServer(ServeOptions(host="0.0.0.0", allow_remote=True))
     assert main(["serve", "--host", "192.168.1.20"]) == 2
     err = capsys.readouterr().err
     assert "--allow-remote" in err and err.count("\n") == 1
