@@ -316,6 +316,11 @@ def plan_arm_path(
             if est * SKELETON_GAIN < best[0]:
                 best = (est, q, z, layer.space)
                 best_pair = (qs, qg)
+                # The pair's candidate is the path it now takes.
+                elbows = (int(np.sign(qs[1]) or 1), int(np.sign(qg[1]) or 1))
+                candidates[:] = [c for c in candidates if (c.tip_z_m, c.elbows) != (z, elbows)] + [
+                    Candidate(est, elbows=elbows, length=path_length(path), tip_z_m=z)
+                ]
     candidates.sort(key=lambda c: (c.tip_z_m, *(-e for e in c.elbows or ())))
     elapsed = time.perf_counter() - t0
     retry = None
