@@ -6,6 +6,7 @@ methods and variables a PLC would use."""
 import asyncio
 import csv
 import json
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -63,11 +64,43 @@ async def _with_server(body, options=None, user=None):
     opts = options or ServeOptions(port=port)
     opts.port = port
     async with PlanningServer(opts):
-        client = _client(port, user)
-        async with client:
-            plc = await _Plc(client).setup()
-            plc.port = port
-            return await body(plc)
+        return await _with_client(body, port, user)
+
+
+async def _with_client(body, port, user=None):
+    client = _client(port, user)
+    async with client:
+        plc = await _Plc(client).setup()
+        plc.port = port
+        return await body(plc)
+
+
+@pytest.fixture(scope="module")
+def served():
+    """One server with the default options for the module's tests that need no other (it runs
+    on its own event loop in a thread, as it would in its own process); its port."""
+    port = free_port()
+    loop = asyncio.new_event_loop()
+    up, stop = threading.Event(), asyncio.Event()
+    failed = []
+
+    async def run():
+        try:
+            async with PlanningServer(ServeOptions(port=port)):
+                up.set()
+                await stop.wait()
+        except Exception as exc:  # surfaced to the tests below
+            failed.append(exc)
+            up.set()
+
+    thread = threading.Thread(target=loop.run_until_complete, args=(run(),), daemon=True)
+    thread.start()
+    up.wait(120)
+    assert not failed, failed
+    yield port
+    loop.call_soon_threadsafe(stop.set)
+    thread.join(60)
+    loop.close()
 
 
 def _client(port, user=None):
@@ -81,7 +114,7 @@ def _client(port, user=None):
 
 
 @pytest.mark.parametrize("name", ["default", "arm_post", "cycle_standard"])
-def test_plan_and_read_every_setpoint_in_chunks(name, tmp_path):
+def test_plan_and_read_every_setpoint_in_chunks(served, name, tmp_path):
     text = (EXAMPLES / f"{name}.json").read_text()
     period = 0.004
 
@@ -103,7 +136,7 @@ def test_plan_and_read_every_setpoint_in_chunks(name, tmp_path):
             start += 100
         return duration, total, columns
 
-    duration, total, columns = _run(_with_server(body))
+    duration, total, columns = _run(_with_client(body, served))
     # The same rows as the csp export of the same scenario planned by the command line.
     result, exported = tmp_path / "result.json", tmp_path / "sp.csv"
     assert main(["plan", str(EXAMPLES / f"{name}.json"), "--out", str(result), "--quiet"]) == 0
@@ -121,7 +154,7 @@ def test_plan_and_read_every_setpoint_in_chunks(name, tmp_path):
     assert duration == pytest.approx(doc.get("cycle_time_s") or doc["trajectory"]["duration"])
 
 
-def test_bad_input_is_a_status_and_the_server_still_serves():
+def test_bad_input_is_a_status_and_the_server_still_serves(served):
     default = (EXAMPLES / "default.json").read_text()
     unknown = json.loads(default)
     unknown["colour"] = "red"
@@ -139,7 +172,7 @@ def test_bad_input_is_a_status_and_the_server_still_serves():
         out.append(await plc.plan(default))
         return out, await plc.var("LastStatus"), await plc.var("LastMessage")
 
-    (bad_json, bad_key, no_path, ok, again), last, message = _run(_with_server(body))
+    (bad_json, bad_key, no_path, ok, again), last, message = _run(_with_client(body, served))
     assert bad_json[0] == 2 and bad_json[1].startswith("ScenarioJson: not JSON")
     assert bad_key[0] == 2 and "colour" in bad_key[1] and "\n" not in bad_key[1]
     assert no_path[0] == 3 and no_path[1].startswith("no path: ")
@@ -147,7 +180,7 @@ def test_bad_input_is_a_status_and_the_server_still_serves():
     assert (last, message) == (0, "certified")
 
 
-def test_a_second_request_while_planning_is_told_busy():
+def test_a_second_request_while_planning_is_told_busy(served):
     cycle = (EXAMPLES / "cycle_standard.json").read_text()
     default = (EXAMPLES / "default.json").read_text()
 
@@ -165,7 +198,7 @@ def test_a_second_request_while_planning_is_told_busy():
             after = await second.plan(default)
         return busy, done, state, after
 
-    busy, done, state, after = _run(_with_server(body))
+    busy, done, state, after = _run(_with_client(body, served))
     assert busy[0] == 4 and busy[1].startswith("busy") and busy[3] == 0
     assert done[0] == 0 and state == "ready" and after[0] == 0
 
