@@ -12,6 +12,7 @@ exact at the samples. A document that is not such a result raises
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -57,6 +58,12 @@ class Piece:
     def duration_s(self) -> float:
         return self.reference.duration_s
 
+    @functools.cached_property
+    def prisms(self) -> tuple[Any, ...]:
+        """The obstacle solids of a version-2 piece, built once."""
+        assert isinstance(self.scenario, Scenario3D)
+        return prisms_of(self.scenario)
+
 
 @dataclass(frozen=True)
 class Source:
@@ -90,19 +97,8 @@ class Source:
             start=start,
             goal=goal,
             keep_m=piece.keep_m,
-            prisms=_prisms(piece.scenario),
+            prisms=piece.prisms,
         )
-
-
-_PRISMS: dict[int, Any] = {}
-
-
-def _prisms(scenario: Scenario3D) -> Any:
-    key = id(scenario)
-    if key not in _PRISMS:
-        _PRISMS.clear()
-        _PRISMS[key] = prisms_of(scenario)
-    return _PRISMS[key]
 
 
 def joint_names(robot: Scara, dof: int) -> tuple[str, ...]:
