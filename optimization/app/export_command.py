@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 from pathlib import Path
 from typing import Any
@@ -161,12 +160,9 @@ def export_command(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _finite(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
-
-
 def _csp(args: argparse.Namespace, source: Any) -> tuple[dict[str, Any], Any]:
     from optimization.export.csp import check_csp, csp_stream, csp_text
+    from optimization.result.common import finite_or_none
 
     period = args.period if args.period is not None else 0.001
     interpolation = args.drive_interpolation or "linear"
@@ -177,6 +173,9 @@ def _csp(args: argparse.Namespace, source: Any) -> tuple[dict[str, Any], Any]:
         )
     stream = csp_stream(source, period)
     checked = check_csp(source, stream, interpolation)
+    clearance = checked.checks["clearance_m"]
+    assert isinstance(clearance, dict)
+    checked.checks["clearance_m"] = {k: finite_or_none(v) for k, v in clearance.items()}
     report = {
         "ok": checked.failure is None,
         "format": "csp",
@@ -202,6 +201,8 @@ def _ros2(args: argparse.Namespace, source: Any) -> tuple[dict[str, Any], Any]:
         point_counts,
         write_bag,
     )
+    from optimization.export.source import smallest_clearances
+    from optimization.result.common import finite_or_none
 
     if args.to == "ros2":
         try:
@@ -229,7 +230,7 @@ def _ros2(args: argparse.Namespace, source: Any) -> tuple[dict[str, Any], Any]:
                 name: max(max(c.ratios.get(name, (0.0,))) for c in certs)
                 for name in ("velocity", "acceleration", "jerk", "effort")
             },
-            "clearance_m": _clearances(certs),
+            "clearance_m": {k: finite_or_none(v) for k, v in smallest_clearances(certs).items()},
             "candidates": candidates,
         },
     )
@@ -239,14 +240,3 @@ def _ros2(args: argparse.Namespace, source: Any) -> tuple[dict[str, Any], Any]:
         return report, lambda out: write_bag(source, chosen, out, topic)
     text = messages_yaml(source, chosen)
     return report, lambda out: write_atomic(out, text)
-
-
-def _clearances(certs: list[Any]) -> dict[str, float | None]:
-    out: dict[str, float] = {}
-    for c in certs:
-        values = dict(c.group("clearance_m"))
-        if "clearance_m" in c.margins:
-            values["tool"] = c.margins["clearance_m"]
-        for k, v in values.items():
-            out[k] = min(out.get(k, math.inf), v)
-    return {k: _finite(v) for k, v in out.items()}

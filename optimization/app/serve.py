@@ -206,26 +206,20 @@ class PlanningServer:
     async def _plan(self, parent: Any, text: Any, optimize: bool = True) -> list[Any]:
         from asyncua import ua
 
-        status_kind, string, double, uint = (
-            ua.VariantType.Int32,
-            ua.VariantType.String,
-            ua.VariantType.Double,
-            ua.VariantType.UInt32,
-        )
+        string, double, uint = ua.VariantType.String, ua.VariantType.Double, ua.VariantType.UInt32
+
+        def answer(status: int, message: str, value: float, job: int) -> list[Any]:
+            return [
+                ua.Variant(status, ua.VariantType.Int32),
+                ua.Variant(message, string),
+                ua.Variant(value, double),
+                ua.Variant(job, uint),
+            ]
+
         if not isinstance(text.Value, str):
-            return [
-                ua.Variant(2, status_kind),
-                ua.Variant("ScenarioJson: not a string", string),
-                ua.Variant(math.nan, double),
-                ua.Variant(0, uint),
-            ]
+            return answer(2, "ScenarioJson: not a string", math.nan, 0)
         if not self._busy.acquire(blocking=False):
-            return [
-                ua.Variant(BUSY, status_kind),
-                ua.Variant("busy: another plan is running", string),
-                ua.Variant(math.nan, double),
-                ua.Variant(0, uint),
-            ]
+            return answer(BUSY, "busy: another plan is running", math.nan, 0)
         try:
             await self._set("State", "planning", string)
             (status, message, duration, doc), plan_s = await self._run_plan(text.Value, optimize)
@@ -239,19 +233,14 @@ class PlanningServer:
                     del self._jobs[min(self._jobs)]
             verdict = "certified" if status == 0 and optimize else "none"
             verdict = "not certified" if status == 1 else verdict
-            await self._set("LastStatus", status, status_kind)
+            await self._set("LastStatus", status, ua.VariantType.Int32)
             await self._set("LastMessage", message, string)
             await self._set("LastDurationS", duration, double)
             await self._set("LastVerdict", verdict, string)
             await self._set("LastJob", number, uint)
             await self._set("LastPlanS", plan_s, double)
             await self._set("State", "ready" if status == 0 else "error", string)
-            return [
-                ua.Variant(status, status_kind),
-                ua.Variant(message, string),
-                ua.Variant(duration, double),
-                ua.Variant(number, uint),
-            ]
+            return answer(status, message, duration, number)
         finally:
             self._busy.release()
 
@@ -315,30 +304,22 @@ class PlanningServer:
             ("LastPlanS", math.nan, ua.VariantType.Double),
         ):
             self._vars[name] = await obj.add_variable(idx, name, ua.Variant(value, kind))
-        await obj.add_method(
-            idx,
-            "Plan",
-            self._plan,
-            [_arg("ScenarioJson", ua.ObjectIds.String)],
-            [
-                _arg("Status", ua.ObjectIds.Int32),
-                _arg("Message", ua.ObjectIds.String),
-                _arg("DurationS", ua.ObjectIds.Double),
-                _arg("Job", ua.ObjectIds.UInt32),
-            ],
-        )
-        await obj.add_method(
-            idx,
-            "PlanPath",
-            self._plan_path,
-            [_arg("ScenarioJson", ua.ObjectIds.String)],
-            [
-                _arg("Status", ua.ObjectIds.Int32),
-                _arg("Message", ua.ObjectIds.String),
-                _arg("LengthM", ua.ObjectIds.Double),
-                _arg("Job", ua.ObjectIds.UInt32),
-            ],
-        )
+        for name, call, value in (
+            ("Plan", self._plan, "DurationS"),
+            ("PlanPath", self._plan_path, "LengthM"),
+        ):
+            await obj.add_method(
+                idx,
+                name,
+                call,
+                [_arg("ScenarioJson", ua.ObjectIds.String)],
+                [
+                    _arg("Status", ua.ObjectIds.Int32),
+                    _arg("Message", ua.ObjectIds.String),
+                    _arg(value, ua.ObjectIds.Double),
+                    _arg("Job", ua.ObjectIds.UInt32),
+                ],
+            )
         await obj.add_method(
             idx,
             "ReadSetpoints",

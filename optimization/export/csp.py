@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from optimization.core.limits import JointLimits, efforts
 from optimization.export.executed import Interpolated
-from optimization.export.source import Source
+from optimization.export.source import Source, smallest_clearances
 from tpp.tolerances import RATE_RTOL
 
 __all__ = ["CspStream", "check_csp", "csp_stream", "csp_text"]
@@ -165,7 +165,7 @@ def check_csp(source: Source, stream: CspStream, interpolation: str) -> Checked:
     failure: str | None = None
     # The segments: each piece's from the last row at or before its start to the first at or
     # after its end (a leg with no rest after it shares a segment with the next).
-    clearance: dict[str, float] = {}
+    certs = []
     ignored = {"rest", "endpoint"} if source.is_cycle else {"rest"}
     for i, p in enumerate(source.pieces):
         t0 = stream.starts_s[i]
@@ -180,10 +180,7 @@ def check_csp(source: Source, stream: CspStream, interpolation: str) -> Checked:
         ]
         if bad and failure is None:
             failure = f"{p.label}: {bad[0]}" if source.is_cycle else bad[0]
-        for body, value in cert.group("clearance_m").items():
-            clearance[body] = min(clearance.get(body, math.inf), value)
-        if "clearance_m" in cert.margins:
-            clearance["tool"] = min(clearance.get("tool", math.inf), cert.margins["clearance_m"])
+        certs.append(cert)
     # The rates the set-points ask for, and the effort they need.
     v, acc, jerk = _differences(stream.q, period)
     # v[m] joins rows m - 2 and m - 1, acc[m] is centred on row m - 1, jerk[m] on rows m - 1
@@ -215,7 +212,7 @@ def check_csp(source: Source, stream: CspStream, interpolation: str) -> Checked:
                 f"over its limit {p.limits.effort[joint]:.6g}, at t = {stream.t[rows[k]]:.4f} s"
             )
     checks["limit_ratios"] = worst
-    checks["clearance_m"] = {k: (v if math.isfinite(v) else None) for k, v in clearance.items()}
+    checks["clearance_m"] = smallest_clearances(certs)
     pos, vel = _errors(source, stream, interpolation)
     return Checked(failure, checks, pos, vel)
 

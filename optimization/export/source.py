@@ -36,7 +36,7 @@ from tpp.problem.cycle import CycleScenario
 from tpp.problem.scenario import Scenario
 from tpp.problem.scenario3d import Scenario3D
 
-__all__ = ["Piece", "Source", "joint_names", "read_result"]
+__all__ = ["Piece", "Source", "joint_names", "read_result", "smallest_clearances"]
 
 Array = NDArray[np.float64]
 
@@ -99,6 +99,19 @@ class Source:
             keep_m=piece.keep_m,
             prisms=piece.prisms,
         )
+
+
+def smallest_clearances(certs: list[Certificate]) -> dict[str, float]:
+    """The smallest clearance over ``certs`` per body (version 2) or of the tool point (``tool``,
+    version 1) [m]; ``inf`` where there is no obstacle."""
+    out: dict[str, float] = {}
+    for cert in certs:
+        values = dict(cert.group("clearance_m"))
+        if "clearance_m" in cert.margins:
+            values["tool"] = cert.margins["clearance_m"]
+        for key, value in values.items():
+            out[key] = min(out.get(key, math.inf), value)
+    return out
 
 
 def joint_names(robot: Scara, dof: int) -> tuple[str, ...]:
