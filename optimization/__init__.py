@@ -8,6 +8,7 @@ The public API::
     write_result("result.json", result_document(solution))
 
     outcome = optimize(scenario, planned)          # a tpp plan -> Outcome (CertificationError)
+    answer = replan(result_doc, new_scenario, at_s)  # a motion under way in a changed cell
 
 Importing the package loads numpy, scipy and shapely but neither Drake nor toppra: those are
 imported by the functions that need them, on first use.
@@ -18,7 +19,9 @@ bounds between samples, the certificate, the outcome), :mod:`optimization.plane`
 point's corridor, refinement, checks and pipeline), :mod:`optimization.arm` (the whole arm's
 blend, boxes, refinement, checks and pipeline), :mod:`optimization.cycle` (pick-and-place legs,
 arches, thermal check, set-points), :mod:`optimization.solve` (one entry for every problem),
-:mod:`optimization.result` (one result builder, a part per problem); on top,
+:mod:`optimization.result` (one result builder, a part per problem),
+:mod:`optimization.export` (a result read back for a controller), :mod:`optimization.replan`
+(a motion under way replanned in a changed cell); on top,
 :mod:`optimization.app` (the command line, the benchmarks, the HTML reports), which no other
 module imports.
 """
@@ -35,6 +38,7 @@ from optimization.errors import CertificationError
 from optimization.plane.checks import plane_certificate
 from optimization.plane.corridor import DiskCorridor, build_corridor
 from optimization.plane.refine import Effort
+from optimization.replan import Replanned, replan
 from optimization.result import dumps_result, result_document, write_result
 from optimization.solve import Objective, Solution, optimize, solve
 
@@ -48,6 +52,7 @@ __all__ = [
     "JointLimits",
     "Objective",
     "Outcome",
+    "Replanned",
     "Route",
     "SampledTrajectory",
     "Solution",
@@ -60,6 +65,7 @@ __all__ = [
     "optimize_arm",
     "plan_cycle",
     "plane_certificate",
+    "replan",
     "result_document",
     "solve",
     "trajectory_metrics",

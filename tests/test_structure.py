@@ -39,8 +39,9 @@ _TRAJECTORY = _TPP | {"optimization.errors", "optimization.core"}
 #: problem values and formats, then the grid core, then the two planning spaces (neither imports
 #: the other), then reading and planning any problem, then the generators; the trajectory core,
 #: then the plane and the arm (neither imports the other), cycles (on the arm), the one
-#: optimisation entry, the result files, reading them back for a controller (the exports), the
-#: package's API, and on top the application.
+#: optimisation entry, the result files, reading them back for a controller (the exports),
+#: replanning a motion under way (on the exports' reading and the one entry), the package's API,
+#: and on top the application.
 UNITS: dict[str, set[str]] = {
     "tpp.errors": {"tpp.errors"},
     "tpp.tolerances": {"tpp.tolerances"},
@@ -66,9 +67,12 @@ UNITS: dict[str, set[str]] = {
     | {"optimization.result"},
     "optimization.export": _TRAJECTORY
     | {"optimization.plane", "optimization.arm", "optimization.export"},
+    "optimization.replan": _TRAJECTORY
+    | {"optimization.plane", "optimization.arm", "optimization.cycle", "optimization.solve"}
+    | {"optimization.result", "optimization.export", "optimization.replan"},
     "optimization": _TRAJECTORY
     | {"optimization.plane", "optimization.arm", "optimization.cycle", "optimization.solve"}
-    | {"optimization.result", "optimization.export", "optimization"},
+    | {"optimization.result", "optimization.export", "optimization.replan", "optimization"},
 }
 #: The value modules of the problem (the data type is the schema): light, no geometry, no robot.
 VALUE_MODULES = (

@@ -1,5 +1,5 @@
 """The ``scara-tpp`` command: plan, export for a controller, serve planning over OPC UA,
-generate scenarios, run the benchmarks.
+replan a motion under way, generate scenarios, run the benchmarks.
 
 Exit status: 0 success; 1 the pipeline could not produce a certified trajectory; 2 bad input or
 usage (one ``error:`` line on stderr, no traceback); 3 no collision-free path. Nothing is written
@@ -65,15 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
         epilog=_PLAN_EXAMPLES + _SCEN_EXAMPLES + _BENCH_EXAMPLES,
     )
-    sub = parser.add_subparsers(dest="command", metavar="{plan,export,serve,scenarios,bench}")
+    sub = parser.add_subparsers(
+        dest="command", metavar="{plan,export,serve,replan,scenarios,bench}"
+    )
     sub.required = True
 
     from optimization.app.export_command import add_export
+    from optimization.app.replan_command import add_replan
     from optimization.app.serve import add_serve
 
     _add_plan(sub, fmt)
     add_export(sub, fmt)
     add_serve(sub, fmt)
+    add_replan(sub, fmt)
     _add_scenarios(sub, fmt)
     _add_bench(sub, fmt)
     return parser
@@ -335,6 +339,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from optimization.app.export_command import export_command
 
             return export_command(args)
+        if args.command == "replan":
+            from optimization.app.replan_command import replan_command
+
+            return replan_command(args)
         if args.command == "serve":
             from optimization.app.serve import serve_command
 

@@ -20,7 +20,7 @@ from optimization.app.usage import EXIT_FAILED, EXIT_OK, UsageError, check_writa
 from tpp.errors import ScenarioError
 from tpp.problem.files import write_atomic
 
-__all__ = ["add_export", "export_command"]
+__all__ = ["add_export", "export_command", "read_json"]
 
 FORMATS = ("ros2", "ros2-yaml", "csp")
 #: The shortest and longest controller period a CSP export takes [s].
@@ -115,7 +115,7 @@ def _out(args: argparse.Namespace) -> Path:
     return path
 
 
-def _read(path: str) -> Any:
+def read_json(path: str) -> Any:
     try:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -138,7 +138,7 @@ def export_command(args: argparse.Namespace) -> int:
     """Run ``scara-tpp export`` (module docstring); the exit status."""
     _refuse(args)
     out = _out(args)
-    doc = _read(args.result)
+    doc = read_json(args.result)
     from optimization.export.source import read_result
 
     try:

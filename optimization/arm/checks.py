@@ -193,13 +193,15 @@ def arm_certificate(
     dt_s: float = 1e-3,
     keep_m: tuple[float, float] | None = None,
     prisms: Sequence[Prism] | None = None,
+    rest: tuple[bool, bool] = (True, True),
 ) -> Certificate:
     """The certificate of a motion of the whole arm (``q = [theta1, theta2, d3]``) from ``start``
     to ``goal`` in ``scenario``: the toolkit's one certificate
     (:func:`optimization.core.certificate.certify`) with the bodies' clearances, the tip over the
     map and the joint box bounded on every interval, the ends, and a leg's vertical depart and
     approach (``keep_m``). ``prisms``: the scenario's solids, when already built
-    (:func:`tpp.cspace.checker.prisms_of`). Never raises on a violation."""
+    (:func:`tpp.cspace.checker.prisms_of`); ``rest``: at rest at the start, at the end (a
+    replanned continuation starts moving). Never raises on a violation."""
     lo = np.asarray(scenario.map.origin, dtype=float)
     hi = lo + np.asarray(scenario.map.size, dtype=float)
     solids = tuple(prisms) if prisms is not None else prisms_of(scenario)
@@ -211,4 +213,6 @@ def arm_certificate(
     sampled: list[JointEnds | VerticalEnds] = [JointEnds(np.asarray(start), np.asarray(goal))]
     if keep_m is not None:
         sampled.append(VerticalEnds(robot, keep_m))
-    return certify(motion, robot, limits, sampled_parts=sampled, interval_parts=parts, dt_s=dt_s)
+    return certify(
+        motion, robot, limits, sampled_parts=sampled, interval_parts=parts, dt_s=dt_s, rest=rest
+    )

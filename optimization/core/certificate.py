@@ -16,7 +16,8 @@ certified means"):
   :class:`IntervalCheck` s are bounded on every interval with the rates, halved with them (the
   joint box, for every problem; the whole arm's bodies against the obstacle solids and the tool
   tip over the map);
-- **rest** at both ends: ``|qd|`` and ``|qdd|`` at most ``REST_TOL``.
+- **rest** at both ends (or at the end only, for a motion that starts moving: a replanned
+  continuation, :mod:`optimization.replan`): ``|qd|`` and ``|qdd|`` at most ``REST_TOL``.
 
 ``certify`` never raises on a violation: it reports it (one message per failed check).
 """
@@ -203,6 +204,7 @@ def certify(
     dt_s: float = 1e-3,
     max_samples: int = 5_000_000,
     max_refine: int = MAX_REFINE,
+    rest: tuple[bool, bool] = (True, True),
 ) -> Certificate:
     """Check every limit and the problem's parts (module docstring); never raise on violation.
 
@@ -223,6 +225,8 @@ def certify(
         A longer motion fails the ``"duration"`` check without being sampled.
     max_refine : int, keyword-only
         Halvings of an interval whose bound breaks a limit while its ends keep it.
+    rest : (bool, bool), keyword-only
+        Whether the motion must be at rest at its start and at its end (default both).
     """
     record = _Record()
     duration = motion.duration_s
@@ -265,9 +269,14 @@ def certify(
         for interval_part in interval_parts:
             for found in interval_part.findings(intervals):
                 record.note(found)
-    rest = float(max(np.abs(samples.qd[[0, -1]]).max(), np.abs(samples.qdd[[0, -1]]).max()))
-    failure = f"not at rest at an end: |qd| or |qdd| = {rest:.3g}" if rest > REST_TOL else None
-    record.note(Finding("rest", "rest", rest, failure))
+    ends = [i for i, at_rest in zip((0, -1), rest, strict=True) if at_rest]
+    rest_dev = (
+        float(max(np.abs(samples.qd[ends]).max(), np.abs(samples.qdd[ends]).max())) if ends else 0.0
+    )
+    failure = None
+    if rest_dev > REST_TOL:
+        failure = f"not at rest at an end: |qd| or |qdd| = {rest_dev:.3g}"
+    record.note(Finding("rest", "rest", rest_dev, failure))
     count = intervals.intervals if intervals is not None else 0
     return record.certificate(dt_s, duration, t.size, grid.size, ratios, worst, count)
 

@@ -215,6 +215,7 @@ def plane_certificate(
     corridor: DiskCorridor | None = None,
     dt_s: float = 1e-3,
     max_samples: int = 5_000_000,
+    rest: tuple[bool, bool] = (True, True),
 ) -> Certificate:
     """The certificate of a motion of the tool point (:func:`optimization.core.certificate.certify`
     with :class:`ToolChecks`; the torques at the samples from Drake's plant). Never raises on a
@@ -235,6 +236,8 @@ def plane_certificate(
         Sampling step [s], default 1 ms.
     max_samples : int, keyword-only
         A longer motion fails the ``"duration"`` check without being sampled.
+    rest : (bool, bool), keyword-only
+        At rest at the start, at the end (default both; a replanned continuation starts moving).
     """
     robot = robot if robot is not None else Scara()
     field = field if field is not None else ObstacleField.from_scenario(scenario)
@@ -247,4 +250,5 @@ def plane_certificate(
         sample_efforts=cached_drake_model(robot).inverse_dynamics,
         dt_s=dt_s,
         max_samples=max_samples,
+        rest=rest,
     )

@@ -25,7 +25,13 @@ from tpp.core.plan import Candidate, Method, PlanResult
 from tpp.metrics import path_metrics
 from tpp.plane.planner import PRM_RADIUS_M, PRM_SAMPLES
 
-__all__ = ["certificate_json", "optimization_json", "plan_parameters", "plane_document"]
+__all__ = [
+    "certificate_json",
+    "optimization_json",
+    "plan_parameters",
+    "plane_document",
+    "trajectory_json",
+]
 
 #: The certificate's margins as version-1 files name them, in order: (file key, certificate key).
 _MARGINS = (
@@ -56,7 +62,7 @@ def _candidate_json(c: Candidate) -> dict[str, Any]:
     }
 
 
-def _trajectory_json(optimized: Outcome) -> dict[str, Any]:
+def trajectory_json(optimized: Outcome) -> dict[str, Any]:
     """The ``trajectory`` block, with its own ``metrics`` (the optimisation stage's wall time as
     their ``compute_time_s``).
 
@@ -186,7 +192,7 @@ def plane_document(
     if planned.signature is not None:
         doc["path"]["signature"] = str(planned.signature)
     if optimized is not None:
-        doc["trajectory"] = _trajectory_json(optimized)
+        doc["trajectory"] = trajectory_json(optimized)
         doc["limits"] = optimized.limits.to_json()
         doc["optimization"] = optimization_json(optimized)
     doc["metrics"] = path_metrics(planned.points, robot, compute_time_s=planned.compute_time_s)

@@ -1,0 +1,113 @@
+"""The motions a replan joins: a piece of a motion, a motion brought to a stop along its own path,
+and a quintic from a moving state onto another motion.
+
+- :class:`Window`: ``base`` between two of its times, shifted to start at 0.
+- :class:`Warped`: ``base`` run on a time warp ``q(t) = base(sigma(t))``, derivatives by the
+  chain rule (``qd = b' s'``, ``qdd = b'' s'^2 + b' s''``, ``qddd = b''' s'^3 + 3 b'' s' s'' +
+  b' s'''``). With ``sigma'(0) = 1`` and ``sigma''(0) = 0`` it leaves ``base``'s state at its
+  start with position, velocity and acceleration continuous; with ``sigma'`` falling to 0 it stops
+  on ``base``'s path, which it never leaves.
+- The stop's warp is :class:`optimization.replan.stop.SpeedStop`.
+- :func:`quintic_join`: the quintic in time from one state ``(q, qd, qdd)`` to another in ``h``
+  seconds (:class:`~optimization.export.executed.Interpolated` of degree 5 on two points).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from optimization.core.motion import Motion
+from optimization.export.executed import Interpolated
+
+__all__ = ["TimeWarp", "Warped", "Window", "quintic_join", "state_at"]
+
+Array = NDArray[np.float64]
+
+
+def state_at(motion: Motion, t: float) -> tuple[Array, Array, Array]:
+    """``motion``'s position, velocity and acceleration at time ``t``, each ``(n,)``."""
+    q, qd, qdd, _ = motion.evaluate(np.array([t]))
+    return q[0], qd[0], qdd[0]
+
+
+@dataclass(frozen=True)
+class Window:
+    """``base`` on ``[t0, t1]``, shifted to ``[0, t1 - t0]``."""
+
+    base: Motion
+    t0: float
+    t1: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.t1 - self.t0
+
+    def breakpoints_s(self) -> Array:
+        b = np.asarray(self.base.breakpoints_s(), dtype=float)
+        inside = b[(b > self.t0) & (b < self.t1)] - self.t0
+        return np.asarray(np.concatenate([[0.0], inside, [self.duration_s]]))
+
+    def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
+        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
+        return self.base.evaluate(self.t0 + tt)
+
+
+class TimeWarp(Protocol):
+    """An increasing time warp ``sigma(t)`` on ``[0, duration_s]`` with its derivatives."""
+
+    @property
+    def duration_s(self) -> float: ...
+
+    def breaks(self) -> Array: ...
+
+    def evaluate(self, t: Array) -> tuple[Array, Array, Array, Array]: ...
+
+
+@dataclass(frozen=True)
+class Warped:
+    """``base`` on the time warp ``law`` (increasing; module docstring). After the warp's end
+    it holds."""
+
+    base: Motion
+    law: TimeWarp
+
+    @property
+    def duration_s(self) -> float:
+        return self.law.duration_s
+
+    def breakpoints_s(self) -> Array:
+        """The warp's own breaks, and the times it reaches ``base``'s."""
+        ends = self.law.evaluate(np.array([0.0, self.duration_s]))[0]
+        b = np.asarray(self.base.breakpoints_s(), dtype=float)
+        b = b[(b > ends[0]) & (b < ends[1])]
+        # sigma is increasing: invert it by bisection, all breakpoints at once.
+        lo = np.zeros(b.size)
+        hi = np.full(b.size, self.duration_s)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            below = self.law.evaluate(mid)[0] < b
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return np.asarray(np.unique(np.concatenate([self.law.breaks(), 0.5 * (lo + hi)])))
+
+    def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
+        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
+        s, s1, s2, s3 = (x[:, None] for x in self.law.evaluate(tt))
+        hold = (tt >= self.duration_s)[:, None]
+        s1, s2, s3 = (np.where(hold, 0.0, x) for x in (s1, s2, s3))
+        b0, b1, b2, b3 = self.base.evaluate(s[:, 0])
+        qd = b1 * s1
+        qdd = b2 * s1**2 + b1 * s2
+        qddd = b3 * s1**3 + 3.0 * b2 * s1 * s2 + b1 * s3
+        return b0, qd, qdd, qddd
+
+
+def quintic_join(
+    start: tuple[Array, Array, Array], end: tuple[Array, Array, Array], h: float
+) -> Interpolated:
+    """The quintic from the state ``start`` to ``end`` (each ``(q, qd, qdd)``) in ``h`` s."""
+    q, qd, qdd = (np.vstack([a, b]) for a, b in zip(start, end, strict=True))
+    return Interpolated(np.array([0.0, h]), q, qd, qdd, 5)

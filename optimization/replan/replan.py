@@ -1,0 +1,393 @@
+"""Replanning from a moving state: the motion under way meets a changed cell.
+
+:func:`replan` takes the motion being executed (a result file's, read back as the export reads
+it: :func:`optimization.export.source.read_result`), the cell as it is now (the same robot,
+start and goal, other obstacles), the time ``at`` along the motion when the change is known, and
+``commit``, how long the arm keeps following the old motion while the new one is computed. From
+the old motion's exact state at the junction ``at + commit``, the answer is one of
+(:class:`Outcome`):
+
+- ``unchanged``: the rest of the old motion, from ``at``, is certified in the new cell;
+- ``continued``: a quintic in time from the junction's state (position, velocity and
+  acceleration continuous) onto a motion planned from rest at the junction's position to the
+  goal in the new cell (:func:`optimization.solve`), entered where the join is fastest; the
+  executed motion from ``at`` is certified in the new cell;
+- ``stopped``: no continuation was found: the fastest stop along the old path that the
+  certificate passes (:mod:`optimization.replan.stop`: the path is the old one,
+  only the time law changes), then, where a path from the stop exists, a motion from rest to the
+  goal (``reached_goal``);
+- ``unavoidable``: even that stop meets an obstacle: :attr:`Replanned.collision` says when and
+  which body and obstacle.
+
+The executed motion is the old one up to the junction, then the new one; its certificate covers
+it from ``at`` on (before ``at`` the arm moved in the old cell, under the old certificate).
+Everything is deterministic: the same files give the same answer (``plan_time_s`` aside).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from optimization.core.certificate import Certificate
+from optimization.core.limits import JointLimits
+from optimization.core.motion import ChainMotion, Motion
+from optimization.errors import CertificationError
+from optimization.export.source import Piece, Source, read_result
+from optimization.replan.cell import Cell, Collision
+from optimization.replan.motions import Window, quintic_join, state_at
+from optimization.replan.stop import fastest_stop
+from optimization.solve import Solution, solve
+from scara import Scara
+from tpp.errors import NoPathError, ScenarioError
+from tpp.problem.cycle import CycleScenario
+from tpp.problem.scenario import Scenario
+from tpp.problem.scenario3d import Scenario3D
+from tpp.problem.scene import Scene
+from tpp.tolerances import REST_TOL
+
+__all__ = ["DEFAULT_COMMIT_S", "Outcome", "Replanned", "replan"]
+
+Array = NDArray[np.float64]
+
+#: How long the arm follows the old motion while the new one is computed, by default [s].
+DEFAULT_COMMIT_S = 0.05
+#: Where the join may enter the new motion: these fractions of its duration.
+ENTRY_FRACTIONS = np.linspace(0.0, 0.75, 16)
+#: The join's durations tried, shortest first [s].
+JOIN_DURATIONS_S = np.geomspace(0.04, 4.0, 41)
+#: The most joins whose full certificate is computed, fastest first.
+MAX_JOINS_CERTIFIED = 6
+#: A screen of the join's rates passes below this share of each limit (the certificate decides).
+SCREEN_SHARE = 0.97
+
+
+class Outcome(enum.StrEnum):
+    """What a replan found (module docstring)."""
+
+    UNCHANGED = "unchanged"
+    CONTINUED = "continued"
+    STOPPED = "stopped"
+    UNAVOIDABLE = "unavoidable"
+
+
+@dataclass(frozen=True)
+class Replanned:
+    """The answer of :func:`replan`.
+
+    Attributes
+    ----------
+    outcome : Outcome
+    at_s, junction_s : float
+        When the change is known, and where the new motion begins (``at + commit``, at most the
+        old motion's end) [s].
+    motion : Motion or None
+        The whole motion as executed from t = 0 (None when ``unavoidable``).
+    certificate : Certificate or None
+        Its certificate in the new cell from ``at_s`` on (None when ``unavoidable``).
+    scenario : Scene
+        The new cell.
+    solution : Solution or None
+        The motion planned from rest in the new cell that the executed motion follows: from the
+        junction (``continued``) or from the stop (``stopped`` and ``reached_goal``).
+    reached_goal : bool
+    reason : str
+        One line on why this outcome.
+    plan_time_s : float
+        Wall time of the call [s] (reported, never used for a decision).
+    collision : Collision or None
+        ``unavoidable``: where the stop meets the cell.
+    stop_s : float or None
+        ``stopped``: when the arm comes to rest [s].
+    old : Source
+        The motion being executed, as read.
+    """
+
+    outcome: Outcome
+    at_s: float
+    junction_s: float
+    motion: Motion | None
+    certificate: Certificate | None
+    scenario: Scene
+    solution: Solution | None
+    reached_goal: bool
+    reason: str
+    plan_time_s: float
+    collision: Collision | None = None
+    stop_s: float | None = None
+    old: Source | None = field(default=None, repr=False)
+
+    def block(self) -> dict[str, Any]:
+        """The result file's ``replan`` block (``docs/formats.md``)."""
+        out: dict[str, Any] = {
+            "outcome": self.outcome.value,
+            "at": self.at_s,
+            "junction_t": self.junction_s,
+            "reached_goal": self.reached_goal,
+            "reason": self.reason,
+            "plan_time_s": self.plan_time_s,
+        }
+        if self.stop_s is not None:
+            out["stop_t"] = self.stop_s
+        if self.collision is not None:
+            out["collision"] = {
+                "t": self.collision.t_s,
+                "body": self.collision.body,
+                "obstacle": self.collision.obstacle,
+            }
+        return out
+
+
+def _same(a: Any, b: Any) -> bool:
+    return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), rtol=0.0, atol=1e-9))
+
+
+def _check(source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s: float) -> Piece:
+    """The piece being executed, after the checks that the result belongs to ``scenario``."""
+    old = source.pieces[0].scenario
+    if scenario.version != source.version:
+        raise ScenarioError(
+            f"version: the new scenario is version {scenario.version}, the result's is "
+            f"{source.version}"
+        )
+    if isinstance(scenario, CycleScenario) or source.is_cycle:
+        raise ScenarioError("cycle: replanning a cycle's leg is not available yet")
+    assert isinstance(scenario, (Scenario, Scenario3D))
+    assert isinstance(old, (Scenario, Scenario3D))
+    for name in ("start", "goal"):
+        if not _same(getattr(scenario, name), getattr(old, name)):
+            raise ScenarioError(
+                f"{name}: {list(getattr(scenario, name))} is not the result's "
+                f"{list(getattr(old, name))} (replanning keeps the robot, start and goal)"
+            )
+    piece = source.pieces[0]
+    if isinstance(scenario, Scenario3D) and scenario.payload_kg != piece.limits.payload_kg:
+        raise ScenarioError(
+            f"payload_kg: {scenario.payload_kg} is not the result's {piece.limits.payload_kg}"
+        )
+    if doc is not None and "limits" in doc:
+        ours = piece.limits.to_json()
+        for key, value in ours.items():
+            theirs = doc["limits"].get(key) if isinstance(doc["limits"], dict) else None
+            if theirs is None or not _same(theirs, value):
+                raise ScenarioError(
+                    f"limits.{key}: the result was planned for another robot ({theirs!r}, this "
+                    f"robot's is {value})"
+                )
+    duration = piece.duration_s
+    if not (math.isfinite(at_s) and 0.0 <= at_s <= duration):
+        raise ScenarioError(f"at: {at_s!r} s is outside the motion (0 to {duration:.6g} s)")
+    return piece
+
+
+def replan(
+    result: Mapping[str, Any] | Source,
+    scenario: Scene,
+    at_s: float,
+    *,
+    commit_s: float = DEFAULT_COMMIT_S,
+    robot: Scara | None = None,
+) -> Replanned:
+    """Replan the motion of ``result`` (a decoded result file, or a read :class:`Source`) in
+    the cell ``scenario`` from time ``at_s`` with ``commit_s`` of the old motion kept (module
+    docstring).
+
+    Raises
+    ------
+    ScenarioError
+        The result does not belong to ``scenario`` (version, start, goal, robot), ``at_s`` is
+        outside the motion, ``commit_s`` is negative, or the result file is not one.
+    """
+    t0 = time.perf_counter()
+    robot = robot or Scara()
+    doc = None if isinstance(result, Source) else result
+    source = result if isinstance(result, Source) else read_result(result, robot=robot)
+    if not (math.isfinite(commit_s) and commit_s >= 0.0):
+        raise ScenarioError(f"commit: must be a finite number >= 0, got {commit_s!r}")
+    piece = _check(source, doc, scenario, at_s)
+    assert isinstance(scenario, (Scenario, Scenario3D))
+    cell = Cell(scenario, robot, piece.limits)
+    old = piece.reference
+    end = piece.duration_s
+    junction = min(at_s + commit_s, end)
+
+    def answer(outcome: Outcome, **kw: Any) -> Replanned:
+        return Replanned(
+            outcome,
+            at_s,
+            junction,
+            scenario=scenario,
+            plan_time_s=time.perf_counter() - t0,
+            old=source,
+            **kw,
+        )
+
+    rest_cert = cell.certify(Window(old, at_s, end))
+    if rest_cert.ok:
+        return answer(
+            Outcome.UNCHANGED,
+            motion=old,
+            certificate=rest_cert,
+            solution=None,
+            reached_goal=True,
+            reason="the rest of the motion is certified in the new cell",
+        )
+    state = state_at(old, junction)
+    moving = max(np.abs(state[1]).max(), np.abs(state[2]).max()) > REST_TOL
+    new = _plan_from(cell, state[0])
+    if isinstance(new, Solution):
+        joined = _join(cell, old, at_s, junction, state, new, moving)
+        if joined is not None:
+            motion, cert = joined
+            return answer(
+                Outcome.CONTINUED,
+                motion=motion,
+                certificate=cert,
+                solution=new,
+                reached_goal=True,
+                reason=f"the old motion is not certified in the new cell ({rest_cert.failures[0]})",
+            )
+        why = "no join onto the motion planned from the junction is certified"
+    else:
+        why = new
+    stop = _stop(cell, old, at_s, junction, moving)
+    if isinstance(stop, Collision):
+        return answer(
+            Outcome.UNAVOIDABLE,
+            motion=None,
+            certificate=None,
+            solution=None,
+            reached_goal=False,
+            reason=f"{why}; the fastest stop from t = {junction:.3f} s collides",
+            collision=stop,
+        )
+    stop_motion, stop_end = stop
+    q_rest = state_at(stop_motion, stop_motion.duration_s)[0]
+    after = _plan_from(cell, q_rest)
+    if isinstance(after, Solution):
+        assert after.outcome is not None
+        motion = ChainMotion((stop_motion, after.outcome.certified_motion))
+        cert = cell.certify(Window(motion, at_s, motion.duration_s))
+        if cert.ok:
+            return answer(
+                Outcome.STOPPED,
+                motion=motion,
+                certificate=cert,
+                solution=after,
+                reached_goal=True,
+                reason=f"{why}; stopped, then planned from rest",
+                stop_s=stop_end,
+            )
+        after_why = f"the motion from the stop is not certified ({cert.failures[0]})"
+    else:
+        after_why = after
+    cert = cell.certify(Window(stop_motion, at_s, stop_motion.duration_s))
+    return answer(
+        Outcome.STOPPED,
+        motion=stop_motion,
+        certificate=cert,
+        solution=None,
+        reached_goal=False,
+        reason=f"{why}; stopped, and from the stop: {after_why}",
+        stop_s=stop_end,
+    )
+
+
+def _plan_from(cell: Cell, q: Array) -> Solution | str:
+    """The certified motion from rest at ``q`` to the goal in the cell, or why there is none."""
+    try:
+        solution = solve(cell.from_rest_at(q), robot=cell.robot)
+    except NoPathError as exc:
+        return f"no path from there ({exc})"
+    except ScenarioError as exc:
+        return f"cannot plan from there ({exc})"
+    except CertificationError as exc:
+        return f"no certified motion from there ({exc})"
+    if solution.outcome is None or not solution.outcome.ok:
+        return "no certified motion from there"
+    return solution
+
+
+def _screen(limits: JointLimits, join: Motion, robot: Scara) -> bool:
+    """The join's sampled rates within ``SCREEN_SHARE`` of the limits (efforts included)."""
+    from optimization.core.limits import efforts
+
+    t = np.linspace(0.0, join.duration_s, 48)
+    q, qd, qdd, qddd = join.evaluate(t)
+    share = SCREEN_SHARE
+    if np.any(np.abs(qd) > share * limits.velocity) or np.any(
+        np.abs(qdd) > share * limits.acceleration
+    ):
+        return False
+    if np.any(np.abs(qddd) > share * limits.jerk):
+        return False
+    return bool(np.all(np.abs(efforts(robot, limits, q, qd, qdd)) <= share * limits.effort))
+
+
+def _join(
+    cell: Cell,
+    old: Motion,
+    at_s: float,
+    junction: float,
+    state: tuple[Array, Array, Array],
+    new: Solution,
+    moving: bool,
+) -> tuple[Motion, Certificate] | None:
+    """The fastest certified join from the junction's state onto ``new`` (module docstring)."""
+    assert new.outcome is not None
+    target = new.outcome.certified_motion
+    head = Window(old, 0.0, junction)
+    if not moving:  # at rest at the junction: the new motion itself
+        motion = ChainMotion((head, target))
+        cert = cell.certify(Window(motion, at_s, motion.duration_s))
+        return (motion, cert) if cert.ok else None
+    duration = target.duration_s
+    candidates = []
+    for fraction in ENTRY_FRACTIONS:
+        entry = float(fraction * duration)
+        goal_state = state_at(target, entry)
+        for h in JOIN_DURATIONS_S:
+            join = quintic_join(state, goal_state, float(h))
+            if _screen(cell.limits, join, cell.robot):
+                candidates.append((float(h) + duration - entry, entry, join))
+                break
+    candidates.sort(key=lambda c: c[0])
+    for _, entry, join in candidates[:MAX_JOINS_CERTIFIED]:
+        tail = Window(target, entry, duration)
+        motion = ChainMotion((head, join, tail))
+        cert = cell.certify(Window(motion, at_s, motion.duration_s))
+        if cert.ok:
+            return motion, cert
+    return None
+
+
+def _stop(
+    cell: Cell, old: Motion, at_s: float, junction: float, moving: bool
+) -> tuple[Motion, float] | Collision:
+    """The fastest certified stop along the old path from the junction (module docstring), with
+    when it comes to rest; or where the fastest stop the rates allow meets the cell."""
+    head = Window(old, 0.0, junction)
+    end = old.duration_s
+    if not moving:
+        motion: Motion = head
+        stop_end = junction
+    else:
+        best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction)
+        if best is None:  # the old motion itself is the stop
+            motion, stop_end = old, end
+        else:
+            motion = ChainMotion((head, best))
+            stop_end = motion.duration_s
+    window = Window(motion, at_s, motion.duration_s)
+    collision = cell.collision(window, at_s)
+    if collision is None and not cell.certify(window).ok:
+        # Inside the margin only between samples: name the closest approach.
+        collision = cell.collision(window, at_s, closest=True)
+    return (motion, stop_end) if collision is None else collision

@@ -1,0 +1,356 @@
+"""The fastest stop along the path the arm is on, from the state it is in.
+
+A stop must not leave the path (its clearance is the path's) and must start from the motion's
+exact state (position, velocity, acceleration continuous). Slowing the old motion's own time law
+down would keep its jerk where it was at its limit, so the stop follows the old path by its
+normalised arc length ``s`` (``ds/dt = |qd / v_max|``, :class:`ArcTime`) at a speed ``u(t)``:
+
+- the joints' motion is ``q = c(s)`` with ``qd = c' u``, ``qdd = c'' u^2 + c' u'`` and
+  ``qddd = c''' u^3 + 3 c'' u u' + c' u''`` (``c`` the path by arc length: ``|c' / v_max| = 1``);
+- at every state the joints' acceleration and effort limits bound ``u'`` to an interval, and the
+  jerk limits bound ``u''`` (the effort is linear in ``qdd``, hence in ``u'``);
+- :func:`brake` steps ``u''`` every ``step_s``: as hard a deceleration as those intervals allow
+  at the current state, until the constant jerk that lands at rest (``u = u' = 0`` together,
+  ``u'' = u'^2 / 2u``) would need more than the jerk bound allows; then it lands. That is a
+  braking controller with the path's own bounds (what a drive's jerk-limited stop does, along a
+  path instead of per joint);
+- :func:`fastest_stop` runs it on shares of the limits (all of them first) and returns the first
+  stop whose certificate's rates pass: the stop's ``u`` is piecewise cubic in time, its
+  ``u'`` and ``u''`` piecewise linear and constant.
+
+:class:`SpeedStop` is the warp ``sigma = t(S(t))`` of the old motion (``S`` the distance covered),
+so the stop is a :class:`~optimization.replan.motions.Warped` old motion: exact at the junction
+(``t'(0) = 1/w``, ``t''(0) = -w'/w^3`` are the arc-length time's data there).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import PPoly
+
+from optimization.core.certificate import Certificate
+from optimization.core.limits import JointLimits, efforts
+from optimization.core.motion import Motion
+from optimization.export.executed import Interpolated
+from optimization.replan.motions import Warped, state_at
+from scara import Scara
+from tpp.tolerances import RATE_RTOL
+
+__all__ = [
+    "ArcTime",
+    "PolyWarp",
+    "SpeedStop",
+    "brake",
+    "delayed_stop",
+    "fastest_stop",
+    "screen",
+    "stop_speed",
+]
+
+Array = NDArray[np.float64]
+
+#: The shares of the limits :func:`fastest_stop` tries, all of them first.
+SHARES = (1.0, 0.93, 0.85, 0.75, 0.62, 0.5, 0.35, 0.2)
+#: The share of the jerk limit a state past the share being tried takes first.
+FALLBACK_SHARE = 0.995
+#: The braking controller's step [s].
+STEP_S = 4e-3
+#: Halvings of the smooth stop's duration.
+SMOOTH_BISECTIONS = 8
+#: The delays of the smooth stop [s].
+DELAYS_S = tuple(0.025 * k for k in range(41))
+#: A screen on samples passes within the certificate's tolerance of each limit.
+SCREEN_SHARE = 1.0 + RATE_RTOL
+#: The longest stop it follows [s].
+MAX_STOP_S = 10.0
+
+
+@dataclass(frozen=True)
+class ArcTime:
+    """The time ``t(s)`` at which ``base`` has covered the normalised arc length ``s`` from
+    ``t0`` (``ds/dt = w = |qd / v_max|``), where ``base`` moves: a quintic Hermite through nodes
+    every ``step_s`` of ``base``'s time with ``dt/ds = 1/w`` and ``d2t/ds2 = -w'/w^3`` exact at
+    every node, ``s`` at the nodes by five-point Gauss quadrature."""
+
+    time: Interpolated  # s -> t, as one "joint"
+
+    @classmethod
+    def of(cls, base: Motion, vmax: Array, t0: float, t1: float, step_s: float = 2.5e-3) -> ArcTime:
+        n = max(2, math.ceil((t1 - t0) / step_s) + 1)
+        nodes = np.linspace(t0, t1, n)
+        x, weights = np.polynomial.legendre.leggauss(5)
+        h = np.diff(nodes)
+        mid = 0.5 * (nodes[:-1] + nodes[1:])
+        tq = (mid[:, None] + 0.5 * h[:, None] * x[None, :]).reshape(-1)
+        w_q = np.linalg.norm(base.evaluate(tq)[1] / vmax, axis=1).reshape(h.size, 5)
+        s = np.concatenate([[0.0], np.cumsum(0.5 * h * (w_q @ weights))])
+        _, qd, qdd, _ = base.evaluate(nodes)
+        v = qd / vmax
+        w = np.linalg.norm(v, axis=1)
+        w_t = np.einsum("ij,ij->i", v, qdd / vmax) / w
+        return cls(Interpolated(s, nodes[:, None], (1.0 / w)[:, None], (-w_t / w**3)[:, None], 5))
+
+    @property
+    def length(self) -> float:
+        return float(self.time.t[-1])
+
+
+@dataclass(frozen=True)
+class SpeedStop:
+    """The warp of a stop (module docstring): ``sigma = t(S(t))`` with ``t(s)`` the
+    :class:`ArcTime` of the path and ``S`` the distance the stop covers."""
+
+    arc: ArcTime
+    distance: PPoly  # S(t), from 0
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.distance.x[-1])
+
+    def breaks(self) -> Array:
+        return np.asarray(self.distance.x)
+
+    def evaluate(self, t: Array) -> tuple[Array, Array, Array, Array]:
+        tt = np.clip(t, 0.0, self.duration_s)
+        d0, d1, d2, d3 = (np.asarray(self.distance(tt, nu=k)) for k in range(4))
+        t0, t1, t2, t3 = (x[:, 0] for x in self.arc.time.evaluate(d0))
+        return (
+            t0,
+            t1 * d1,
+            t2 * d1**2 + t1 * d2,
+            t3 * d1**3 + 3.0 * t2 * d1 * d2 + t1 * d3,
+        )
+
+
+def _path(arc: ArcTime, base: Motion, s: float) -> tuple[Array, Array, Array, Array]:
+    """The path by arc length at ``s``: ``c``, ``c'``, ``c''``, ``c'''``."""
+    t0, t1, t2, t3 = (float(x[0, 0]) for x in arc.time.evaluate(np.array([s])))
+    b0, b1, b2, b3 = (x[0] for x in base.evaluate(np.array([t0])))
+    return b0, b1 * t1, b2 * t1**2 + b1 * t2, b3 * t1**3 + 3.0 * b2 * t1 * t2 + b1 * t3
+
+
+def _interval(offset: Array, slope: Array, bound: Array) -> tuple[float, float]:
+    """The ``x`` with ``|offset + slope x| <= bound`` for every joint whose ``slope`` is not
+    negligible (``(-inf, inf)`` when none is; empty, ``lo > hi``, when they disagree)."""
+    live = np.abs(slope) > 1e-9
+    if not live.any():
+        return -math.inf, math.inf
+    a = (-bound[live] - offset[live]) / slope[live]
+    b = (bound[live] - offset[live]) / slope[live]
+    return float(np.max(np.minimum(a, b))), float(np.min(np.maximum(a, b)))
+
+
+def brake(
+    arc: ArcTime,
+    base: Motion,
+    robot: Scara,
+    limits: JointLimits,
+    u0: float,
+    u1: float,
+    share: float,
+    *,
+    step_s: float = STEP_S,
+) -> PPoly | None:
+    """The distance ``S(t)`` of the braking controller's stop (module docstring) from speed
+    ``u0`` and its rate ``u1`` with ``share`` of every limit; None when it runs off the arc (the
+    old motion comes to rest first) or cannot land."""
+    acc, jerk, effort = (share * x for x in (limits.acceleration, limits.jerk, limits.effort))
+    s, u, du = 0.0, u0, u1
+    x, coef = [0.0], []
+
+    def piece(length: float, ddu: float) -> None:
+        nonlocal s, u, du
+        coef.append([ddu / 6.0, du / 2.0, u, s])
+        s += u * length + du * length**2 / 2.0 + ddu * length**3 / 6.0
+        u += du * length + ddu * length**2 / 2.0
+        du += ddu * length
+        x.append(x[-1] + length)
+
+    def jerk_bounds(s_: float, u_: float, du_: float) -> tuple[float, float] | None:
+        _, c1, c2, c3 = _path(arc, base, s_)
+        offset = c3 * u_**3 + 3.0 * c2 * u_ * du_
+        for bound in (jerk, FALLBACK_SHARE * limits.jerk, limits.jerk):
+            # A state past the shared limit (the old motion may be at its limit) takes the
+            # next one.
+            lo, hi = _interval(offset, c1, bound)
+            if lo <= hi:
+                return lo, hi
+        return None
+
+    while x[-1] < MAX_STOP_S:
+        if s > arc.length:
+            return None
+        q, c1, c2, _ = _path(arc, base, s)
+        # u' from the acceleration and the effort (linear in qdd, so in u').
+        lo_a, _ = _interval(c2 * u**2, c1, acc)
+        e0 = efforts(robot, limits, q[None], (c1 * u)[None], (c2 * u**2)[None])[0]
+        e1 = efforts(robot, limits, q[None], (c1 * u)[None], (c2 * u**2 + c1)[None])[0] - e0
+        lo_e, _ = _interval(e0, e1, effort)
+        lo_du = max(lo_a, lo_e)
+        now = jerk_bounds(s, u, du)
+        if now is None:
+            return None
+        lo_j, hi_j = now
+        ddu = min(max((lo_du - du) / step_s, lo_j), hi_j)
+        # The same jerk must hold at the step's end: bound it there too (once).
+        u_next = u + du * step_s + ddu * step_s**2 / 2.0
+        du_next = du + ddu * step_s
+        s_next = s + u * step_s + du * step_s**2 / 2.0 + ddu * step_s**3 / 6.0
+        then = jerk_bounds(s_next, max(u_next, 0.0), du_next) if s_next <= arc.length else None
+        if then is not None:
+            lo_j, hi_j = max(lo_j, then[0]), min(hi_j, then[1])
+            if lo_j <= hi_j:
+                ddu = min(max(ddu, lo_j), hi_j)
+                u_next = u + du * step_s + ddu * step_s**2 / 2.0
+                du_next = du + ddu * step_s
+        if du < 0.0 and (u_next <= 0.0 or du_next**2 / (2.0 * u_next) > max(hi_j, 0.0)):
+            land = du**2 / (2.0 * u)
+            piece(-du / land, land)
+            return PPoly(np.array(coef).T, np.array(x))
+        piece(step_s, ddu)
+    return None
+
+
+def fastest_stop(
+    rates: Callable[[Motion], Certificate],
+    old: Motion,
+    robot: Scara,
+    limits: JointLimits,
+    junction: float,
+) -> Motion | None:
+    """The fastest stop of ``old`` along its path from ``junction`` whose rates pass
+    (``rates``: the certificate's rates and joint box) among two families, each screened on
+    samples first (:func:`screen`): the braking controller on the shares :data:`SHARES` of the
+    limits (the first that passes), and the delayed smooth stop (:func:`delayed_stop`) for
+    every delay of :data:`DELAYS_S` shorter than the best stop so far, its duration the shortest
+    whose screen passes (bisection), stretched a little if the certificate says so; None when
+    none passes before the old motion itself comes to rest."""
+    _, v, acc = state_at(old, junction)
+    scaled = v / limits.velocity
+    u0 = float(np.linalg.norm(scaled))
+    if u0 <= 0.0:
+        return None
+    u1 = float(scaled @ (acc / limits.velocity)) / u0
+    until = _moving_until(old, limits.velocity, junction)
+    arc = ArcTime.of(old, limits.velocity, junction, until)
+    best: Motion | None = None
+    for share in SHARES:
+        distance = brake(arc, old, robot, limits, u0, u1, share)
+        if distance is not None and float(distance(distance.x[-1])) <= arc.length:
+            stop = Warped(old, SpeedStop(arc, distance))
+            if screen(stop, robot, limits) and rates(stop).ok:
+                best = stop
+                break
+    for delay in DELAYS_S:
+        longest = min(MAX_STOP_S, 2.0 * (until - junction - delay))
+        if best is not None:
+            longest = min(longest, best.duration_s - delay)
+        if longest <= 0.0:
+            break
+        lo, hi = 0.0, longest
+        if not screen(Warped(old, delayed_stop(junction, delay, hi)), robot, limits):
+            continue
+        for _ in range(SMOOTH_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            ok = screen(Warped(old, delayed_stop(junction, delay, mid)), robot, limits)
+            lo, hi = (lo, mid) if ok else (mid, hi)
+        for stretch in (1.0, 1.02, 1.1):  # the certificate also bounds between samples
+            if hi * stretch > longest:
+                break
+            stop = Warped(old, delayed_stop(junction, delay, hi * stretch))
+            if rates(stop).ok:
+                best = stop
+                break
+    return best
+
+
+def screen(motion: Motion, robot: Scara, limits: JointLimits, dt_s: float = 2e-3) -> bool:
+    """``motion``'s velocity, acceleration, jerk and effort within the limits at samples every
+    ``dt_s`` (the certificate, which also bounds them between samples, decides)."""
+    t = np.arange(0.0, motion.duration_s, dt_s)
+    q, qd, qdd, qddd = motion.evaluate(np.append(t, motion.duration_s))
+    for value, bound in ((qd, limits.velocity), (qdd, limits.acceleration), (qddd, limits.jerk)):
+        if np.any(np.abs(value) > bound * SCREEN_SHARE):
+            return False
+    return bool(np.all(np.abs(efforts(robot, limits, q, qd, qdd)) <= limits.effort * SCREEN_SHARE))
+
+
+@dataclass(frozen=True)
+class PolyWarp:
+    """A time warp given as a :class:`scipy.interpolate.PPoly` ``sigma(t)``."""
+
+    sigma: PPoly
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.sigma.x[-1])
+
+    def breaks(self) -> Array:
+        return np.asarray(self.sigma.x)
+
+    def evaluate(self, t: Array) -> tuple[Array, Array, Array, Array]:
+        tt = np.clip(t, 0.0, self.duration_s)
+        s0, s1, s2, s3 = (np.asarray(self.sigma(tt, nu=k)) for k in range(4))
+        return s0, s1, s2, s3
+
+
+def delayed_stop(t0: float, delay: float, duration: float) -> PolyWarp:
+    """The warp that follows the old motion for ``delay`` (``sigma' = 1``), then slows it to rest
+    in ``duration`` with ``sigma' = 1 - smoothstep`` (``10x^3 - 15x^4 + 6x^5``, ``x`` the
+    share of ``duration``): ``sigma'`` is twice continuously differentiable, so the jerk is
+    continuous, at the junction too, and the old motion's own jerk, where it is at its limit,
+    gets nothing added at first. It ends at ``t0 + delay + duration / 2``."""
+    d = duration
+    # sigma = t0 + delay + d (x - 2.5 x^4 + 3 x^5 - x^6), powers of (t - delay) descending.
+    slow = [-1.0 / d**5, 3.0 / d**4, -2.5 / d**3, 0.0, 0.0, 1.0, t0 + delay]
+    pieces = [slow]
+    x = [0.0, d]
+    if delay > 0.0:
+        pieces.insert(0, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, t0])
+        x = [0.0, delay, delay + d]
+    return PolyWarp(PPoly(np.array(pieces).T, np.array(x)))
+
+
+def _moving_until(old: Motion, vmax: Array, junction: float) -> float:
+    """The last time of ``old`` after ``junction`` before its normalised speed first falls
+    below a thousandth of its largest (the arc-length time is singular at rest)."""
+    t = np.linspace(junction, old.duration_s, 2001)
+    w = np.linalg.norm(old.evaluate(t)[1] / vmax, axis=1)
+    slow = np.nonzero(w < 1e-3 * w.max())[0]
+    return float(t[slow[0] - 1]) if slow.size and slow[0] > 1 else float(t[-1])
+
+
+def stop_speed(u0: float, u1: float, a: float, j: float) -> PPoly:
+    """The distance ``S(t)`` of the least-time stop of a speed ``u`` from ``u(0) = u0 > 0``,
+    ``u'(0) = u1`` with ``|u'| <= a`` and ``|u''| <= j``: jerk ``-j`` to the deceleration's
+    peak, a plateau at ``-a`` when there is room, jerk ``+j`` to rest; a piecewise cubic with
+    ``S(0) = 0``. ``a`` is raised to ``|u1|`` when below it; a speed already braking harder than
+    ``j`` allows gets the one phase of constant jerk that lands at rest."""
+    if not (u0 > 0 and a > 0 and j > 0 and all(map(math.isfinite, (u0, u1, a, j)))):
+        raise ValueError(f"need u0, a, j finite and > 0, got {u0!r}, {a!r}, {j!r}")
+    a = max(a, abs(u1))
+    room = u0 + (u1**2 - 2.0 * a**2) / (2.0 * j)
+    if room >= 0.0:
+        peak, plateau = a, room / a
+    else:
+        peak, plateau = math.sqrt(j * u0 + u1**2 / 2.0), 0.0
+    if peak + u1 < 0.0:  # braking harder than needed: one jerk phase to rest
+        phases = [(-2.0 * u0 / u1, u1**2 / (2.0 * u0))]
+    else:
+        phases = [((u1 + peak) / j, -j), (plateau, 0.0), (peak / j, j)]
+    x, coef = [0.0], []
+    s, u, du = 0.0, u0, u1
+    for length, ddu in phases:
+        if length <= 0.0:
+            continue
+        coef.append([ddu / 6.0, du / 2.0, u, s])
+        s += u * length + du * length**2 / 2.0 + ddu * length**3 / 6.0
+        u += du * length + ddu * length**2 / 2.0
+        du += ddu * length
+        x.append(x[-1] + length)
+    return PPoly(np.array(coef).T, np.array(x))
