@@ -8,7 +8,9 @@ The public API::
     write_result("result.json", result_document(solution))
 
     outcome = optimize(scenario, planned)          # a tpp plan -> Outcome (CertificationError)
-    answer = replan(result_doc, new_scenario, at_s)  # a motion under way in a changed cell
+
+    from optimization.replan import replan          # a motion under way in a changed cell
+    answer = replan(result_doc, new_scenario, at_s)
 
 Importing the package loads numpy, scipy and shapely but neither Drake nor toppra: those are
 imported by the functions that need them, on first use.
@@ -38,7 +40,6 @@ from optimization.errors import CertificationError
 from optimization.plane.checks import plane_certificate
 from optimization.plane.corridor import DiskCorridor, build_corridor
 from optimization.plane.refine import Effort
-from optimization.replan import Replanned, replan
 from optimization.result import dumps_result, result_document, write_result
 from optimization.solve import Objective, Solution, optimize, solve
 
@@ -52,7 +53,6 @@ __all__ = [
     "JointLimits",
     "Objective",
     "Outcome",
-    "Replanned",
     "Route",
     "SampledTrajectory",
     "Solution",
@@ -65,7 +65,6 @@ __all__ = [
     "optimize_arm",
     "plan_cycle",
     "plane_certificate",
-    "replan",
     "result_document",
     "solve",
     "trajectory_metrics",

@@ -2,6 +2,6 @@
 unchanged, a continuation joined at the state the arm is in, a certified stop, or an honest
 "unavoidable"."""
 
-from optimization.replan.replan import DEFAULT_COMMIT_S, Outcome, Replanned, replan
+from optimization.replan.search import DEFAULT_COMMIT_S, Outcome, Replanned, replan
 
 __all__ = ["DEFAULT_COMMIT_S", "Outcome", "Replanned", "replan"]

@@ -18,7 +18,7 @@ from typing import Any
 
 from optimization.core.outcome import Outcome as MotionOutcome
 from optimization.core.outcome import Route, Status
-from optimization.replan.replan import Outcome, Replanned
+from optimization.replan.search import Outcome, Replanned
 from optimization.result import arm as arm_result
 from optimization.result import plane as plane_result
 from optimization.result import result_document

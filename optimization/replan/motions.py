@@ -84,14 +84,15 @@ class Warped:
         ends = self.law.evaluate(np.array([0.0, self.duration_s]))[0]
         b = np.asarray(self.base.breakpoints_s(), dtype=float)
         b = b[(b > ends[0]) & (b < ends[1])]
-        # sigma is increasing: invert it by bisection, all breakpoints at once.
-        lo = np.zeros(b.size)
-        hi = np.full(b.size, self.duration_s)
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            below = self.law.evaluate(mid)[0] < b
-            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-        return np.asarray(np.unique(np.concatenate([self.law.breaks(), 0.5 * (lo + hi)])))
+        # sigma is increasing: invert it from a table, then by Newton steps (sigma' > 0
+        # inside), all breakpoints at once.
+        grid = np.linspace(0.0, self.duration_s, 257)
+        t = np.interp(b, self.law.evaluate(grid)[0], grid)
+        for _ in range(4):
+            s0, s1, _, _ = self.law.evaluate(t)
+            step = np.where(s1 > 1e-9, (s0 - b) / np.maximum(s1, 1e-9), 0.0)
+            t = np.clip(t - step, 0.0, self.duration_s)
+        return np.asarray(np.unique(np.concatenate([self.law.breaks(), t])))
 
     def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
         tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)

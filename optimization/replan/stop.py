@@ -35,14 +35,15 @@ from scipy.interpolate import PPoly
 
 from optimization.core.certificate import Certificate
 from optimization.core.limits import JointLimits, efforts
-from optimization.core.motion import Motion
+from optimization.core.motion import ChainMotion, Motion
 from optimization.export.executed import Interpolated
-from optimization.replan.motions import Warped, state_at
+from optimization.replan.motions import Warped, Window, state_at
 from scara import Scara
 from tpp.tolerances import RATE_RTOL
 
 __all__ = [
     "ArcTime",
+    "PathTable",
     "PolyWarp",
     "SpeedStop",
     "brake",
@@ -62,6 +63,8 @@ FALLBACK_SHARE = 0.995
 STEP_S = 4e-3
 #: Halvings of the smooth stop's duration.
 SMOOTH_BISECTIONS = 8
+#: The delays of the braking controller's stop [s].
+BRAKE_DELAYS_S = (0.0, 0.05, 0.1, 0.2, 0.3)
 #: The delays of the smooth stop [s].
 DELAYS_S = tuple(0.025 * k for k in range(41))
 #: A screen on samples passes within the certificate's tolerance of each limit.
@@ -127,28 +130,59 @@ class SpeedStop:
         )
 
 
-def _path(arc: ArcTime, base: Motion, s: float) -> tuple[Array, Array, Array, Array]:
-    """The path by arc length at ``s``: ``c``, ``c'``, ``c''``, ``c'''``."""
-    t0, t1, t2, t3 = (float(x[0, 0]) for x in arc.time.evaluate(np.array([s])))
-    b0, b1, b2, b3 = (x[0] for x in base.evaluate(np.array([t0])))
-    return b0, b1 * t1, b2 * t1**2 + b1 * t2, b3 * t1**3 + 3.0 * b2 * t1 * t2 + b1 * t3
+@dataclass(frozen=True)
+class PathTable:
+    """The path by arc length tabulated for the braking controller: at ``s = k ds`` the rows
+    ``c'``, ``c''``, ``c'''`` and the effort's parts ``e0 + u^2 e2 + u' e1`` (the effort is
+    ``M(q) qdd + C(q, qd) qd`` plus gravity: linear in ``qdd``, quadratic in ``qd``), as
+    Python lists (the controller's arithmetic is on a handful of numbers a step)."""
+
+    ds: float
+    length: float
+    rows: list[list[float]]  # per k: c1 (n), c2 (n), c3 (n), e0 (n), e1 (n), e2 (n)
+    dof: int
+
+    @classmethod
+    def of(
+        cls, arc: ArcTime, base: Motion, robot: Scara, limits: JointLimits, ds: float = 2e-3
+    ) -> PathTable:
+        n = max(2, math.ceil(arc.length / ds) + 1)
+        s = np.linspace(0.0, arc.length, n)
+        t0, t1, t2, t3 = (x[:, 0] for x in arc.time.evaluate(s))
+        b0, b1, b2, b3 = base.evaluate(t0)
+        t1, t2, t3 = t1[:, None], t2[:, None], t3[:, None]
+        c1, c2 = b1 * t1, b2 * t1**2 + b1 * t2
+        c3 = b3 * t1**3 + 3.0 * b2 * t1 * t2 + b1 * t3
+        zero = np.zeros_like(c1)
+        e0 = efforts(robot, limits, b0, zero, zero)
+        e1 = efforts(robot, limits, b0, zero, c1) - e0
+        e2 = efforts(robot, limits, b0, c1, c2) - e0
+        rows = np.hstack([c1, c2, c3, e0, e1, e2]).tolist()
+        return cls(float(s[1] - s[0]), arc.length, rows, c1.shape[1])
+
+    def at(self, s: float) -> list[float]:
+        """The row at ``s``, linearly interpolated."""
+        f = min(max(s, 0.0), self.length) / self.ds
+        k = min(int(f), len(self.rows) - 2)
+        w = f - k
+        a, b = self.rows[k], self.rows[k + 1]
+        return [x + w * (y - x) for x, y in zip(a, b, strict=True)]
 
 
-def _interval(offset: Array, slope: Array, bound: Array) -> tuple[float, float]:
+def _interval(offset: list[float], slope: list[float], bound: list[float]) -> tuple[float, float]:
     """The ``x`` with ``|offset + slope x| <= bound`` for every joint whose ``slope`` is not
     negligible (``(-inf, inf)`` when none is; empty, ``lo > hi``, when they disagree)."""
-    live = np.abs(slope) > 1e-9
-    if not live.any():
-        return -math.inf, math.inf
-    a = (-bound[live] - offset[live]) / slope[live]
-    b = (bound[live] - offset[live]) / slope[live]
-    return float(np.max(np.minimum(a, b))), float(np.min(np.maximum(a, b)))
+    lo, hi = -math.inf, math.inf
+    for o, k, b in zip(offset, slope, bound, strict=True):
+        if abs(k) <= 1e-9:
+            continue
+        x1, x2 = (-b - o) / k, (b - o) / k
+        lo, hi = max(lo, min(x1, x2)), min(hi, max(x1, x2))
+    return lo, hi
 
 
 def brake(
-    arc: ArcTime,
-    base: Motion,
-    robot: Scara,
+    table: PathTable,
     limits: JointLimits,
     u0: float,
     u1: float,
@@ -157,9 +191,12 @@ def brake(
     step_s: float = STEP_S,
 ) -> PPoly | None:
     """The distance ``S(t)`` of the braking controller's stop (module docstring) from speed
-    ``u0`` and its rate ``u1`` with ``share`` of every limit; None when it runs off the arc (the
-    old motion comes to rest first) or cannot land."""
-    acc, jerk, effort = (share * x for x in (limits.acceleration, limits.jerk, limits.effort))
+    ``u0`` and its rate ``u1`` with ``share`` of every limit, on the path ``table``; None when it
+    runs off the path (the old motion comes to rest first) or cannot land."""
+    n = table.dof
+    acc = [share * v for v in limits.acceleration.tolist()]
+    effort = [share * v for v in limits.effort.tolist()]
+    jerks = [[f * v for v in limits.jerk.tolist()] for f in (share, FALLBACK_SHARE, 1.0)]
     s, u, du = 0.0, u0, u1
     x, coef = [0.0], []
 
@@ -171,10 +208,10 @@ def brake(
         du += ddu * length
         x.append(x[-1] + length)
 
-    def jerk_bounds(s_: float, u_: float, du_: float) -> tuple[float, float] | None:
-        _, c1, c2, c3 = _path(arc, base, s_)
-        offset = c3 * u_**3 + 3.0 * c2 * u_ * du_
-        for bound in (jerk, FALLBACK_SHARE * limits.jerk, limits.jerk):
+    def jerk_bounds(row: list[float], u_: float, du_: float) -> tuple[float, float] | None:
+        c1, c2, c3 = row[:n], row[n : 2 * n], row[2 * n : 3 * n]
+        offset = [k3 * u_**3 + 3.0 * k2 * u_ * du_ for k2, k3 in zip(c2, c3, strict=True)]
+        for bound in jerks:
             # A state past the shared limit (the old motion may be at its limit) takes the
             # next one.
             lo, hi = _interval(offset, c1, bound)
@@ -183,16 +220,16 @@ def brake(
         return None
 
     while x[-1] < MAX_STOP_S:
-        if s > arc.length:
+        if s > table.length:
             return None
-        q, c1, c2, _ = _path(arc, base, s)
-        # u' from the acceleration and the effort (linear in qdd, so in u').
-        lo_a, _ = _interval(c2 * u**2, c1, acc)
-        e0 = efforts(robot, limits, q[None], (c1 * u)[None], (c2 * u**2)[None])[0]
-        e1 = efforts(robot, limits, q[None], (c1 * u)[None], (c2 * u**2 + c1)[None])[0] - e0
-        lo_e, _ = _interval(e0, e1, effort)
+        row = table.at(s)
+        c1, c2 = row[:n], row[n : 2 * n]
+        e0, e1, e2 = row[3 * n : 4 * n], row[4 * n : 5 * n], row[5 * n :]
+        # u' from the acceleration and the effort (linear in u').
+        lo_a, _ = _interval([k * u * u for k in c2], c1, acc)
+        lo_e, _ = _interval([a + u * u * c for a, c in zip(e0, e2, strict=True)], e1, effort)
         lo_du = max(lo_a, lo_e)
-        now = jerk_bounds(s, u, du)
+        now = jerk_bounds(row, u, du)
         if now is None:
             return None
         lo_j, hi_j = now
@@ -201,7 +238,9 @@ def brake(
         u_next = u + du * step_s + ddu * step_s**2 / 2.0
         du_next = du + ddu * step_s
         s_next = s + u * step_s + du * step_s**2 / 2.0 + ddu * step_s**3 / 6.0
-        then = jerk_bounds(s_next, max(u_next, 0.0), du_next) if s_next <= arc.length else None
+        then = None
+        if s_next <= table.length:
+            then = jerk_bounds(table.at(s_next), max(u_next, 0.0), du_next)
         if then is not None:
             lo_j, hi_j = max(lo_j, then[0]), min(hi_j, then[1])
             if lo_j <= hi_j:
@@ -224,32 +263,26 @@ def fastest_stop(
     junction: float,
 ) -> Motion | None:
     """The fastest stop of ``old`` along its path from ``junction`` whose rates pass
-    (``rates``: the certificate's rates and joint box) among two families, each screened on
-    samples first (:func:`screen`): the braking controller on the shares :data:`SHARES` of the
-    limits (the first that passes), and the delayed smooth stop (:func:`delayed_stop`) for
-    every delay of :data:`DELAYS_S` shorter than the best stop so far, its duration the shortest
-    whose screen passes (bisection), stretched a little if the certificate says so; None when
-    none passes before the old motion itself comes to rest."""
-    _, v, acc = state_at(old, junction)
-    scaled = v / limits.velocity
-    u0 = float(np.linalg.norm(scaled))
-    if u0 <= 0.0:
-        return None
-    u1 = float(scaled @ (acc / limits.velocity)) / u0
+    (``rates``: the certificate's rates and joint box), each candidate screened on samples
+    first (:func:`screen`). Both families may first follow ``old`` for a delay (``old`` may be
+    at a limit the stop cannot yet add to): the braking controller (:func:`brake`) on the shares
+    :data:`SHARES` of the limits (the first that passes) after each of :data:`BRAKE_DELAYS_S`,
+    and the smooth stop (:func:`delayed_stop`) after each of :data:`DELAYS_S`, its duration the
+    shortest whose screen passes (bisection), stretched a little if the certificate says so.
+    Delays no shorter than the best stop so far are skipped. None when none passes before the
+    old motion itself comes to rest."""
     until = _moving_until(old, limits.velocity, junction)
-    arc = ArcTime.of(old, limits.velocity, junction, until)
     best: Motion | None = None
-    for share in SHARES:
-        distance = brake(arc, old, robot, limits, u0, u1, share)
-        if distance is not None and float(distance(distance.x[-1])) <= arc.length:
-            stop = Warped(old, SpeedStop(arc, distance))
-            if screen(stop, robot, limits) and rates(stop).ok:
-                best = stop
-                break
+    for delay in BRAKE_DELAYS_S:
+        if junction + delay >= until or (best is not None and delay >= best.duration_s):
+            break
+        stop = _braked(rates, old, robot, limits, junction, delay, until)
+        if stop is not None and (best is None or stop.duration_s < best.duration_s):
+            best = stop
     for delay in DELAYS_S:
         longest = min(MAX_STOP_S, 2.0 * (until - junction - delay))
         if best is not None:
-            longest = min(longest, best.duration_s - delay)
+            longest = min(longest, 2.0 * (best.duration_s - delay))
         if longest <= 0.0:
             break
         lo, hi = 0.0, longest
@@ -260,13 +293,45 @@ def fastest_stop(
             ok = screen(Warped(old, delayed_stop(junction, delay, mid)), robot, limits)
             lo, hi = (lo, mid) if ok else (mid, hi)
         for stretch in (1.0, 1.02, 1.1):  # the certificate also bounds between samples
-            if hi * stretch > longest:
-                break
             stop = Warped(old, delayed_stop(junction, delay, hi * stretch))
+            if best is not None and stop.duration_s >= best.duration_s:
+                break
             if rates(stop).ok:
                 best = stop
                 break
     return best
+
+
+def _braked(
+    rates: Callable[[Motion], Certificate],
+    old: Motion,
+    robot: Scara,
+    limits: JointLimits,
+    junction: float,
+    delay: float,
+    until: float,
+) -> Motion | None:
+    """``old`` for ``delay`` after ``junction``, then the braking controller's stop on the first
+    share of the limits that passes; None when none does."""
+    start = junction + delay
+    _, v, acc = state_at(old, start)
+    scaled = v / limits.velocity
+    u0 = float(np.linalg.norm(scaled))
+    if u0 <= 0.0:
+        return None
+    u1 = float(scaled @ (acc / limits.velocity)) / u0
+    arc = ArcTime.of(old, limits.velocity, start, until)
+    table = PathTable.of(arc, old, robot, limits)
+    for share in SHARES:
+        distance = brake(table, limits, u0, u1, share)
+        if distance is None or float(distance(distance.x[-1])) > arc.length:
+            continue
+        stop: Motion = Warped(old, SpeedStop(arc, distance))
+        if delay > 0.0:
+            stop = ChainMotion((Window(old, junction, start), stop))
+        if screen(stop, robot, limits) and rates(stop).ok:
+            return stop
+    return None
 
 
 def screen(motion: Motion, robot: Scara, limits: JointLimits, dt_s: float = 2e-3) -> bool:

@@ -63,6 +63,8 @@ DEFAULT_COMMIT_S = 0.05
 ENTRY_FRACTIONS = np.linspace(0.0, 0.75, 16)
 #: The join's durations tried, shortest first [s].
 JOIN_DURATIONS_S = np.geomspace(0.04, 4.0, 41)
+#: Where along the stop a join may leave it (shares of the stop's duration; also the junction).
+JOIN_FROM_STOP = (0.25, 0.5, 0.75)
 #: The most joins whose full certificate is computed, fastest first.
 MAX_JOINS_CERTIFIED = 6
 #: A screen of the join's rates passes below this share of each limit (the certificate decides).
@@ -241,23 +243,57 @@ def replan(
         )
     state = state_at(old, junction)
     moving = max(np.abs(state[1]).max(), np.abs(state[2]).max()) > REST_TOL
+    head = Window(old, 0.0, junction)
+    hit = cell.collision(Window(old, at_s, end), at_s)
+    changed = f"the old motion meets the new cell ({hit})"
+    if hit is None:
+        changed = f"the old motion is not certified in the new cell ({rest_cert.failures[0]})"
+    stop = _stop(cell, old, at_s, junction, moving)
+    if isinstance(stop, _Stop):
+        after = _plan_from(cell, state_at(stop.motion, stop.motion.duration_s)[0])
+        if isinstance(after, Solution):
+            joined = _join(cell, at_s, stop.prefixes(head, state), after)
+            if joined is not None:
+                return answer(
+                    Outcome.CONTINUED,
+                    motion=joined[0],
+                    certificate=joined[1],
+                    solution=after,
+                    reached_goal=True,
+                    reason=changed,
+                )
+            assert after.outcome is not None
+            motion = ChainMotion((stop.motion, after.outcome.certified_motion))
+            cert = cell.certify(Window(motion, at_s, motion.duration_s))
+            if cert.ok:
+                return answer(
+                    Outcome.STOPPED,
+                    motion=motion,
+                    certificate=cert,
+                    solution=after,
+                    reached_goal=True,
+                    reason=f"{changed}; no join onto the motion planned from the stop is "
+                    "certified: stopped, then moved from rest",
+                    stop_s=stop.end_s,
+                )
+            why = f"the motion from the stop is not certified ({cert.failures[0]})"
+        else:
+            why = after
+    else:
+        why = f"the fastest stop from t = {junction:.3f} s collides ({stop})"
+    # From the junction itself: the stop's end may be shut in where the junction is not.
     new = _plan_from(cell, state[0])
     if isinstance(new, Solution):
-        joined = _join(cell, old, at_s, junction, state, new, moving)
+        joined = _join(cell, at_s, [(head, state)], new)
         if joined is not None:
-            motion, cert = joined
             return answer(
                 Outcome.CONTINUED,
-                motion=motion,
-                certificate=cert,
+                motion=joined[0],
+                certificate=joined[1],
                 solution=new,
                 reached_goal=True,
-                reason=f"the old motion is not certified in the new cell ({rest_cert.failures[0]})",
+                reason=changed,
             )
-        why = "no join onto the motion planned from the junction is certified"
-    else:
-        why = new
-    stop = _stop(cell, old, at_s, junction, moving)
     if isinstance(stop, Collision):
         return answer(
             Outcome.UNAVOIDABLE,
@@ -265,39 +301,43 @@ def replan(
             certificate=None,
             solution=None,
             reached_goal=False,
-            reason=f"{why}; the fastest stop from t = {junction:.3f} s collides",
+            reason=f"{changed}; no continuation is certified and {why}",
             collision=stop,
         )
-    stop_motion, stop_end = stop
-    q_rest = state_at(stop_motion, stop_motion.duration_s)[0]
-    after = _plan_from(cell, q_rest)
-    if isinstance(after, Solution):
-        assert after.outcome is not None
-        motion = ChainMotion((stop_motion, after.outcome.certified_motion))
-        cert = cell.certify(Window(motion, at_s, motion.duration_s))
-        if cert.ok:
-            return answer(
-                Outcome.STOPPED,
-                motion=motion,
-                certificate=cert,
-                solution=after,
-                reached_goal=True,
-                reason=f"{why}; stopped, then planned from rest",
-                stop_s=stop_end,
-            )
-        after_why = f"the motion from the stop is not certified ({cert.failures[0]})"
-    else:
-        after_why = after
-    cert = cell.certify(Window(stop_motion, at_s, stop_motion.duration_s))
+    cert = cell.certify(Window(stop.motion, at_s, stop.motion.duration_s))
     return answer(
         Outcome.STOPPED,
-        motion=stop_motion,
+        motion=stop.motion,
         certificate=cert,
         solution=None,
         reached_goal=False,
-        reason=f"{why}; stopped, and from the stop: {after_why}",
-        stop_s=stop_end,
+        reason=f"{changed}; stopped: from the stop, {why}",
+        stop_s=stop.end_s,
     )
+
+
+@dataclass(frozen=True)
+class _Stop:
+    """A certified stop: the executed motion from t = 0 to rest, the stop's own part after the
+    junction (None when the arm is at rest there or the old motion is the stop), and when the
+    arm comes to rest."""
+
+    motion: Motion
+    warped: Motion | None
+    end_s: float
+
+    def prefixes(
+        self, head: Motion, state: tuple[Array, Array, Array]
+    ) -> list[tuple[Motion, tuple[Array, Array, Array]]]:
+        """Where a join may leave the stop: at the junction, and a quarter, half and three
+        quarters of the way to rest (each: the executed motion so far and its state)."""
+        out = [(head, state)]
+        if self.warped is None:
+            return out
+        for share in JOIN_FROM_STOP:
+            t = share * self.warped.duration_s
+            out.append((ChainMotion((head, Window(self.warped, 0.0, t))), state_at(self.warped, t)))
+        return out
 
 
 def _plan_from(cell: Cell, q: Array) -> Solution | str:
@@ -333,61 +373,55 @@ def _screen(limits: JointLimits, join: Motion, robot: Scara) -> bool:
 
 def _join(
     cell: Cell,
-    old: Motion,
     at_s: float,
-    junction: float,
-    state: tuple[Array, Array, Array],
+    prefixes: list[tuple[Motion, tuple[Array, Array, Array]]],
     new: Solution,
-    moving: bool,
 ) -> tuple[Motion, Certificate] | None:
-    """The fastest certified join from the junction's state onto ``new`` (module docstring)."""
+    """The fastest certified continuation: after one of ``prefixes`` (the executed motion up
+    to where the join leaves, and its state there), the quintic onto ``new``'s motion entered
+    at one of ``ENTRY_FRACTIONS`` of its duration, the shortest whose rates screen, then the
+    rest of ``new``; a prefix that ends at rest goes on with ``new`` itself."""
     assert new.outcome is not None
     target = new.outcome.certified_motion
-    head = Window(old, 0.0, junction)
-    if not moving:  # at rest at the junction: the new motion itself
-        motion = ChainMotion((head, target))
-        cert = cell.certify(Window(motion, at_s, motion.duration_s))
-        return (motion, cert) if cert.ok else None
     duration = target.duration_s
-    candidates = []
-    for fraction in ENTRY_FRACTIONS:
-        entry = float(fraction * duration)
-        goal_state = state_at(target, entry)
-        for h in JOIN_DURATIONS_S:
-            join = quintic_join(state, goal_state, float(h))
-            if _screen(cell.limits, join, cell.robot):
-                candidates.append((float(h) + duration - entry, entry, join))
-                break
+    candidates: list[tuple[float, tuple[Motion, ...]]] = []
+    for prefix, state in prefixes:
+        if max(np.abs(state[1]).max(), np.abs(state[2]).max()) <= REST_TOL:
+            candidates.append((prefix.duration_s + duration, (prefix, target)))
+            continue
+        for fraction in ENTRY_FRACTIONS:
+            entry = float(fraction * duration)
+            goal_state = state_at(target, entry)
+            for h in JOIN_DURATIONS_S:
+                join = quintic_join(state, goal_state, float(h))
+                if _screen(cell.limits, join, cell.robot):
+                    total = prefix.duration_s + float(h) + duration - entry
+                    candidates.append((total, (prefix, join, Window(target, entry, duration))))
+                    break
     candidates.sort(key=lambda c: c[0])
-    for _, entry, join in candidates[:MAX_JOINS_CERTIFIED]:
-        tail = Window(target, entry, duration)
-        motion = ChainMotion((head, join, tail))
+    for _, parts in candidates[:MAX_JOINS_CERTIFIED]:
+        motion = ChainMotion(parts)
         cert = cell.certify(Window(motion, at_s, motion.duration_s))
         if cert.ok:
             return motion, cert
     return None
 
 
-def _stop(
-    cell: Cell, old: Motion, at_s: float, junction: float, moving: bool
-) -> tuple[Motion, float] | Collision:
-    """The fastest certified stop along the old path from the junction (module docstring), with
-    when it comes to rest; or where the fastest stop the rates allow meets the cell."""
+def _stop(cell: Cell, old: Motion, at_s: float, junction: float, moving: bool) -> _Stop | Collision:
+    """The fastest certified stop along the old path from the junction (module docstring); or
+    where the fastest stop the rates allow meets the cell."""
     head = Window(old, 0.0, junction)
-    end = old.duration_s
+    best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction) if moving else None
     if not moving:
-        motion: Motion = head
-        stop_end = junction
+        stop = _Stop(head, None, junction)
+    elif best is None:  # the old motion itself is the stop
+        stop = _Stop(old, None, old.duration_s)
     else:
-        best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction)
-        if best is None:  # the old motion itself is the stop
-            motion, stop_end = old, end
-        else:
-            motion = ChainMotion((head, best))
-            stop_end = motion.duration_s
-    window = Window(motion, at_s, motion.duration_s)
+        motion = ChainMotion((head, best))
+        stop = _Stop(motion, best, motion.duration_s)
+    window = Window(stop.motion, at_s, stop.motion.duration_s)
     collision = cell.collision(window, at_s)
     if collision is None and not cell.certify(window).ok:
         # Inside the margin only between samples: name the closest approach.
         collision = cell.collision(window, at_s, closest=True)
-    return (motion, stop_end) if collision is None else collision
+    return stop if collision is None else collision
