@@ -192,7 +192,8 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
         "over generated scenarios, with independent checks; cycle: the standard pick-and-place "
         "cycle against three references; load: loading time of files of 10 000 obstacles and "
         "30 000 keys; serve: the planning server's latency against the command line and the "
-        "in-process call. Times are "
+        "in-process call; replan: replanning a motion under way in changed cells, with "
+        "independent checks (files in --out, default bench-out/replan). Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,
@@ -212,6 +213,7 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
             "cycle",
             "load",
             "serve",
+            "replan",
         ],
         help="which benchmark (default all: the full experiment)",
     )
@@ -315,6 +317,10 @@ def _bench(args: argparse.Namespace) -> int:
         from optimization.app.bench.load import main as load_bench
 
         return load_bench(runs=args.runs)
+    if args.which == "replan":
+        from optimization.app.bench.replan import main as replan_bench
+
+        return replan_bench(args.count, args.seed, Path(args.out or "bench-out/replan"))
     if args.which == "serve":
         from optimization.app.bench.serve import main as serve_bench
 

@@ -17,6 +17,14 @@ It loads Drake and the robot once and keeps them warm. Under ``Objects`` one obj
   --to csp`` at that period; ``Q3`` empty in version 1; ``Total`` the number of rows), so a
   PLC with a small buffer fetches a long cycle in chunks. An unknown job or a bad period is
   ``BadInvalidArgument``.
+- ``Replan(Job, ScenarioJson, AtS) -> (Status, Message, Outcome, Job)``: replan the motion of
+  job ``Job`` in the cell given as JSON text, the change known at ``AtS`` on the motion's clock,
+  with the default commit of 50 ms (:mod:`optimization.replan`). ``Outcome`` is ``unchanged``,
+  ``continued``, ``stopped`` or ``unavoidable``; ``Status`` 0 with a motion (the new ``Job``:
+  the whole motion as executed, from t = 0, whose set-points from the junction on are what the
+  drive runs next), 1 when even the fastest stop collides (``Message``: when, the body and the
+  obstacle), 2 bad input (an unknown job, a cell that does not belong to it, ``AtS`` outside
+  the motion), 4 busy.
 - variables ``State`` (``idle``, ``planning``, ``ready``, ``error``), ``LastStatus``,
   ``LastMessage``, ``LastDurationS``, ``LastVerdict`` (the certificate's: ``certified``,
   ``not certified`` or ``none``), ``LastJob`` and ``LastPlanS`` (the planning's own wall time in
@@ -36,7 +44,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import importlib.util
-import ipaddress
 import logging
 import math
 import socket
@@ -45,8 +52,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from optimization.app.serve_rules import ServeOptions, check_options, read_users, rules
 from optimization.app.usage import UsageError
-from optimization.app.worker import ready, timed_plan_text, warm
+from optimization.app.worker import ready, timed_plan_text, timed_replan_text, warm
 
 __all__ = ["PlanningServer", "ServeOptions", "add_serve", "serve_command"]
 
@@ -56,69 +64,6 @@ BUSY = 4
 MAX_JOBS = 32
 #: The most rows one ReadSetpoints call returns.
 MAX_CHUNK = 100_000
-
-
-@dataclass
-class ServeOptions:
-    host: str = "127.0.0.1"
-    port: int = 4840
-    allow_remote: bool = False
-    anonymous: bool = False
-    certificate: Path | None = None
-    private_key: Path | None = None
-    users: dict[str, str] = field(default_factory=dict)
-
-
-def is_loopback(host: str) -> bool:
-    """Whether ``host`` names this machine only (``localhost``, 127.0.0.0/8, ``::1``)."""
-    if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
-        return False
-
-
-def read_users(path: str) -> dict[str, str]:
-    """``name:password`` lines (blank lines and ``#`` comments skipped)."""
-    try:
-        lines = Path(path).read_text(encoding="utf-8").splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UsageError(f"--users: cannot read {path} ({exc})") from None
-    users = {}
-    for number, line in enumerate(lines, 1):
-        text = line.strip()
-        if not text or text.startswith("#"):
-            continue
-        name, sep, password = text.partition(":")
-        if not sep or not name or not password:
-            raise UsageError(f"--users: {path} line {number}: expected name:password")
-        users[name] = password
-    return users
-
-
-def check_options(options: ServeOptions) -> None:
-    """The security rules (module docstring); a refusal is a UsageError (exit 2)."""
-    if not is_loopback(options.host) and not options.allow_remote:
-        raise UsageError(
-            f"--host: {options.host} is not a loopback address: listening there needs "
-            "--allow-remote"
-        )
-    if options.allow_remote and not options.anonymous and not options.users:
-        raise UsageError(
-            "--allow-remote: anonymous sessions may not call the methods then: give --users "
-            "(or --anonymous to let them)"
-        )
-    if (options.certificate is None) != (options.private_key is None):
-        raise UsageError("--certificate: needs --private-key, and the other way round")
-    for option, path in (
-        ("--certificate", options.certificate),
-        ("--private-key", options.private_key),
-    ):
-        if path is not None and not Path(path).is_file():
-            raise UsageError(f"{option}: no such file {path}")
-    if not 0 < options.port < 65536:
-        raise UsageError(f"--port: must be 1 to 65535, got {options.port}")
 
 
 @dataclass
@@ -223,14 +168,7 @@ class PlanningServer:
         try:
             await self._set("State", "planning", string)
             (status, message, duration, doc), plan_s = await self._run_plan(text.Value, optimize)
-            number = 0
-            if doc is not None and optimize:
-                job = _Job(doc)  # read back for set-points on the first ReadSetpoints
-                number = self._next_job
-                self._next_job += 1
-                self._jobs[number] = job
-                while len(self._jobs) > MAX_JOBS:
-                    del self._jobs[min(self._jobs)]
+            number = self._add_job(doc) if doc is not None and optimize else 0
             verdict = "certified" if status == 0 and optimize else "none"
             verdict = "not certified" if status == 1 else verdict
             await self._set("LastStatus", status, ua.VariantType.Int32)
@@ -243,6 +181,67 @@ class PlanningServer:
             return answer(status, message, duration, number)
         finally:
             self._busy.release()
+
+    async def _replan(self, parent: Any, job: Any, text: Any, at: Any) -> list[Any]:
+        from asyncua import ua
+
+        string = ua.VariantType.String
+
+        def answer(status: int, message: str, outcome: str, number: int) -> list[Any]:
+            return [
+                ua.Variant(status, ua.VariantType.Int32),
+                ua.Variant(message, string),
+                ua.Variant(outcome, string),
+                ua.Variant(number, ua.VariantType.UInt32),
+            ]
+
+        if not isinstance(text.Value, str):
+            return answer(2, "ScenarioJson: not a string", "", 0)
+        old = self._jobs.get(int(job.Value)) if isinstance(job.Value, int) else None
+        if old is None:
+            return answer(2, f"Job: no job {job.Value}", "", 0)
+        if not self._busy.acquire(blocking=False):
+            return answer(BUSY, "busy: another plan is running", "", 0)
+        try:
+            await self._set("State", "planning", string)
+            from concurrent.futures.process import BrokenProcessPool
+
+            loop = asyncio.get_running_loop()
+            try:
+                (status, message, outcome, doc), plan_s = await loop.run_in_executor(
+                    self._pool, timed_replan_text, old.doc, text.Value, float(at.Value)
+                )
+            except BrokenProcessPool:
+                self._start_pool()
+                status, message, outcome, doc, plan_s = (
+                    1,
+                    "internal error: the planning process stopped",
+                    "",
+                    None,
+                    math.nan,
+                )
+            number = self._add_job(doc) if doc is not None else 0
+            duration = float(doc["trajectory"]["duration"]) if doc is not None else math.nan
+            await self._set("LastStatus", status, ua.VariantType.Int32)
+            await self._set("LastMessage", message, string)
+            await self._set("LastDurationS", duration, ua.VariantType.Double)
+            await self._set("LastVerdict", "certified" if status == 0 else "none", string)
+            await self._set("LastJob", number, ua.VariantType.UInt32)
+            await self._set("LastPlanS", plan_s, ua.VariantType.Double)
+            await self._set("State", "ready" if status == 0 else "error", string)
+            return answer(status, message, outcome, number)
+        finally:
+            self._busy.release()
+
+    def _add_job(self, doc: dict[str, Any]) -> int:
+        """Keep ``doc`` as a new job (read back for set-points on the first ReadSetpoints); the
+        oldest jobs go beyond ``MAX_JOBS``."""
+        number = self._next_job
+        self._next_job += 1
+        self._jobs[number] = _Job(doc)
+        while len(self._jobs) > MAX_JOBS:
+            del self._jobs[min(self._jobs)]
+        return number
 
     async def _read(self, parent: Any, job: Any, period: Any, start: Any, count: Any) -> list[Any]:
         from asyncua import ua
@@ -290,7 +289,7 @@ class PlanningServer:
             policies = [ua.SecurityPolicyType.Basic256Sha256_SignAndEncrypt]
             if not options.allow_remote:
                 policies.append(ua.SecurityPolicyType.NoSecurity)
-        server.set_security_policy(policies, permission_ruleset=_rules())
+        server.set_security_policy(policies, permission_ruleset=rules())
         server.set_identity_tokens([ua.AnonymousIdentityToken, ua.UserNameIdentityToken])
         idx = await server.register_namespace(NAMESPACE)
         obj = await server.nodes.objects.add_object(idx, "ScaraTpp")
@@ -320,6 +319,22 @@ class PlanningServer:
                     _arg("Job", ua.ObjectIds.UInt32),
                 ],
             )
+        await obj.add_method(
+            idx,
+            "Replan",
+            self._replan,
+            [
+                _arg("Job", ua.ObjectIds.UInt32),
+                _arg("ScenarioJson", ua.ObjectIds.String),
+                _arg("AtS", ua.ObjectIds.Double),
+            ],
+            [
+                _arg("Status", ua.ObjectIds.Int32),
+                _arg("Message", ua.ObjectIds.String),
+                _arg("Outcome", ua.ObjectIds.String),
+                _arg("Job", ua.ObjectIds.UInt32),
+            ],
+        )
         await obj.add_method(
             idx,
             "ReadSetpoints",
@@ -357,39 +372,6 @@ def _arg(name: str, type_id: int, *, array: bool = False) -> Any:
     arg.ValueRank = 1 if array else -1
     arg.ArrayDimensions = [0] if array else []
     return arg
-
-
-def _rules() -> Any:
-    """Who may do what: :class:`_Rules` on asyncua's base class (imported only when serving)."""
-    from asyncua.crypto.permission_rules import SimpleRoleRuleset
-
-    class Rules(_Rules, SimpleRoleRuleset):
-        pass
-
-    return Rules()
-
-
-class _Rules:
-    """Who may do what: named users and admitted anonymous sessions everything a client does;
-    anonymous sessions that are not admitted may browse and read, not call or write."""
-
-    def __init__(self) -> None:
-        from asyncua import ua
-        from asyncua.crypto.permission_rules import ADMIN_TYPES, USER_TYPES, UserRole
-
-        users = {ua.NodeId(ua.Int32(t)) for t in USER_TYPES}
-        closed = {
-            ua.NodeId(ua.Int32(ua.ObjectIds.CallRequest_Encoding_DefaultBinary)),
-            ua.NodeId(ua.Int32(ua.ObjectIds.WriteRequest_Encoding_DefaultBinary)),
-        }
-        self._permission_dict = {
-            UserRole.Admin: users | {ua.NodeId(ua.Int32(t)) for t in ADMIN_TYPES},
-            UserRole.User: users,
-            UserRole.Anonymous: users - closed,
-        }
-
-    def check_validity(self, user: Any, action_type_id: Any, body: Any) -> bool:
-        return action_type_id in self._permission_dict[user.role]
 
 
 def free_port() -> int:

@@ -46,6 +46,7 @@ __all__ = [
     "PathTable",
     "PolyWarp",
     "SpeedStop",
+    "StopSearch",
     "brake",
     "delayed_stop",
     "fastest_stop",
@@ -71,6 +72,16 @@ DELAYS_S = tuple(0.025 * k for k in range(41))
 SCREEN_SHARE = 1.0 + RATE_RTOL
 #: The longest stop it follows [s].
 MAX_STOP_S = 10.0
+
+
+@dataclass(frozen=True)
+class StopSearch:
+    """How :func:`fastest_stop` searches (defaults: the module's constants)."""
+
+    shares: tuple[float, ...] = SHARES
+    brake_delays_s: tuple[float, ...] = BRAKE_DELAYS_S
+    delays_s: tuple[float, ...] = DELAYS_S
+    bisections: int = SMOOTH_BISECTIONS
 
 
 @dataclass(frozen=True)
@@ -261,6 +272,8 @@ def fastest_stop(
     robot: Scara,
     limits: JointLimits,
     junction: float,
+    *,
+    search: StopSearch | None = None,
 ) -> Motion | None:
     """The fastest stop of ``old`` along its path from ``junction`` whose rates pass
     (``rates``: the certificate's rates and joint box), each candidate screened on samples
@@ -270,16 +283,18 @@ def fastest_stop(
     and the smooth stop (:func:`delayed_stop`) after each of :data:`DELAYS_S`, its duration the
     shortest whose screen passes (bisection), stretched a little if the certificate says so.
     Delays no shorter than the best stop so far are skipped. None when none passes before the
-    old motion itself comes to rest."""
+    old motion itself comes to rest. ``search``: other shares, delays and halvings (a finer,
+    slower search, as the replanning bench's check)."""
+    search = search or StopSearch()
     until = _moving_until(old, limits.velocity, junction)
     best: Motion | None = None
-    for delay in BRAKE_DELAYS_S:
+    for delay in search.brake_delays_s:
         if junction + delay >= until or (best is not None and delay >= best.duration_s):
             break
-        stop = _braked(rates, old, robot, limits, junction, delay, until)
+        stop = _braked(rates, old, robot, limits, junction, delay, until, search.shares)
         if stop is not None and (best is None or stop.duration_s < best.duration_s):
             best = stop
-    for delay in DELAYS_S:
+    for delay in search.delays_s:
         longest = min(MAX_STOP_S, 2.0 * (until - junction - delay))
         if best is not None:
             longest = min(longest, 2.0 * (best.duration_s - delay))
@@ -288,7 +303,7 @@ def fastest_stop(
         lo, hi = 0.0, longest
         if not screen(Warped(old, delayed_stop(junction, delay, hi)), robot, limits):
             continue
-        for _ in range(SMOOTH_BISECTIONS):
+        for _ in range(search.bisections):
             mid = 0.5 * (lo + hi)
             ok = screen(Warped(old, delayed_stop(junction, delay, mid)), robot, limits)
             lo, hi = (lo, mid) if ok else (mid, hi)
@@ -310,6 +325,7 @@ def _braked(
     junction: float,
     delay: float,
     until: float,
+    shares: tuple[float, ...],
 ) -> Motion | None:
     """``old`` for ``delay`` after ``junction``, then the braking controller's stop on the first
     share of the limits that passes; None when none does."""
@@ -322,7 +338,7 @@ def _braked(
     u1 = float(scaled @ (acc / limits.velocity)) / u0
     arc = ArcTime.of(old, limits.velocity, start, until)
     table = PathTable.of(arc, old, robot, limits)
-    for share in SHARES:
+    for share in shares:
         distance = brake(table, limits, u0, u1, share)
         if distance is None or float(distance(distance.x[-1])) > arc.length:
             continue

@@ -273,3 +273,50 @@ def test_an_encrypted_endpoint_with_a_certificate(tmp_path):
                 return await plc.plan(default)
 
     assert _run(body())[0] == 0
+
+
+def test_replan_a_planned_job_in_a_changed_cell(served, tmp_path):
+    """Replan gives a new job whose set-points are those of ``scara-tpp replan``'s result; a
+    wall too close to stop is ``unavoidable`` (status 1, naming it); an unknown job is bad
+    input."""
+    from tests.replan.conftest import ring
+    from tests.replan.test_replan import ACROSS
+
+    scenario = json.loads((EXAMPLES / "default.json").read_text())
+    across = dict(scenario, obstacles=[*scenario["obstacles"], ACROSS])
+    shut = dict(scenario, obstacles=[*scenario["obstacles"], *ring(0.42, 0.33, 0.06)])
+    period = 0.004
+
+    async def body(plc):
+        _, _, _, job = await plc.plan(json.dumps(scenario))
+        replan = f"{plc.idx}:Replan"
+        status, message, outcome, new = await plc.obj.call_method(
+            replan, _u32(job), json.dumps(across), 0.2
+        )
+        assert (status, outcome) == (0, "continued") and new > job, message
+        assert await plc.var("LastJob") == new
+        total = (await plc.read(new, period, 0, 1))[0]
+        rows = await plc.read(new, period, 0, total)
+        late = await plc.obj.call_method(replan, _u32(job), json.dumps(shut), 0.8)
+        unknown = await plc.obj.call_method(replan, _u32(9999), json.dumps(across), 0.2)
+        return total, rows, late, unknown
+
+    total, rows, late, unknown = _run(_with_client(body, served))
+    assert late[0] == 1 and late[2] == "unavoidable" and late[3] == 0
+    assert late[1].startswith("unavoidable: tool meets wall_")
+    assert unknown[0] == 2 and "Job" in unknown[1]
+    # The command line's replan of the same motion, exported at the same period.
+    result, cell, new = tmp_path / "r.json", tmp_path / "cell.json", tmp_path / "new.json"
+    cell.write_text(json.dumps(across))
+    assert main(["plan", str(EXAMPLES / "default.json"), "--out", str(result), "--quiet"]) == 0
+    argv = ["replan", str(result), str(cell), "--at", "0.2", "--out", str(new), "--quiet"]
+    assert main(argv) == 0
+    exported = tmp_path / "sp.csv"
+    argv = ["export", str(new), "--to", "csp", "--period", str(period), "--out", str(exported)]
+    assert main([*argv, "--quiet"]) == 0
+    with exported.open() as f:
+        expect = list(csv.reader(f))[1:]
+    assert total == len(expect)
+    np.testing.assert_array_equal(rows[1], [float(r[0]) for r in expect])
+    for j in range(2):
+        np.testing.assert_array_equal(rows[2 + j], [float(r[1 + j]) for r in expect])
