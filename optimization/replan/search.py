@@ -43,7 +43,7 @@ from optimization.errors import CertificationError
 from optimization.export.source import Piece, Source, read_result
 from optimization.replan.cell import Cell, Collision
 from optimization.replan.motions import Window, quintic_join, state_at
-from optimization.replan.stop import fastest_stop
+from optimization.replan.stop import StopSearch, fastest_stop
 from optimization.solve import Solution, solve
 from scara import Scara
 from tpp.errors import NoPathError, ScenarioError
@@ -65,6 +65,14 @@ ENTRY_FRACTIONS = np.linspace(0.0, 0.75, 16)
 JOIN_DURATIONS_S = np.geomspace(0.04, 4.0, 41)
 #: Where along the stop a join may leave it (shares of the stop's duration; also the junction).
 JOIN_FROM_STOP = (0.25, 0.5, 0.75)
+#: The slower stop search tried before an answer is "unavoidable": every 5 % of the limits, a
+#: delay every 10 ms.
+ESCALATED = StopSearch(
+    shares=tuple(float(x) for x in np.linspace(1.0, 0.1, 19)),
+    brake_delays_s=tuple(0.01 * k for k in range(61)),
+    delays_s=tuple(0.01 * k for k in range(121)),
+    bisections=12,
+)
 #: The most joins whose full certificate is computed, fastest first.
 MAX_JOINS_CERTIFIED = 6
 #: A screen of the join's rates passes below this share of each limit (the certificate decides).
@@ -409,16 +417,29 @@ def _join(
 
 def _stop(cell: Cell, old: Motion, at_s: float, junction: float, moving: bool) -> _Stop | Collision:
     """The fastest certified stop along the old path from the junction (module docstring); or
-    where the fastest stop the rates allow meets the cell."""
+    where the fastest stop the rates allow meets the cell. When the quick search's stop meets
+    the cell (or it finds none), the slower one (:data:`ESCALATED`) is tried before giving up."""
     head = Window(old, 0.0, junction)
-    best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction) if moving else None
     if not moving:
-        stop = _Stop(head, None, junction)
-    elif best is None:  # the old motion itself is the stop
-        stop = _Stop(old, None, old.duration_s)
-    else:
-        motion = ChainMotion((head, best))
-        stop = _Stop(motion, best, motion.duration_s)
+        return _checked(cell, _Stop(head, None, junction), at_s)
+    found: _Stop | Collision | None = None
+    for search in (None, ESCALATED):
+        best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction, search=search)
+        if best is None:  # the old motion itself is the stop
+            stop = _Stop(old, None, old.duration_s)
+        else:
+            motion = ChainMotion((head, best))
+            stop = _Stop(motion, best, motion.duration_s)
+        checked = _checked(cell, stop, at_s)
+        if isinstance(checked, _Stop):
+            return checked
+        found = found or checked
+    assert found is not None
+    return found
+
+
+def _checked(cell: Cell, stop: _Stop, at_s: float) -> _Stop | Collision:
+    """``stop`` when it is certified in the cell from ``at_s`` on, else where it meets it."""
     window = Window(stop.motion, at_s, stop.motion.duration_s)
     collision = cell.collision(window, at_s)
     if collision is None and not cell.certify(window).ok:

@@ -25,6 +25,7 @@ so the stop is a :class:`~optimization.replan.motions.Warped` old motion: exact 
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -60,6 +61,8 @@ Array = NDArray[np.float64]
 SHARES = (1.0, 0.93, 0.85, 0.75, 0.62, 0.5, 0.35, 0.2)
 #: The share of the jerk limit a state past the share being tried takes first.
 FALLBACK_SHARE = 0.995
+#: The old motion's time between two nodes of the braking controller's path table [s].
+TABLE_STEP_S = 1e-3
 #: The braking controller's step [s].
 STEP_S = 4e-3
 #: Halvings of the smooth stop's duration.
@@ -143,22 +146,20 @@ class SpeedStop:
 
 @dataclass(frozen=True)
 class PathTable:
-    """The path by arc length tabulated for the braking controller: at ``s = k ds`` the rows
-    ``c'``, ``c''``, ``c'''`` and the effort's parts ``e0 + u^2 e2 + u' e1`` (the effort is
-    ``M(q) qdd + C(q, qd) qd`` plus gravity: linear in ``qdd``, quadratic in ``qd``), as
-    Python lists (the controller's arithmetic is on a handful of numbers a step)."""
+    """The path by arc length tabulated for the braking controller at the arc-length time's
+    nodes (uniform in the old motion's time, so dense in ``s`` where it moves slowly and the
+    path turns sharply): ``c'``, ``c''``, ``c'''`` and the effort's parts ``e0 + u^2 e2 + u'
+    e1`` (the effort is ``M(q) qdd + C(q, qd) qd`` plus gravity: linear in ``qdd``, quadratic
+    in ``qd``), as Python lists (the controller's arithmetic is on a handful of numbers a
+    step)."""
 
-    ds: float
-    length: float
-    rows: list[list[float]]  # per k: c1 (n), c2 (n), c3 (n), e0 (n), e1 (n), e2 (n)
+    s: list[float]
+    rows: list[list[float]]  # per node: c1 (n), c2 (n), c3 (n), e0 (n), e1 (n), e2 (n)
     dof: int
 
     @classmethod
-    def of(
-        cls, arc: ArcTime, base: Motion, robot: Scara, limits: JointLimits, ds: float = 2e-3
-    ) -> PathTable:
-        n = max(2, math.ceil(arc.length / ds) + 1)
-        s = np.linspace(0.0, arc.length, n)
+    def of(cls, arc: ArcTime, base: Motion, robot: Scara, limits: JointLimits) -> PathTable:
+        s = arc.time.t
         t0, t1, t2, t3 = (x[:, 0] for x in arc.time.evaluate(s))
         b0, b1, b2, b3 = base.evaluate(t0)
         t1, t2, t3 = t1[:, None], t2[:, None], t3[:, None]
@@ -169,13 +170,17 @@ class PathTable:
         e1 = efforts(robot, limits, b0, zero, c1) - e0
         e2 = efforts(robot, limits, b0, c1, c2) - e0
         rows = np.hstack([c1, c2, c3, e0, e1, e2]).tolist()
-        return cls(float(s[1] - s[0]), arc.length, rows, c1.shape[1])
+        return cls(s.tolist(), rows, c1.shape[1])
+
+    @property
+    def length(self) -> float:
+        return self.s[-1]
 
     def at(self, s: float) -> list[float]:
-        """The row at ``s``, linearly interpolated."""
-        f = min(max(s, 0.0), self.length) / self.ds
-        k = min(int(f), len(self.rows) - 2)
-        w = f - k
+        """The row at ``s``, linearly interpolated between nodes."""
+        k = min(max(bisect.bisect_right(self.s, s) - 1, 0), len(self.s) - 2)
+        w = (s - self.s[k]) / (self.s[k + 1] - self.s[k])
+        w = min(max(w, 0.0), 1.0)
         a, b = self.rows[k], self.rows[k + 1]
         return [x + w * (y - x) for x, y in zip(a, b, strict=True)]
 
@@ -210,6 +215,7 @@ def brake(
     jerks = [[f * v for v in limits.jerk.tolist()] for f in (share, FALLBACK_SHARE, 1.0)]
     s, u, du = 0.0, u0, u1
     x, coef = [0.0], []
+    landing = False
 
     def piece(length: float, ddu: float) -> None:
         nonlocal s, u, du
@@ -252,16 +258,24 @@ def brake(
         then = None
         if s_next <= table.length:
             then = jerk_bounds(table.at(s_next), max(u_next, 0.0), du_next)
-        if then is not None:
+        if then is not None and max(lo_j, then[0]) <= min(hi_j, then[1]):
             lo_j, hi_j = max(lo_j, then[0]), min(hi_j, then[1])
-            if lo_j <= hi_j:
-                ddu = min(max(ddu, lo_j), hi_j)
-                u_next = u + du * step_s + ddu * step_s**2 / 2.0
-                du_next = du + ddu * step_s
-        if du < 0.0 and (u_next <= 0.0 or du_next**2 / (2.0 * u_next) > max(hi_j, 0.0)):
+            ddu = min(max(ddu, lo_j), hi_j)
+            u_next = u + du * step_s + ddu * step_s**2 / 2.0
+            du_next = du + ddu * step_s
+        landing = landing or (
+            du < 0.0 and (u_next <= 0.0 or (hi_j > 0.0 and du_next**2 / (2.0 * u_next) > hi_j))
+        )
+        if landing:
+            # The constant jerk that lands at rest from here, recomputed every step (the path's
+            # bounds change on the way); the last step lands exactly.
+            if du >= 0.0 or u <= 0.0:
+                return None  # at rest too soon, or past it
             land = du**2 / (2.0 * u)
-            piece(-du / land, land)
-            return PPoly(np.array(coef).T, np.array(x))
+            if -du / land <= 2.0 * step_s:
+                piece(-du / land, land)
+                return PPoly(np.array(coef).T, np.array(x))
+            ddu = min(max(land, lo_j), hi_j)
         piece(step_s, ddu)
     return None
 
@@ -336,7 +350,7 @@ def _braked(
     if u0 <= 0.0:
         return None
     u1 = float(scaled @ (acc / limits.velocity)) / u0
-    arc = ArcTime.of(old, limits.velocity, start, until)
+    arc = ArcTime.of(old, limits.velocity, start, until, step_s=TABLE_STEP_S)
     table = PathTable.of(arc, old, robot, limits)
     for share in shares:
         distance = brake(table, limits, u0, u1, share)

@@ -23,8 +23,9 @@ junction's position in the same cell (what the moving start saves or costs). Thr
   optimistic joint-space grid search (0.5 degree cells, quill up; a cell free when its centre
   is) from the junction's and from the stop's configuration to the goal: a "path exists" there
   that the replan did not take is counted;
-- **no stop missed**: where the answer is unavoidable, a finer and slower stop search (more
-  shares of the limits, a delay every 10 ms) must also collide.
+- **no stop missed**: where the answer is unavoidable, a finer and slower stop search than the
+  replan's own (every 2.5 % of the limits, a delay every 5 ms up to 0.8 s for the braking
+  controller and 1.5 s for the smooth stop) must also collide.
 
 Writes ``replan.json`` (every case), ``replan.md`` (the summary) and ``replan.png`` (latency
 per outcome and version, and the continuation's time against planning from rest) to ``DIR``,
@@ -70,12 +71,13 @@ __all__ = ["Case", "main", "run"]
 
 #: The independent check's step [s].
 CHECK_DT_S = 5e-4
-#: The finer stop search of the "no stop missed" check.
+#: The finer stop search of the "no stop missed" check: finer than the replan's own slower
+#: search (every 5 % of the limits, a delay every 10 ms) on every count.
 SLOW_STOP = StopSearch(
-    shares=tuple(float(x) for x in np.linspace(1.0, 0.1, 19)),
-    brake_delays_s=tuple(0.01 * k for k in range(61)),
-    delays_s=tuple(0.01 * k for k in range(121)),
-    bisections=12,
+    shares=tuple(float(x) for x in np.linspace(1.0, 0.05, 39)),
+    brake_delays_s=tuple(0.005 * k for k in range(161)),
+    delays_s=tuple(0.005 * k for k in range(301)),
+    bisections=14,
 )
 KINDS = ("block", "aside", "moved")
 #: A blocking obstacle sits where the old motion would be at least this long after ``at`` [s]
