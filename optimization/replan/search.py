@@ -29,7 +29,7 @@ from __future__ import annotations
 import enum
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -228,26 +228,60 @@ def replan(
     end = piece.duration_s
     junction = min(at_s + commit_s, end)
 
-    def answer(outcome: Outcome, **kw: Any) -> Replanned:
-        return Replanned(
-            outcome,
-            at_s,
-            junction,
-            scenario=scenario,
-            plan_time_s=time.perf_counter() - t0,
-            old=source,
-            **kw,
-        )
+    core = answer_motion(cell, old, at_s, junction, lambda q: _plan_from(cell, q))
+    return Replanned(
+        core.outcome,
+        at_s,
+        junction,
+        core.motion,
+        core.certificate,
+        scenario,
+        core.payload,
+        core.reached_goal,
+        core.reason,
+        time.perf_counter() - t0,
+        core.collision,
+        core.stop_s,
+        source,
+    )
 
+
+#: What a planner hook returns: the certified motion from rest and what made it (a Solution, a
+#: cycle's leg), or why there is none.
+PlanFrom = Callable[[Array], "tuple[Motion, Any] | str"]
+
+
+@dataclass(frozen=True)
+class Core:
+    """The answer for one motion (:func:`answer_motion`): as :class:`Replanned`, with
+    ``payload`` what the planner hook made the new motion from."""
+
+    outcome: Outcome
+    motion: Motion | None
+    certificate: Certificate | None
+    payload: Any
+    reached_goal: bool
+    reason: str
+    collision: Collision | None = None
+    stop_s: float | None = None
+
+
+def answer_motion(
+    cell: Cell, old: Motion, at_s: float, junction: float, plan_from: PlanFrom
+) -> Core:
+    """Unchanged, continued, stopped or unavoidable (module docstring) for the motion ``old``
+    in ``cell``, the change known at ``at_s`` and the new motion leaving it at ``junction``;
+    ``plan_from(q)`` plans from rest at ``q`` to the goal."""
+    end = old.duration_s
     rest_cert = cell.certify(Window(old, at_s, end))
     if rest_cert.ok:
-        return answer(
+        return Core(
             Outcome.UNCHANGED,
-            motion=old,
-            certificate=rest_cert,
-            solution=None,
-            reached_goal=True,
-            reason="the rest of the motion is certified in the new cell",
+            old,
+            rest_cert,
+            None,
+            True,
+            "the rest of the motion is certified in the new cell",
         )
     state = state_at(old, junction)
     moving = max(np.abs(state[1]).max(), np.abs(state[2]).max()) > REST_TOL
@@ -258,30 +292,22 @@ def replan(
         changed = f"the old motion is not certified in the new cell ({rest_cert.failures[0]})"
     stop = _stop(cell, old, at_s, junction, moving)
     if isinstance(stop, _Stop):
-        after = _plan_from(cell, state_at(stop.motion, stop.motion.duration_s)[0])
-        if isinstance(after, Solution):
-            joined = _join(cell, at_s, stop.prefixes(head, state), after)
+        after = plan_from(state_at(stop.motion, stop.motion.duration_s)[0])
+        if not isinstance(after, str):
+            joined = _join(cell, at_s, stop.prefixes(head, state), after[0])
             if joined is not None:
-                return answer(
-                    Outcome.CONTINUED,
-                    motion=joined[0],
-                    certificate=joined[1],
-                    solution=after,
-                    reached_goal=True,
-                    reason=changed,
-                )
-            assert after.outcome is not None
-            motion = ChainMotion((stop.motion, after.outcome.certified_motion))
+                return Core(Outcome.CONTINUED, joined[0], joined[1], after[1], True, changed)
+            motion = ChainMotion((stop.motion, after[0]))
             cert = cell.certify(Window(motion, at_s, motion.duration_s))
             if cert.ok:
-                return answer(
+                return Core(
                     Outcome.STOPPED,
-                    motion=motion,
-                    certificate=cert,
-                    solution=after,
-                    reached_goal=True,
-                    reason=f"{changed}; no join onto the motion planned from the stop is "
-                    "certified: stopped, then moved from rest",
+                    motion,
+                    cert,
+                    after[1],
+                    True,
+                    f"{changed}; no join onto the motion planned from the stop is certified: "
+                    "stopped, then moved from rest",
                     stop_s=stop.end_s,
                 )
             why = f"the motion from the stop is not certified ({cert.failures[0]})"
@@ -290,36 +316,29 @@ def replan(
     else:
         why = f"the fastest stop from t = {junction:.3f} s collides ({stop})"
     # From the junction itself: the stop's end may be shut in where the junction is not.
-    new = _plan_from(cell, state[0])
-    if isinstance(new, Solution):
-        joined = _join(cell, at_s, [(head, state)], new)
+    new = plan_from(state[0])
+    if not isinstance(new, str):
+        joined = _join(cell, at_s, [(head, state)], new[0])
         if joined is not None:
-            return answer(
-                Outcome.CONTINUED,
-                motion=joined[0],
-                certificate=joined[1],
-                solution=new,
-                reached_goal=True,
-                reason=changed,
-            )
+            return Core(Outcome.CONTINUED, joined[0], joined[1], new[1], True, changed)
     if isinstance(stop, Collision):
-        return answer(
+        return Core(
             Outcome.UNAVOIDABLE,
-            motion=None,
-            certificate=None,
-            solution=None,
-            reached_goal=False,
-            reason=f"{changed}; no continuation is certified and {why}",
+            None,
+            None,
+            None,
+            False,
+            f"{changed}; no continuation is certified and {why}",
             collision=stop,
         )
     cert = cell.certify(Window(stop.motion, at_s, stop.motion.duration_s))
-    return answer(
+    return Core(
         Outcome.STOPPED,
-        motion=stop.motion,
-        certificate=cert,
-        solution=None,
-        reached_goal=False,
-        reason=f"{changed}; stopped: from the stop, {why}",
+        stop.motion,
+        cert,
+        None,
+        False,
+        f"{changed}; stopped: from the stop, {why}",
         stop_s=stop.end_s,
     )
 
@@ -348,8 +367,9 @@ class _Stop:
         return out
 
 
-def _plan_from(cell: Cell, q: Array) -> Solution | str:
-    """The certified motion from rest at ``q`` to the goal in the cell, or why there is none."""
+def _plan_from(cell: Cell, q: Array) -> tuple[Motion, Solution] | str:
+    """The certified motion from rest at ``q`` to the goal in the cell and its solution, or
+    why there is none."""
     try:
         solution = solve(cell.from_rest_at(q), robot=cell.robot)
     except NoPathError as exc:
@@ -360,7 +380,7 @@ def _plan_from(cell: Cell, q: Array) -> Solution | str:
         return f"no certified motion from there ({exc})"
     if solution.outcome is None or not solution.outcome.ok:
         return "no certified motion from there"
-    return solution
+    return solution.outcome.certified_motion, solution
 
 
 def _screen(limits: JointLimits, join: Motion, robot: Scara) -> bool:
@@ -383,14 +403,13 @@ def _join(
     cell: Cell,
     at_s: float,
     prefixes: list[tuple[Motion, tuple[Array, Array, Array]]],
-    new: Solution,
+    target: Motion,
 ) -> tuple[Motion, Certificate] | None:
     """The fastest certified continuation: after one of ``prefixes`` (the executed motion up
-    to where the join leaves, and its state there), the quintic onto ``new``'s motion entered
+    to where the join leaves, and its state there), the quintic onto ``target`` entered
     at one of ``ENTRY_FRACTIONS`` of its duration, the shortest whose rates screen, then the
-    rest of ``new``; a prefix that ends at rest goes on with ``new`` itself."""
-    assert new.outcome is not None
-    target = new.outcome.certified_motion
+    rest of ``target`` (a motion from rest); a prefix that ends at rest goes on with ``target``
+    itself."""
     duration = target.duration_s
     candidates: list[tuple[float, tuple[Motion, ...]]] = []
     for prefix, state in prefixes:
