@@ -62,6 +62,11 @@ class Cell:
     scenario: Scenario | Scenario3D
     robot: Scara
     limits: JointLimits
+    #: A cycle leg's vertical depart and approach (the depart: what is left of it where the
+    #: motions certified start), and its end station's point: the approach is checked on a
+    #: motion that ends there.
+    keep_m: tuple[float, float] | None = None
+    station_m: tuple[float, float, float] | None = None
 
     @property
     def dof(self) -> int:
@@ -105,8 +110,15 @@ class Cell:
             start=q[0],
             goal=q[1],
             prisms=self.prisms,
+            keep_m=self._keep(q[1]),
             rest=rest,
         )
+
+    def _keep(self, end: Array) -> tuple[float, float] | None:
+        if self.keep_m is None or self.station_m is None:
+            return self.keep_m
+        at_station = np.allclose(self.point(end), self.station_m, rtol=0.0, atol=1e-6)
+        return (self.keep_m[0], self.keep_m[1] if at_station else 0.0)
 
     def rates(self, motion: Motion) -> Certificate:
         """The certificate's rates and joint box alone (no geometry): a quick screen."""

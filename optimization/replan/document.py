@@ -13,6 +13,7 @@ motion as executed from t = 0, with a ``replan`` block (``docs/formats.md``).
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
@@ -38,9 +39,13 @@ def replan_document(
     ValueError
         For an ``unavoidable`` answer, which has no motion to write.
     """
-    motion, cert = replanned.motion, replanned.certificate
-    if replanned.outcome is Outcome.UNAVOIDABLE or motion is None or cert is None:
+    if replanned.outcome is Outcome.UNAVOIDABLE:
         raise ValueError(f"unavoidable: {replanned.collision}")
+    if replanned.old is not None and replanned.old.is_cycle:
+        return _cycle_document(replanned, old, dt_s)
+    motion, cert = replanned.motion, replanned.certificate
+    if motion is None or cert is None:
+        raise ValueError("no motion to write")
     version = int(old["version"])
     if replanned.outcome is Outcome.UNCHANGED:
         doc = copy.deepcopy(dict(old))
@@ -72,5 +77,48 @@ def replan_document(
         plane_result.certificate_json(cert) if version == 1 else arm_result.certificate_json(cert)
     )
     doc.setdefault("optimization", {})["certificate"] = certificate
+    doc["replan"] = replanned.block()
+    return doc
+
+
+def _cycle_document(replanned: Replanned, old: Mapping[str, Any], dt_s: float) -> dict[str, Any]:
+    """A cycle's: the old document with every leg that differs replaced (the current leg: the
+    old motion to the junction, then the new one, on the leg's clock; its ``path`` the new
+    plan's, or the old one for a stop short of the station) and the cycle time summed again."""
+    from optimization.result.cycle import leg_json
+    from tpp.cspace.checker import prisms_of
+
+    assert replanned.old is not None
+    source = replanned.old
+    doc = copy.deepcopy(dict(old))
+    doc["scenario"] = replanned.scenario.to_json()
+    prisms = prisms_of(replanned.scenario)  # type: ignore[arg-type]
+    margin = replanned.scenario.safety_margin_m
+    for answer in replanned.legs:
+        piece = source.pieces[answer.index]
+        entry = doc["legs"][answer.index]
+        executed = MotionOutcome(
+            Status.OPTIMIZED,
+            Route.ARCH,
+            answer.motion,
+            piece.limits,
+            answer.certificate,
+            source.robot,
+            dt_s=dt_s,
+        )
+        if answer.plan is not None:
+            lm = dataclasses.replace(answer.plan, optimized=executed)
+            block = leg_json(
+                lm, entry["dwell_s"], robot=source.robot, prisms=prisms, margin_m=margin, dt_s=dt_s
+            )
+            block["from"], block["to"] = entry["from"], entry["to"]
+            doc["legs"][answer.index] = block
+        else:
+            block = arm_result.trajectory_block(executed, dt_s)
+            entry["trajectory"], entry["metrics"] = block["trajectory"], block["metrics"]
+            entry["optimization"]["certificate"] = arm_result.certificate_json(answer.certificate)
+    old_moving = sum(p.duration_s for p in source.pieces)
+    new_moving = sum(leg["trajectory"]["duration"] for leg in doc["legs"])
+    doc["cycle_time_s"] = float(old["cycle_time_s"]) - old_moving + new_moving
     doc["replan"] = replanned.block()
     return doc

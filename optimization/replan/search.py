@@ -133,6 +133,10 @@ class Replanned:
     collision: Collision | None = None
     stop_s: float | None = None
     old: Source | None = field(default=None, repr=False)
+    #: A cycle: the leg moving at ``at`` (None: resting at a station), and every leg of the
+    #: executed cycle that differs from the old one (``optimization.replan.cycle.LegAnswer``).
+    leg: int | None = None
+    legs: tuple[Any, ...] = ()
 
     def block(self) -> dict[str, Any]:
         """The result file's ``replan`` block (``docs/formats.md``)."""
@@ -146,6 +150,9 @@ class Replanned:
         }
         if self.stop_s is not None:
             out["stop_t"] = self.stop_s
+        if self.old is not None and self.old.is_cycle:
+            out["leg"] = self.leg
+            out["legs_replanned"] = [answer.index for answer in self.legs]
         if self.collision is not None:
             out["collision"] = {
                 "t": self.collision.t_s,
@@ -167,8 +174,12 @@ def _check(source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s:
             f"version: the new scenario is version {scenario.version}, the result's is "
             f"{source.version}"
         )
-    if isinstance(scenario, CycleScenario) or source.is_cycle:
-        raise ScenarioError("cycle: replanning a cycle's leg is not available yet")
+    if isinstance(scenario, CycleScenario) != source.is_cycle:
+        raise ScenarioError(
+            "cycle: the new scenario and the result must both be cycles, or neither"
+        )
+    if source.is_cycle:
+        return source.pieces[0]
     assert isinstance(scenario, (Scenario, Scenario3D))
     assert isinstance(old, (Scenario, Scenario3D))
     for name in ("start", "goal"):
@@ -192,7 +203,7 @@ def _check(source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s:
                     f"robot's is {value})"
                 )
     duration = piece.duration_s
-    if not (math.isfinite(at_s) and 0.0 <= at_s <= duration):
+    if not (math.isfinite(at_s) and 0.0 <= at_s <= duration):  # a cycle's: replan_cycle
         raise ScenarioError(f"at: {at_s!r} s is outside the motion (0 to {duration:.6g} s)")
     return piece
 
@@ -222,6 +233,11 @@ def replan(
     if not (math.isfinite(commit_s) and commit_s >= 0.0):
         raise ScenarioError(f"commit: must be a finite number >= 0, got {commit_s!r}")
     piece = _check(source, doc, scenario, at_s)
+    if isinstance(scenario, CycleScenario):
+        from optimization.replan.cycle import cycle_replanned, replan_cycle
+
+        found, junction, _ = replan_cycle(source, doc, scenario, at_s, commit_s, robot)
+        return cycle_replanned(found, source, scenario, at_s, junction, t0)
     assert isinstance(scenario, (Scenario, Scenario3D))
     cell = Cell(scenario, robot, piece.limits)
     old = piece.reference

@@ -16,6 +16,7 @@ from typing import Any
 
 from optimization.core.outcome import Outcome
 from optimization.cycle.activity import active_limits
+from optimization.cycle.legs import LegMotion
 from optimization.cycle.plan import CycleResult
 from optimization.result.arm import class_json, optimization_json, trajectory_block
 from scara import Scara
@@ -23,7 +24,7 @@ from tpp.core.plan import Candidate
 from tpp.cspace.checker import prisms_of
 from tpp.cspace.classes import ArmClassPath
 
-__all__ = ["cycle_document"]
+__all__ = ["cycle_document", "leg_json"]
 
 
 def _candidate_json(c: Candidate) -> dict[str, object]:
@@ -43,44 +44,54 @@ def _leg_optimization_json(optimized: Outcome, blend: float | None) -> dict[str,
     return {"status": block["status"], "route": block["route"], "blend": blend, **block}
 
 
+def leg_json(
+    lm: LegMotion, dwell: float, *, robot: Scara, prisms: Any, margin_m: float, dt_s: float
+) -> dict[str, Any]:
+    """One entry of a cycle result's ``legs``: the leg's path, trajectory, optimisation, the
+    limits it is active at, metrics, and its rest after (``dwell_s``)."""
+    opt = lm.optimized
+    block = trajectory_block(opt, dt_s)
+    assert opt.motion is not None
+    activity = active_limits(opt.motion, robot, opt.limits, prisms, margin_m)
+    plan = lm.plan
+    out: dict[str, Any] = {
+        "from": lm.leg.start.id,
+        "to": lm.leg.end.id,
+        "payload_kg": lm.leg.payload_kg,
+        "dwell_s": dwell,
+        "path": {
+            "points": plan.points.tolist(),
+            "q": plan.q.tolist(),
+            "length": plan.length,
+            "tip_z": plan.tip_z_m,
+            "elbows": list(plan.elbows),
+            "candidates": [_candidate_json(c) for c in lm.candidates],
+        },
+        "trajectory": block["trajectory"],
+        "optimization": _leg_optimization_json(opt, lm.blend),
+        "activity": activity.to_json(),
+        "metrics": block["metrics"],
+    }
+    if plan.signature is not None:
+        out["path"]["signature"] = str(plan.signature)
+        out["alternatives"] = [
+            class_json(a) for a in plan.alternatives if isinstance(a, ArmClassPath)
+        ]
+    return out
+
+
 def cycle_document(
     result: CycleResult, *, robot: Scara, dt_s: float, total_s: float
 ) -> dict[str, Any]:
     """The result document of a planned and timed cycle."""
     scenario = result.scenario
     prisms = prisms_of(scenario)
-    legs = []
-    for lm, dwell in zip(result.legs, result.leg_dwells(), strict=True):
-        opt = lm.optimized
-        block = trajectory_block(opt, dt_s)
-        assert opt.motion is not None
-        activity = active_limits(opt.motion, robot, opt.limits, prisms, scenario.safety_margin_m)
-        plan = lm.plan
-        legs.append(
-            {
-                "from": lm.leg.start.id,
-                "to": lm.leg.end.id,
-                "payload_kg": lm.leg.payload_kg,
-                "dwell_s": dwell,
-                "path": {
-                    "points": plan.points.tolist(),
-                    "q": plan.q.tolist(),
-                    "length": plan.length,
-                    "tip_z": plan.tip_z_m,
-                    "elbows": list(plan.elbows),
-                    "candidates": [_candidate_json(c) for c in lm.candidates],
-                },
-                "trajectory": block["trajectory"],
-                "optimization": _leg_optimization_json(opt, lm.blend),
-                "activity": activity.to_json(),
-                "metrics": block["metrics"],
-            }
+    legs = [
+        leg_json(
+            lm, dwell, robot=robot, prisms=prisms, margin_m=scenario.safety_margin_m, dt_s=dt_s
         )
-        if plan.signature is not None:
-            legs[-1]["path"]["signature"] = str(plan.signature)
-            legs[-1]["alternatives"] = [
-                class_json(a) for a in plan.alternatives if isinstance(a, ArmClassPath)
-            ]
+        for lm, dwell in zip(result.legs, result.leg_dwells(), strict=True)
+    ]
     thermal: dict[str, Any] = result.thermal.to_json()
     if result.fix is not None:
         thermal["enforced"] = {
