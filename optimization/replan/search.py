@@ -68,7 +68,7 @@ JOIN_FROM_STOP = (0.25, 0.5, 0.75)
 #: The slower stop search tried before an answer is "unavoidable": every 5 % of the limits, a
 #: delay every 10 ms.
 ESCALATED = StopSearch(
-    shares=tuple(float(x) for x in np.linspace(1.0, 0.1, 19)),
+    shares=tuple(float(x) for x in np.linspace(0.97, 0.1, 19)),
     brake_delays_s=tuple(0.01 * k for k in range(61)),
     delays_s=tuple(0.01 * k for k in range(121)),
     bisections=12,
@@ -306,7 +306,28 @@ def answer_motion(
     changed = f"the old motion meets the new cell ({hit})"
     if hit is None:
         changed = f"the old motion is not certified in the new cell ({rest_cert.failures[0]})"
-    stop = _stop(cell, old, at_s, junction, moving)
+    tried: list[Core | None] = []
+
+    def join_from_junction() -> Core | None:
+        """A continuation planned from the junction itself (tried once)."""
+        if not tried:
+            new = plan_from(state[0])
+            joined = None if isinstance(new, str) else _join(cell, at_s, [(head, state)], new[0])
+            tried.append(
+                None
+                if joined is None or isinstance(new, str)
+                else Core(Outcome.CONTINUED, joined[0], joined[1], new[1], True, changed)
+            )
+        return tried[0]
+
+    # The quick stop search, then (only when its stop meets the cell and no continuation from
+    # the junction is certified) the slower one.
+    for search in (None, ESCALATED):
+        stop = _stop(cell, old, at_s, junction, moving, search)
+        if isinstance(stop, _Stop):
+            break
+        if search is None and (found := join_from_junction()) is not None:
+            return found
     if isinstance(stop, _Stop):
         after = plan_from(state_at(stop.motion, stop.motion.duration_s)[0])
         if not isinstance(after, str):
@@ -329,33 +350,28 @@ def answer_motion(
             why = f"the motion from the stop is not certified ({cert.failures[0]})"
         else:
             why = after
-    else:
-        why = f"the fastest stop from t = {junction:.3f} s collides ({stop})"
-    # From the junction itself: the stop's end may be shut in where the junction is not.
-    new = plan_from(state[0])
-    if not isinstance(new, str):
-        joined = _join(cell, at_s, [(head, state)], new[0])
-        if joined is not None:
-            return Core(Outcome.CONTINUED, joined[0], joined[1], new[1], True, changed)
-    if isinstance(stop, Collision):
+        # From the junction itself: the stop's end may be shut in where the junction is not.
+        if (found := join_from_junction()) is not None:
+            return found
+        cert = cell.certify(Window(stop.motion, at_s, stop.motion.duration_s))
         return Core(
-            Outcome.UNAVOIDABLE,
-            None,
-            None,
+            Outcome.STOPPED,
+            stop.motion,
+            cert,
             None,
             False,
-            f"{changed}; no continuation is certified and {why}",
-            collision=stop,
+            f"{changed}; stopped: from the stop, {why}",
+            stop_s=stop.end_s,
         )
-    cert = cell.certify(Window(stop.motion, at_s, stop.motion.duration_s))
     return Core(
-        Outcome.STOPPED,
-        stop.motion,
-        cert,
+        Outcome.UNAVOIDABLE,
+        None,
+        None,
         None,
         False,
-        f"{changed}; stopped: from the stop, {why}",
-        stop_s=stop.end_s,
+        f"{changed}; no continuation is certified and the fastest stop from t = "
+        f"{junction:.3f} s collides ({stop})",
+        collision=stop,
     )
 
 
@@ -450,27 +466,24 @@ def _join(
     return None
 
 
-def _stop(cell: Cell, old: Motion, at_s: float, junction: float, moving: bool) -> _Stop | Collision:
-    """The fastest certified stop along the old path from the junction (module docstring); or
-    where the fastest stop the rates allow meets the cell. When the quick search's stop meets
-    the cell (or it finds none), the slower one (:data:`ESCALATED`) is tried before giving up."""
+def _stop(
+    cell: Cell,
+    old: Motion,
+    at_s: float,
+    junction: float,
+    moving: bool,
+    search: StopSearch | None = None,
+) -> _Stop | Collision:
+    """The fastest certified stop along the old path from the junction (module docstring) that
+    ``search`` finds; or where it meets the cell."""
     head = Window(old, 0.0, junction)
     if not moving:
         return _checked(cell, _Stop(head, None, junction), at_s)
-    found: _Stop | Collision | None = None
-    for search in (None, ESCALATED):
-        best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction, search=search)
-        if best is None:  # the old motion itself is the stop
-            stop = _Stop(old, None, old.duration_s)
-        else:
-            motion = ChainMotion((head, best))
-            stop = _Stop(motion, best, motion.duration_s)
-        checked = _checked(cell, stop, at_s)
-        if isinstance(checked, _Stop):
-            return checked
-        found = found or checked
-    assert found is not None
-    return found
+    best = fastest_stop(cell.rates, old, cell.robot, cell.limits, junction, search=search)
+    if best is None:  # the old motion itself is the stop
+        return _checked(cell, _Stop(old, None, old.duration_s), at_s)
+    motion = ChainMotion((head, best))
+    return _checked(cell, _Stop(motion, best, motion.duration_s), at_s)
 
 
 def _checked(cell: Cell, stop: _Stop, at_s: float) -> _Stop | Collision:

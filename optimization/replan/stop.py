@@ -57,10 +57,12 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: The shares of the limits :func:`fastest_stop` tries, all of them first.
-SHARES = (1.0, 0.93, 0.85, 0.75, 0.62, 0.5, 0.35, 0.2)
-#: The share of the jerk limit a state past the share being tried takes first.
-FALLBACK_SHARE = 0.995
+#: The shares of the limits :func:`fastest_stop` tries, nearly all of them first: a margin for
+#: the result file, whose samples and knots rebuild the motion only to within a fraction of a
+#: per cent in jerk (``scara-tpp export`` certifies that rebuilt motion).
+SHARES = (0.97, 0.93, 0.85, 0.75, 0.62, 0.5, 0.35, 0.2)
+#: The shares of the jerk limit a state past the share being tried takes, in turn.
+FALLBACK_SHARES = (0.98, 0.99, 1.0)
 #: The old motion's time between two nodes of the braking controller's path table [s].
 TABLE_STEP_S = 1e-3
 #: The braking controller's step [s].
@@ -212,7 +214,7 @@ def brake(
     n = table.dof
     acc = [share * v for v in limits.acceleration.tolist()]
     effort = [share * v for v in limits.effort.tolist()]
-    jerks = [[f * v for v in limits.jerk.tolist()] for f in (share, FALLBACK_SHARE, 1.0)]
+    jerks = [[f * v for v in limits.jerk.tolist()] for f in (share, *FALLBACK_SHARES)]
     s, u, du = 0.0, u0, u1
     x, coef = [0.0], []
     landing = False

@@ -23,6 +23,8 @@ junction's position in the same cell (what the moving start saves or costs). Thr
   optimistic joint-space grid search (0.5 degree cells, quill up; a cell free when its centre
   is) from the junction's and from the stop's configuration to the goal: a "path exists" there
   that the replan did not take is counted;
+- **the file**: the written result read back as ``scara-tpp export`` reads it (the motion
+  rebuilt from its samples and knots) and certified against the new cell, as the export does;
 - **no stop missed**: where the answer is unavoidable, a finer and slower stop search than the
   replan's own (every 2.5 % of the limits, a delay every 5 ms up to 0.8 s for the braking
   controller and 1.5 s for the smooth stop) must also collide.
@@ -53,6 +55,7 @@ from optimization.errors import CertificationError
 from optimization.export.source import read_result
 from optimization.replan import Outcome, replan
 from optimization.replan.cell import Cell
+from optimization.replan.document import replan_document
 from optimization.replan.motions import Window, state_at
 from optimization.replan.stop import StopSearch, fastest_stop
 from optimization.result import result_document
@@ -102,6 +105,7 @@ class Case:
     path_from_junction: bool  # the optimistic search's answer (True unless checked)
     path_from_stop: bool
     stop_missed: bool  # unavoidable, but the slower search finds a collision-free stop
+    file_certified: bool = True  # the written result, read back as the export does, certified
 
     @property
     def motion_checked(self) -> bool:
@@ -264,7 +268,7 @@ def _case(name: str, doc: dict[str, Any], kind: str, new: Any, at: float) -> Cas
     cell = Cell(new, robot, piece.limits)
     q_junction = state_at(piece.reference, answer.junction_s)[0]
     duration = clearance = continuation = math.nan
-    rates = True
+    rates = file_ok = True
     if answer.motion is not None:
         motion = answer.motion
         duration = motion.duration_s
@@ -275,6 +279,8 @@ def _case(name: str, doc: dict[str, Any], kind: str, new: Any, at: float) -> Cas
             else independent_clearance(new, window, robot)
         )
         rates = _rates_ok(window, piece.limits)
+        written = read_result(replan_document(answer, doc), robot=robot)
+        file_ok = all(written.certificate(p, p.reference).ok for p in written.pieces)
         if answer.outcome in (Outcome.CONTINUED, Outcome.UNCHANGED):
             continuation = duration - answer.junction_s
     rest = _from_rest(cell, q_junction) if answer.outcome is not Outcome.UNCHANGED else math.nan
@@ -309,6 +315,7 @@ def _case(name: str, doc: dict[str, Any], kind: str, new: Any, at: float) -> Cas
         from_junction,
         from_stop,
         missed,
+        file_ok,
     )
 
 
@@ -393,6 +400,11 @@ def summary(cases: list[Case]) -> str:
         lines.append(
             "- a path from the junction the replan did not reach: "
             f"{sum(c.path_from_junction for c in short)}; from the stop: {from_stop}"
+        )
+        files = [c for c in mine if c.motion_checked]
+        lines.append(
+            f"- written results certified as the export reads them: "
+            f"{sum(c.file_certified for c in files)} of {len(files)}"
         )
         missed = sum(c.stop_missed for c in mine)
         lines.append(f"- unavoidable where the slower search finds a stop: {missed}")
