@@ -161,6 +161,8 @@ def cycle_replanned(
     replaced = bool(found.legs)
     if core is None:  # resting at a station: only later legs
         outcome = Outcome.CONTINUED if replaced else Outcome.UNCHANGED
+        if found.later_failed is not None:
+            outcome = Outcome.STOPPED  # it stays at rest: the next legs cannot be planned
         reason = "resting at a station; " + (
             "later legs planned again" if replaced else "the later legs are certified"
         )

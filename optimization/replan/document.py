@@ -19,6 +19,7 @@ from typing import Any
 
 from optimization.core.outcome import Outcome as MotionOutcome
 from optimization.core.outcome import Route, Status
+from optimization.replan.motions import Densified
 from optimization.replan.search import Outcome, Replanned
 from optimization.result import arm as arm_result
 from optimization.result import plane as plane_result
@@ -60,7 +61,7 @@ def replan_document(
     executed = MotionOutcome(
         Status.OPTIMIZED,
         Route.KTO,
-        motion,
+        Densified(motion, replanned.junction_s),
         piece.limits,
         cert,
         robot,
@@ -97,10 +98,11 @@ def _cycle_document(replanned: Replanned, old: Mapping[str, Any], dt_s: float) -
     for answer in replanned.legs:
         piece = source.pieces[answer.index]
         entry = doc["legs"][answer.index]
+        start = replanned.junction_s - _leg_start(source, answer.index)
         executed = MotionOutcome(
             Status.OPTIMIZED,
             Route.ARCH,
-            answer.motion,
+            Densified(answer.motion, max(start, 0.0)),
             piece.limits,
             answer.certificate,
             source.robot,
@@ -122,3 +124,8 @@ def _cycle_document(replanned: Replanned, old: Mapping[str, Any], dt_s: float) -
     doc["cycle_time_s"] = float(old["cycle_time_s"]) - old_moving + new_moving
     doc["replan"] = replanned.block()
     return doc
+
+
+def _leg_start(source: Any, index: int) -> float:
+    """Where leg ``index`` starts on the cycle's clock [s]."""
+    return float(sum(p.duration_s + p.dwell_after_s for p in source.pieces[:index]))

@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from optimization.core.motion import Motion
 from optimization.export.executed import Interpolated
 
-__all__ = ["TimeWarp", "Warped", "Window", "quintic_join", "state_at"]
+__all__ = ["Densified", "TimeWarp", "Warped", "Window", "quintic_join", "state_at"]
 
 Array = NDArray[np.float64]
 
@@ -54,6 +54,58 @@ class Window:
     def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
         tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
         return self.base.evaluate(self.t0 + tt)
+
+
+@dataclass(frozen=True)
+class Densified:
+    """``base`` with a breakpoint every ``step_s`` from ``from_s`` on, besides its own: what a
+    result file writes as knots, so that its rebuilt motion (the quintic through the state at
+    each pair of neighbouring samples and knots) follows parts that are no polynomial (a warp,
+    a join) to a small fraction of their jerk."""
+
+    base: Motion
+    from_s: float
+    step_s: float = 2e-3
+
+    @property
+    def duration_s(self) -> float:
+        return self.base.duration_s
+
+    def breakpoints_s(self) -> Array:
+        own = _kinks(self.base, np.unique(np.asarray(self.base.breakpoints_s(), dtype=float)))
+        grid = np.arange(self.from_s, self.duration_s, self.step_s)
+        if own.size:  # a grid point never crowds one of the motion's own (they are kinks)
+            k = np.clip(np.searchsorted(own, grid), 1, own.size - 1)
+            near = np.minimum(np.abs(grid - own[k - 1]), np.abs(grid - own[k]))
+            grid = grid[near > self.step_s / 4]
+        return np.asarray(np.unique(np.concatenate([own, grid])))
+
+    def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
+        return self.base.evaluate(t)
+
+
+#: Breakpoints closer than this are one for a result file's reader
+#: (:data:`optimization.export.source.KNOT_GAP_S`, with room) [s].
+CLUSTER_S = 2.5e-4
+
+
+def _kinks(motion: Motion, b: Array) -> Array:
+    """``b`` with every cluster of breakpoints closer than ``CLUSTER_S`` (a result file keeps
+    one of them) reduced to the one where the jerk jumps the most (a junction that is no kink,
+    beside the old motion's own knot, would hide it)."""
+    if b.size < 2:
+        return b
+    starts = np.concatenate([[True], np.diff(b) > CLUSTER_S])
+    if starts.all():
+        return b
+    eps = 1e-7
+    jump = np.abs(motion.evaluate(b + eps)[3] - motion.evaluate(b - eps)[3]).max(axis=1)
+    keep = []
+    group = np.cumsum(starts) - 1
+    for g in range(int(group[-1]) + 1):
+        members = np.nonzero(group == g)[0]
+        keep.append(members[np.argmax(jump[members])])
+    return np.asarray(b[np.array(keep)])
 
 
 class TimeWarp(Protocol):

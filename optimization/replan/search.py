@@ -333,7 +333,13 @@ def answer_motion(
         if not isinstance(after, str):
             joined = _join(cell, at_s, stop.prefixes(head, state), after[0])
             if joined is not None:
-                return Core(Outcome.CONTINUED, joined[0], joined[1], after[1], True, changed)
+                found = Core(Outcome.CONTINUED, joined[0], joined[1], after[1], True, changed)
+                # A motion planned from the junction itself may be joined sooner: the faster.
+                direct = join_from_junction()
+                if direct is not None and direct.motion is not None and found.motion is not None:
+                    if direct.motion.duration_s < found.motion.duration_s:
+                        return direct
+                return found
             motion = ChainMotion((stop.motion, after[0]))
             cert = cell.certify(Window(motion, at_s, motion.duration_s))
             if cert.ok:

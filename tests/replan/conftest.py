@@ -49,3 +49,12 @@ def ring(cx: float, cy: float, half: float, wall: float = 0.01) -> list[dict[str
         {"type": "rectangle", "center": [x, y], "size": [sx, sy], "id": f"wall_{i}"}
         for i, (x, y, sx, sy) in enumerate(sides)
     ]
+
+
+@pytest.fixture(scope="session")
+def cycle(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The standard pick-and-place cycle, planned by the command line."""
+    target = tmp_path_factory.mktemp("planned") / "cycle_standard.json"
+    scenario = str(EXAMPLES / "cycle_standard.json")
+    assert main(["plan", scenario, "--out", str(target), "--quiet"]) == 0
+    return target
