@@ -336,10 +336,8 @@ def answer_motion(
                 found = Core(Outcome.CONTINUED, joined[0], joined[1], after[1], True, changed)
                 # A motion planned from the junction itself may be joined sooner: the faster.
                 direct = join_from_junction()
-                if direct is not None and direct.motion is not None and found.motion is not None:
-                    if direct.motion.duration_s < found.motion.duration_s:
-                        return direct
-                return found
+                faster = direct is not None and _sooner(direct, found)
+                return direct if faster and direct is not None else found
             motion = ChainMotion((stop.motion, after[0]))
             cert = cell.certify(Window(motion, at_s, motion.duration_s))
             if cert.ok:
@@ -378,6 +376,13 @@ def answer_motion(
         f"{changed}; no continuation is certified and the fastest stop from t = "
         f"{junction:.3f} s collides ({stop})",
         collision=stop,
+    )
+
+
+def _sooner(a: Core, b: Core) -> bool:
+    """Whether ``a``'s motion reaches the goal before ``b``'s."""
+    return (
+        a.motion is not None and b.motion is not None and a.motion.duration_s < b.motion.duration_s
     )
 
 
