@@ -12,6 +12,7 @@ exact at the samples. A document that is not such a result raises
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import xml.etree.ElementTree as ET
@@ -28,6 +29,7 @@ from optimization.core.motion import Motion
 from optimization.export.executed import Interpolated
 from optimization.plane.checks import plane_certificate
 from scara import Scara
+from scara.kinematics import fk, tip_points
 from scara.urdf import urdf_text, urdf_text_3d
 from tpp.cspace.checker import prisms_of
 from tpp.errors import ScenarioError
@@ -53,6 +55,9 @@ class Piece:
     dwell_after_s: float = 0.0
     #: The reference's points an export must keep: the ends and the motion's knots.
     required: NDArray[np.bool_] | None = None
+    #: Before this time the motion ran in another cell: a replanned result's ``replan.at``
+    #: (the certificate covers the motion from then on, :meth:`Source.certificate`) [s].
+    from_s: float = 0.0
 
     @property
     def duration_s(self) -> float:
@@ -85,20 +90,55 @@ class Source:
         piece's are, a leg's vertical depart and approach."""
         ref = piece.reference
         start, goal = ref.q[0], ref.q[-1]
+        rest = (True, True)
+        scenario = piece.scenario
+        keep = piece.keep_m
+        if piece.from_s > 0.0:  # a replanned result: from the change on, the arm moving there
+            motion = _From(motion, piece.from_s)
+            start = motion.evaluate(np.zeros(1))[0][0]
+            rest = (False, True)
+            if keep is not None:  # what is left of the depart there
+                tips = tip_points(self.robot, np.vstack([ref.q[0], start]))
+                over = np.hypot(*(tips[1, :2] - tips[0, :2])) < 1e-6
+                keep = (max(0.0, tips[0, 2] + keep[0] - tips[1, 2]) if over else 0.0, keep[1])
+            if isinstance(scenario, Scenario):
+                point = fk(self.robot, start)
+                scenario = dataclasses.replace(scenario, start=(float(point[0]), float(point[1])))
         if self.version == 1:
-            assert isinstance(piece.scenario, Scenario)
-            return plane_certificate(motion, piece.scenario, robot=self.robot)
-        assert isinstance(piece.scenario, Scenario3D)
+            assert isinstance(scenario, Scenario)
+            return plane_certificate(motion, scenario, robot=self.robot, rest=rest)
+        assert isinstance(scenario, Scenario3D)
         return arm_certificate(
             motion,
-            piece.scenario,
+            scenario,
             robot=self.robot,
             limits=piece.limits,
             start=start,
             goal=goal,
-            keep_m=piece.keep_m,
+            keep_m=keep,
             prisms=piece.prisms,
+            rest=rest,
         )
+
+
+@dataclass(frozen=True)
+class _From:
+    """``base`` from ``start_s`` on, shifted to start at 0."""
+
+    base: Motion
+    start_s: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.base.duration_s - self.start_s
+
+    def breakpoints_s(self) -> Array:
+        b = np.asarray(self.base.breakpoints_s(), dtype=float) - self.start_s
+        return np.asarray(np.concatenate([[0.0], b[(b > 0.0) & (b < self.duration_s)]]))
+
+    def evaluate(self, t: Any) -> tuple[Array, Array, Array, Array]:
+        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
+        return self.base.evaluate(tt + self.start_s)
 
 
 def smallest_clearances(certs: list[Certificate]) -> dict[str, float]:
@@ -270,6 +310,12 @@ def read_result(doc: Any, *, robot: Scara | None = None) -> Source:
                     required,
                 )
             )
+        replanned = doc.get("replan")
+        current = replanned.get("leg") if isinstance(replanned, dict) else None
+        if isinstance(current, int) and 0 <= current < len(pieces):
+            start = sum(p.duration_s + p.dwell_after_s for p in pieces[:current])
+            from_s = min(max(_replan_at(doc) - start, 0.0), pieces[current].duration_s)
+            pieces[current] = dataclasses.replace(pieces[current], from_s=from_s)
         return Source(version, tuple(pieces), names, robot, True)
     if "trajectory" not in doc:
         raise ScenarioError(
@@ -281,5 +327,16 @@ def read_result(doc: Any, *, robot: Scara | None = None) -> Source:
     else:
         assert isinstance(scenario, Scenario3D)
         limits = JointLimits.arm(robot, scenario.payload_kg)
-    piece = Piece("motion", reference, limits, scenario, required=required)
+    piece = Piece("motion", reference, limits, scenario, required=required, from_s=_replan_at(doc))
     return Source(version, (piece,), names, robot, False)
+
+
+def _replan_at(doc: dict[str, Any]) -> float:
+    """A replanned result's ``replan.at`` (0 for any other result) [s]."""
+    block = doc.get("replan")
+    at = block.get("at") if isinstance(block, dict) else None
+    if at is None:
+        return 0.0
+    if not isinstance(at, (int, float)) or not math.isfinite(at) or at < 0:
+        raise ScenarioError(f"replan.at: must be a number >= 0, got {at!r}")
+    return float(at)

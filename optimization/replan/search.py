@@ -37,12 +37,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from optimization.core.certificate import Certificate
-from optimization.core.limits import JointLimits
 from optimization.core.motion import ChainMotion, Motion
 from optimization.errors import CertificationError
 from optimization.export.source import Piece, Source, read_result
 from optimization.replan.cell import Cell, Collision
-from optimization.replan.motions import Window, quintic_join, state_at
+from optimization.replan.join import join
+from optimization.replan.motions import Window, state_at
 from optimization.replan.stop import StopSearch, fastest_stop
 from optimization.solve import Solution, solve
 from scara import Scara
@@ -53,16 +53,19 @@ from tpp.problem.scenario3d import Scenario3D
 from tpp.problem.scene import Scene
 from tpp.tolerances import REST_TOL
 
-__all__ = ["DEFAULT_COMMIT_S", "Outcome", "Replanned", "replan"]
+__all__ = [
+    "DEFAULT_COMMIT_S",
+    "Outcome",
+    "Replanned",
+    "answer_motion",
+    "check_result",
+    "replan_motion",
+]
 
 Array = NDArray[np.float64]
 
 #: How long the arm follows the old motion while the new one is computed, by default [s].
 DEFAULT_COMMIT_S = 0.05
-#: Where the join may enter the new motion: these fractions of its duration.
-ENTRY_FRACTIONS = np.linspace(0.0, 0.75, 16)
-#: The join's durations tried, shortest first [s].
-JOIN_DURATIONS_S = np.geomspace(0.04, 4.0, 41)
 #: Where along the stop a join may leave it (shares of the stop's duration; also the junction).
 JOIN_FROM_STOP = (0.25, 0.5, 0.75)
 #: The slower stop search tried before an answer is "unavoidable": every 5 % of the limits, a
@@ -73,10 +76,6 @@ ESCALATED = StopSearch(
     delays_s=tuple(0.01 * k for k in range(121)),
     bisections=12,
 )
-#: The most joins whose full certificate is computed, fastest first.
-MAX_JOINS_CERTIFIED = 6
-#: A screen of the join's rates passes below this share of each limit (the certificate decides).
-SCREEN_SHARE = 0.97
 
 
 class Outcome(enum.StrEnum):
@@ -166,7 +165,9 @@ def _same(a: Any, b: Any) -> bool:
     return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), rtol=0.0, atol=1e-9))
 
 
-def _check(source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s: float) -> Piece:
+def check_result(
+    source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s: float
+) -> Piece:
     """The piece being executed, after the checks that the result belongs to ``scenario``."""
     old = source.pieces[0].scenario
     if scenario.version != source.version:
@@ -208,7 +209,7 @@ def _check(source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s:
     return piece
 
 
-def replan(
+def replan_motion(
     result: Mapping[str, Any] | Source,
     scenario: Scene,
     at_s: float,
@@ -232,12 +233,9 @@ def replan(
     source = result if isinstance(result, Source) else read_result(result, robot=robot)
     if not (math.isfinite(commit_s) and commit_s >= 0.0):
         raise ScenarioError(f"commit: must be a finite number >= 0, got {commit_s!r}")
-    piece = _check(source, doc, scenario, at_s)
+    piece = check_result(source, doc, scenario, at_s)
     if isinstance(scenario, CycleScenario):
-        from optimization.replan.cycle import cycle_replanned, replan_cycle
-
-        found, junction, _ = replan_cycle(source, doc, scenario, at_s, commit_s, robot)
-        return cycle_replanned(found, source, scenario, at_s, junction, t0)
+        raise ScenarioError("cycle: replanned by optimization.replan.replan")
     assert isinstance(scenario, (Scenario, Scenario3D))
     cell = Cell(scenario, robot, piece.limits)
     old = piece.reference
@@ -312,7 +310,7 @@ def answer_motion(
         """A continuation planned from the junction itself (tried once)."""
         if not tried:
             new = plan_from(state[0])
-            joined = None if isinstance(new, str) else _join(cell, at_s, [(head, state)], new[0])
+            joined = None if isinstance(new, str) else join(cell, at_s, [(head, state)], new[0])
             tried.append(
                 None
                 if joined is None or isinstance(new, str)
@@ -331,7 +329,7 @@ def answer_motion(
     if isinstance(stop, _Stop):
         after = plan_from(state_at(stop.motion, stop.motion.duration_s)[0])
         if not isinstance(after, str):
-            joined = _join(cell, at_s, stop.prefixes(head, state), after[0])
+            joined = join(cell, at_s, stop.prefixes(head, state), after[0])
             if joined is not None:
                 found = Core(Outcome.CONTINUED, joined[0], joined[1], after[1], True, changed)
                 # A motion planned from the junction itself may be joined sooner: the faster.
@@ -424,57 +422,6 @@ def _plan_from(cell: Cell, q: Array) -> tuple[Motion, Solution] | str:
     if solution.outcome is None or not solution.outcome.ok:
         return "no certified motion from there"
     return solution.outcome.certified_motion, solution
-
-
-def _screen(limits: JointLimits, join: Motion, robot: Scara) -> bool:
-    """The join's sampled rates within ``SCREEN_SHARE`` of the limits (efforts included)."""
-    from optimization.core.limits import efforts
-
-    t = np.linspace(0.0, join.duration_s, 48)
-    q, qd, qdd, qddd = join.evaluate(t)
-    share = SCREEN_SHARE
-    if np.any(np.abs(qd) > share * limits.velocity) or np.any(
-        np.abs(qdd) > share * limits.acceleration
-    ):
-        return False
-    if np.any(np.abs(qddd) > share * limits.jerk):
-        return False
-    return bool(np.all(np.abs(efforts(robot, limits, q, qd, qdd)) <= share * limits.effort))
-
-
-def _join(
-    cell: Cell,
-    at_s: float,
-    prefixes: list[tuple[Motion, tuple[Array, Array, Array]]],
-    target: Motion,
-) -> tuple[Motion, Certificate] | None:
-    """The fastest certified continuation: after one of ``prefixes`` (the executed motion up
-    to where the join leaves, and its state there), the quintic onto ``target`` entered
-    at one of ``ENTRY_FRACTIONS`` of its duration, the shortest whose rates screen, then the
-    rest of ``target`` (a motion from rest); a prefix that ends at rest goes on with ``target``
-    itself."""
-    duration = target.duration_s
-    candidates: list[tuple[float, tuple[Motion, ...]]] = []
-    for prefix, state in prefixes:
-        if max(np.abs(state[1]).max(), np.abs(state[2]).max()) <= REST_TOL:
-            candidates.append((prefix.duration_s + duration, (prefix, target)))
-            continue
-        for fraction in ENTRY_FRACTIONS:
-            entry = float(fraction * duration)
-            goal_state = state_at(target, entry)
-            for h in JOIN_DURATIONS_S:
-                join = quintic_join(state, goal_state, float(h))
-                if _screen(cell.limits, join, cell.robot):
-                    total = prefix.duration_s + float(h) + duration - entry
-                    candidates.append((total, (prefix, join, Window(target, entry, duration))))
-                    break
-    candidates.sort(key=lambda c: c[0])
-    for _, parts in candidates[:MAX_JOINS_CERTIFIED]:
-        motion = ChainMotion(parts)
-        cert = cell.certify(Window(motion, at_s, motion.duration_s))
-        if cert.ok:
-            return motion, cert
-    return None
 
 
 def _stop(

@@ -14,7 +14,7 @@ from optimization.core.samples import sample_trajectory, trajectory_metrics
 from optimization.errors import CertificationError
 from optimization.plane.checks import plane_certificate
 from optimization.plane.refine import RefineResult, RefineStatus
-from optimization.result.plane import _trajectory_json, optimization_json
+from optimization.result.plane import trajectory_json, optimization_json
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from scara.drake_model import cached_drake_model
 from tests.optimization.cases import (
@@ -90,7 +90,7 @@ def test_the_trajectory_obeys_every_limit_at_1ms(case, results, name):
 @pytest.mark.parametrize("name", CASE_NAMES)
 def test_the_trajectory_block_follows_the_spec(results, name):
     res = results[name]
-    block = _trajectory_json(res)
+    block = trajectory_json(res)
     assert set(block) >= {"dt", "duration", "t", "q", "qd", "qdd", "qddd", "tau", "ee"}
     t = np.asarray(block["t"])
     np.testing.assert_array_equal(t, sample_times(res.duration_s, 0.01))
@@ -183,7 +183,7 @@ def test_an_impossible_torque_limit_raises_and_never_returns_a_trajectory(case):
     assert res.trajectory is None and res.motion is None
     assert math.isnan(res.duration_s)
     with pytest.raises(CertificationError):
-        _trajectory_json(res)
+        trajectory_json(res)
     json.dumps(optimization_json(res), allow_nan=False)
 
 
@@ -250,7 +250,7 @@ def test_metrics_of_the_trajectory(results):
     assert m["accel_std_deg_s2"] == pytest.approx(np.degrees(np.std(traj.qdd)))
     length = np.sum(np.linalg.norm(np.diff(EXAMPLE_PATHS["roomy"], axis=0), axis=1))
     assert 0.9 * length < m["distance_m"] < 1.2 * length
-    assert _trajectory_json(res)["metrics"]["energy_j"] == m["energy_j"]
+    assert trajectory_json(res)["metrics"]["energy_j"] == m["energy_j"]
 
 
 def test_a_path_that_misses_the_start_is_rejected(case):
