@@ -110,3 +110,12 @@ def test_plan_cycle_prints_every_leg_and_writes_the_cycle(tmp_path):
     assert legs == [("pick", "place"), ("place", "pick")]
     assert f"cycle time {doc['cycle_time_s']:.3f} s" in out
     assert "from pick to place" in out and "from place to pick" in out
+
+
+def test_replan_motion_goes_around_the_dropped_box_and_writes_a_result(tmp_path):
+    out = run_example("replan_motion.py", "--out", "replanned.json", cwd=tmp_path)
+    assert out.startswith("continued: ")
+    doc = json.loads((tmp_path / "replanned.json").read_text())
+    assert doc["replan"]["outcome"] == "continued" and doc["replan"]["reached_goal"]
+    assert doc["scenario"]["obstacles"][-1]["id"] == "box"
+    assert doc["optimization"]["certificate"]["ok"]
