@@ -429,10 +429,11 @@ def figure(cases: list[Case]) -> bytes:
                 if c.version == version and c.outcome == outcome.value
             ]
             if values:
-                labels.append(f"v{version}\n{outcome.value}")
+                labels.append(f"v{version} {outcome.value}")
                 data.append(values)
     if data:
         ax.boxplot(data, tick_labels=labels)
+        ax.tick_params(axis="x", labelrotation=35)
     ax.set_yscale("log")
     ax.set_ylabel("replanning latency [ms]")
     for version, colour in ((1, "tab:purple"), (2, "tab:green")):
