@@ -98,11 +98,14 @@ def _cycle_document(replanned: Replanned, old: Mapping[str, Any], dt_s: float) -
     for answer in replanned.legs:
         piece = source.pieces[answer.index]
         entry = doc["legs"][answer.index]
-        start = replanned.junction_s - _leg_start(source, answer.index)
+        motion = answer.motion
+        if answer.index == replanned.leg:  # the current leg: knots after the junction
+            start = replanned.junction_s - _leg_start(source, answer.index)
+            motion = Densified(motion, max(start, 0.0))
         executed = MotionOutcome(
             Status.OPTIMIZED,
             Route.ARCH,
-            Densified(answer.motion, max(start, 0.0)),
+            motion,
             piece.limits,
             answer.certificate,
             source.robot,

@@ -1,23 +1,24 @@
 """Replanning from a moving state: the motion under way meets a changed cell.
 
-:func:`replan` takes the motion being executed (a result file's, read back as the export reads
-it: :func:`optimization.export.source.read_result`), the cell as it is now (the same robot,
-start and goal, other obstacles), the time ``at`` along the motion when the change is known, and
-``commit``, how long the arm keeps following the old motion while the new one is computed. From
-the old motion's exact state at the junction ``at + commit``, the answer is one of
-(:class:`Outcome`):
+:func:`replan_motion` takes the motion being executed (a result file's, read back as the export
+reads it: :func:`optimization.export.source.read_result`), the cell as it is now (the same
+robot, start and goal, other obstacles), the time ``at`` along the motion when the change is
+known, and ``commit``, how long the arm keeps following the old motion while the new one is
+computed. From the old motion's exact state at the junction ``at + commit``, the answer is one
+of (:class:`Outcome`; :func:`answer_motion`, which a cycle's current leg shares):
 
 - ``unchanged``: the rest of the old motion, from ``at``, is certified in the new cell;
-- ``continued``: a quintic in time from the junction's state (position, velocity and
-  acceleration continuous) onto a motion planned from rest at the junction's position to the
-  goal in the new cell (:func:`optimization.solve`), entered where the join is fastest; the
-  executed motion from ``at`` is certified in the new cell;
-- ``stopped``: no continuation was found: the fastest stop along the old path that the
-  certificate passes (:mod:`optimization.replan.stop`: the path is the old one,
-  only the time law changes), then, where a path from the stop exists, a motion from rest to the
-  goal (``reached_goal``);
-- ``unavoidable``: even that stop meets an obstacle: :attr:`Replanned.collision` says when and
-  which body and obstacle.
+- ``continued``: the old motion to the junction, then either the fastest stop along its path
+  (:mod:`optimization.replan.stop`) left at the junction or a quarter, half or three quarters of
+  the way to rest, then a quintic in time (:mod:`optimization.replan.join`) onto a motion
+  planned from rest in the new cell (:func:`optimization.solve`) from where that stop ends, or
+  from the junction's position: the faster. Position, velocity and acceleration are continuous
+  where the pieces meet, and the executed motion from ``at`` is certified in the new cell;
+- ``stopped``: no continuation is certified: the fastest stop found along the old path (the
+  path is the old one, only the time law changes), then, where a path from the stop exists, a
+  motion from rest to the goal (``reached_goal``);
+- ``unavoidable``: even the stop meets an obstacle, after a slower stop search
+  (:data:`ESCALATED`) too: :attr:`Replanned.collision` says when and which body and obstacle.
 
 The executed motion is the old one up to the junction, then the new one; its certificate covers
 it from ``at`` on (before ``at`` the arm moved in the old cell, under the old certificate).
@@ -89,7 +90,7 @@ class Outcome(enum.StrEnum):
 
 @dataclass(frozen=True)
 class Replanned:
-    """The answer of :func:`replan`.
+    """The answer of :func:`optimization.replan.replan`.
 
     Attributes
     ----------
@@ -98,14 +99,16 @@ class Replanned:
         When the change is known, and where the new motion begins (``at + commit``, at most the
         old motion's end) [s].
     motion : Motion or None
-        The whole motion as executed from t = 0 (None when ``unavoidable``).
+        The whole motion as executed from t = 0 (a cycle: the current leg's, on its clock);
+        None when ``unavoidable``, or for a cycle resting at a station.
     certificate : Certificate or None
-        Its certificate in the new cell from ``at_s`` on (None when ``unavoidable``).
+        Its certificate in the new cell from ``at_s`` on (None without a motion).
     scenario : Scene
         The new cell.
     solution : Solution or None
-        The motion planned from rest in the new cell that the executed motion follows: from the
-        junction (``continued``) or from the stop (``stopped`` and ``reached_goal``).
+        The motion planned from rest in the new cell that the executed motion ends with (from
+        the junction's position or from a stop's end); None otherwise, and for a cycle (its
+        legs are in ``legs``).
     reached_goal : bool
     reason : str
         One line on why this outcome.
@@ -162,14 +165,23 @@ class Replanned:
 
 
 def _same(a: Any, b: Any) -> bool:
-    return bool(np.allclose(np.asarray(a, float), np.asarray(b, float), rtol=0.0, atol=1e-9))
+    """Whether ``a`` and ``b`` are the same numbers (to 1e-9); False for anything else."""
+    try:
+        x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return x.shape == y.shape and bool(np.allclose(x, y, rtol=0.0, atol=1e-9))
 
 
 def check_result(
     source: Source, doc: Mapping[str, Any] | None, scenario: Scene, at_s: float
 ) -> Piece:
-    """The piece being executed, after the checks that the result belongs to ``scenario``."""
+    """The piece being executed (a cycle: its first leg), after the checks that the result
+    belongs to ``scenario``: the version, a cycle or not, the start and goal (a cycle's stations
+    are :mod:`optimization.replan.cycle`'s), the payload, the robot's limits; and ``at_s`` in
+    the motion (a cycle's clock: :mod:`optimization.replan.cycle`)."""
     old = source.pieces[0].scenario
+    piece = source.pieces[0]
     if scenario.version != source.version:
         raise ScenarioError(
             f"version: the new scenario is version {scenario.version}, the result's is "
@@ -179,32 +191,30 @@ def check_result(
         raise ScenarioError(
             "cycle: the new scenario and the result must both be cycles, or neither"
         )
-    if source.is_cycle:
-        return source.pieces[0]
-    assert isinstance(scenario, (Scenario, Scenario3D))
-    assert isinstance(old, (Scenario, Scenario3D))
-    for name in ("start", "goal"):
-        if not _same(getattr(scenario, name), getattr(old, name)):
+    if not source.is_cycle:
+        assert isinstance(scenario, (Scenario, Scenario3D))
+        assert isinstance(old, (Scenario, Scenario3D))
+        for name in ("start", "goal"):
+            if not _same(getattr(scenario, name), getattr(old, name)):
+                raise ScenarioError(
+                    f"{name}: {list(getattr(scenario, name))} is not the result's "
+                    f"{list(getattr(old, name))} (replanning keeps the robot, start and goal)"
+                )
+        if isinstance(scenario, Scenario3D) and scenario.payload_kg != piece.limits.payload_kg:
             raise ScenarioError(
-                f"{name}: {list(getattr(scenario, name))} is not the result's "
-                f"{list(getattr(old, name))} (replanning keeps the robot, start and goal)"
+                f"payload_kg: {scenario.payload_kg} is not the result's {piece.limits.payload_kg}"
             )
-    piece = source.pieces[0]
-    if isinstance(scenario, Scenario3D) and scenario.payload_kg != piece.limits.payload_kg:
-        raise ScenarioError(
-            f"payload_kg: {scenario.payload_kg} is not the result's {piece.limits.payload_kg}"
-        )
-    if doc is not None and "limits" in doc:
-        ours = piece.limits.to_json()
-        for key, value in ours.items():
-            theirs = doc["limits"].get(key) if isinstance(doc["limits"], dict) else None
-            if theirs is None or not _same(theirs, value):
+    limits = doc.get("limits") if doc is not None else None
+    if isinstance(limits, dict):
+        for key, value in piece.limits.to_json().items():
+            theirs = limits.get(key)
+            if not _same(theirs, value):
                 raise ScenarioError(
                     f"limits.{key}: the result was planned for another robot ({theirs!r}, this "
                     f"robot's is {value})"
                 )
     duration = piece.duration_s
-    if not (math.isfinite(at_s) and 0.0 <= at_s <= duration):  # a cycle's: replan_cycle
+    if not source.is_cycle and not (math.isfinite(at_s) and 0.0 <= at_s <= duration):
         raise ScenarioError(f"at: {at_s!r} s is outside the motion (0 to {duration:.6g} s)")
     return piece
 

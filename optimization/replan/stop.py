@@ -10,13 +10,16 @@ normalised arc length ``s`` (``ds/dt = |qd / v_max|``, :class:`ArcTime`) at a sp
 - at every state the joints' acceleration and effort limits bound ``u'`` to an interval, and the
   jerk limits bound ``u''`` (the effort is linear in ``qdd``, hence in ``u'``);
 - :func:`brake` steps ``u''`` every ``step_s``: as hard a deceleration as those intervals allow
-  at the current state, until the constant jerk that lands at rest (``u = u' = 0`` together,
-  ``u'' = u'^2 / 2u``) would need more than the jerk bound allows; then it lands. That is a
-  braking controller with the path's own bounds (what a drive's jerk-limited stop does, along a
-  path instead of per joint);
-- :func:`fastest_stop` runs it on shares of the limits (all of them first) and returns the first
-  stop whose certificate's rates pass: the stop's ``u`` is piecewise cubic in time, its
-  ``u'`` and ``u''`` piecewise linear and constant.
+  at the current state (and at the step's end), until the constant jerk that lands at rest
+  (``u = u' = 0`` together, ``u'' = u'^2 / 2u``) would need more than the jerk bound allows;
+  then it lands, that jerk recomputed every step. That is a braking controller with the path's
+  own bounds (what a drive's jerk-limited stop does, along a path instead of per joint). A
+  state past a share's jerk bound (the old motion may be at its limit) takes the next share;
+- the controller can steer itself into states no jerk keeps within every joint's limit, so
+  :func:`fastest_stop` also tries the smooth stop (:func:`delayed_stop`: ``sigma' = 1 -
+  smoothstep``, the jerk continuous), and both after delays that follow the old motion (a
+  motion at its acceleration or jerk limit cannot start braking at once), and returns the
+  fastest whose certificate's rates pass (:class:`StopSearch`: which shares, delays, halvings).
 
 :class:`SpeedStop` is the warp ``sigma = t(S(t))`` of the old motion (``S`` the distance covered),
 so the stop is a :class:`~optimization.replan.motions.Warped` old motion: exact at the junction
