@@ -193,7 +193,8 @@ def _add_bench(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
         "cycle against three references; load: loading time of files of 10 000 obstacles and "
         "30 000 keys; serve: the planning server's latency against the command line and the "
         "in-process call; replan: replanning a motion under way in changed cells, with "
-        "independent checks (files in --out, default bench-out/replan). Times are "
+        "independent checks (--count scenarios of each version, three cells each; files in "
+        "--out, default bench-out/replan; --count 30 takes about 15 minutes). Times are "
         "medians over runs in one process.",
         formatter_class=fmt,
         epilog=_BENCH_EXAMPLES,

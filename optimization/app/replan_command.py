@@ -5,7 +5,7 @@ as executed (the old one up to the junction, then the new one) and a ``replan`` 
 (:mod:`optimization.replan`). Exit 1 when even the fastest stop collides (``error: unavoidable:
 link2 meets box_3 at t = 1.234 s``, nothing written); exit 2 for a result that does not belong
 to the scenario or a ``T`` outside the motion. Unless ``--quiet``, one JSON object on stdout:
-the ``replan`` block with the executed motion's ``duration``.
+the ``replan`` block with the executed motion's ``duration`` (a cycle: its new cycle time).
 """
 
 from __future__ import annotations
@@ -87,7 +87,7 @@ def replan_command(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     result = replan_document(replanned, doc)
     write_atomic(out, dumps_result(result))
-    if not args.quiet:
-        assert replanned.motion is not None
-        print(json.dumps({**replanned.block(), "duration": replanned.motion.duration_s}))
+    if not args.quiet:  # the motion's duration, or the cycle's time
+        duration = result.get("cycle_time_s", result.get("trajectory", {}).get("duration"))
+        print(json.dumps({**replanned.block(), "duration": duration}))
     return EXIT_OK
