@@ -14,7 +14,7 @@ from optimization.core.samples import sample_trajectory, trajectory_metrics
 from optimization.errors import CertificationError
 from optimization.plane.checks import plane_certificate
 from optimization.plane.refine import RefineResult, RefineStatus
-from optimization.result.plane import trajectory_json, optimization_json
+from optimization.result.plane import optimization_json, trajectory_json
 from scara import J_PER_KWH, Scara, mechanical_energy_j
 from scara.drake_model import cached_drake_model
 from tests.optimization.cases import (
