@@ -2,7 +2,8 @@
 motion as executed from t = 0, with a ``replan`` block (``docs/formats.md``).
 
 - ``unchanged``: the old result, with the new cell as its ``scenario`` and the remainder's
-  certificate in the new cell as ``optimization.certificate``;
+  certificate in the new cell as ``optimization.certificate`` (the old one when the warm
+  replanner's quick check answered, :mod:`optimization.replan.warm`);
 - ``continued`` and ``stopped`` with the goal reached: the result of the motion planned from rest
   (its ``path``: the new plan from the junction or from the stop), whose ``trajectory`` and
   ``optimization.certificate`` are replaced by the executed motion's;
@@ -45,7 +46,7 @@ def replan_document(
     if replanned.old is not None and replanned.old.is_cycle:
         return _cycle_document(replanned, old, dt_s)
     motion, cert = replanned.motion, replanned.certificate
-    if motion is None or cert is None:
+    if motion is None:
         raise ValueError("no motion to write")
     version = int(old["version"])
     if replanned.outcome is Outcome.UNCHANGED:
@@ -74,10 +75,13 @@ def replan_document(
         else:
             block = arm_result.trajectory_block(executed, dt_s)
             doc["trajectory"], doc["metrics"] = block["trajectory"], block["metrics"]
-    certificate = (
-        plane_result.certificate_json(cert) if version == 1 else arm_result.certificate_json(cert)
-    )
-    doc.setdefault("optimization", {})["certificate"] = certificate
+    if cert is not None:  # None: unchanged by the quick check, the old certificate stands
+        certificate = (
+            plane_result.certificate_json(cert)
+            if version == 1
+            else arm_result.certificate_json(cert)
+        )
+        doc.setdefault("optimization", {})["certificate"] = certificate
     doc["replan"] = replanned.block()
     return doc
 

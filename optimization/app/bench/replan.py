@@ -11,8 +11,9 @@ motion draws a time ``at`` (10 % to 60 % of the motion) and three changed cells:
   cm tall), which should change nothing;
 - **moved**: an existing obstacle moved by 1 to 3 cm.
 
-Each is replanned (:func:`optimization.replan.replan`, default commit 50 ms). Reported: the
-outcome counts; the latency (the call's wall time) per outcome, median and p95; the
+Each is replanned by a warm replanner (:class:`optimization.replan.Replanner`, made from the
+result before the change is known; default commit 50 ms). Reported: the outcome counts; the
+latency (the call's wall time) per outcome, median and p95; the
 continuation's time from the junction to the goal against a motion planned from rest at the
 junction's position in the same cell (what the moving start saves or costs). Three checks:
 
@@ -53,7 +54,7 @@ from scipy import ndimage
 from optimization.app.bench.arm import CONFIRM_CELL_RAD, independent_clearance, no_path_confirmed
 from optimization.errors import CertificationError
 from optimization.export.source import read_result
-from optimization.replan import Outcome, replan
+from optimization.replan import Outcome, Replanner, replan
 from optimization.replan.cell import Cell
 from optimization.replan.document import replan_document
 from optimization.replan.motions import Window, state_at
@@ -262,8 +263,9 @@ def _from_rest(cell: Cell, q: np.ndarray) -> float:
 def _case(name: str, doc: dict[str, Any], kind: str, new: Any, at: float) -> Case:
     source = read_result(doc)
     piece, robot = source.pieces[0], source.robot
+    warm = Replanner.of(doc, robot=robot)  # ready before the change is known
     t0 = time.perf_counter()
-    answer = replan(doc, new, at)
+    answer = warm.replan(new, at)
     latency = time.perf_counter() - t0
     cell = Cell(new, robot, piece.limits)
     q_junction = state_at(piece.reference, answer.junction_s)[0]
