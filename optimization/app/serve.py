@@ -197,6 +197,8 @@ class PlanningServer:
 
         if not isinstance(text.Value, str):
             return answer(2, "ScenarioJson: not a string", "", 0)
+        if isinstance(at.Value, bool) or not isinstance(at.Value, (int, float)):
+            return answer(2, f"AtS: not a number ({at.Value!r})", "", 0)
         old = self._jobs.get(int(job.Value)) if isinstance(job.Value, int) else None
         if old is None:
             return answer(2, f"Job: no job {job.Value}", "", 0)
