@@ -28,6 +28,7 @@ __all__ = [
     "ScaledMotion",
     "SplineMotion",
     "TimeLaw",
+    "Window",
     "sample_times",
 ]
 
@@ -281,3 +282,25 @@ class ChainMotion:
                 for o, v in zip(out, vals, strict=True):
                     o[mask] = v
         return out[0], out[1], out[2], out[3]
+
+
+@dataclass(frozen=True)
+class Window:
+    """``base`` on ``[t0, t1]``, shifted to ``[0, t1 - t0]``."""
+
+    base: Motion
+    t0: float
+    t1: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.t1 - self.t0
+
+    def breakpoints_s(self) -> Array:
+        b = np.asarray(self.base.breakpoints_s(), dtype=float)
+        inside = b[(b > self.t0) & (b < self.t1)] - self.t0
+        return np.asarray(np.concatenate([[0.0], inside, [self.duration_s]]))
+
+    def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
+        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
+        return self.base.evaluate(self.t0 + tt)

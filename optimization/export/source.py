@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from optimization.arm.checks import arm_certificate
 from optimization.core.certificate import Certificate
 from optimization.core.limits import JointLimits
-from optimization.core.motion import Motion
+from optimization.core.motion import Motion, Window
 from optimization.export.executed import Interpolated
 from optimization.plane.checks import plane_certificate
 from scara import Scara
@@ -94,7 +94,7 @@ class Source:
         scenario = piece.scenario
         keep = piece.keep_m
         if piece.from_s > 0.0:  # a replanned result: from the change on, the arm moving there
-            motion = _From(motion, piece.from_s)
+            motion = Window(motion, piece.from_s, motion.duration_s)
             start = motion.evaluate(np.zeros(1))[0][0]
             rest = (False, True)
             if keep is not None:  # what is left of the depart there
@@ -119,26 +119,6 @@ class Source:
             prisms=piece.prisms,
             rest=rest,
         )
-
-
-@dataclass(frozen=True)
-class _From:
-    """``base`` from ``start_s`` on, shifted to start at 0."""
-
-    base: Motion
-    start_s: float
-
-    @property
-    def duration_s(self) -> float:
-        return self.base.duration_s - self.start_s
-
-    def breakpoints_s(self) -> Array:
-        b = np.asarray(self.base.breakpoints_s(), dtype=float) - self.start_s
-        return np.asarray(np.concatenate([[0.0], b[(b > 0.0) & (b < self.duration_s)]]))
-
-    def evaluate(self, t: Any) -> tuple[Array, Array, Array, Array]:
-        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
-        return self.base.evaluate(tt + self.start_s)
 
 
 def smallest_clearances(certs: list[Certificate]) -> dict[str, float]:

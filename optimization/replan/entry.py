@@ -4,21 +4,20 @@ whole arm (:func:`optimization.replan.search.replan_motion`), or a pick-and-plac
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Mapping
 from typing import Any
 
-from optimization.export.source import Source, read_result
+from optimization.export.source import Source
 from optimization.replan.cycle import cycle_replanned, replan_cycle
 from optimization.replan.search import (
     DEFAULT_COMMIT_S,
     Replanned,
     check_result,
+    read_motion,
     replan_motion,
 )
 from scara import Scara
-from tpp.errors import ScenarioError
 from tpp.problem.cycle import CycleScenario
 from tpp.problem.scene import Scene
 
@@ -47,11 +46,7 @@ def replan(
     if not isinstance(scenario, CycleScenario):
         return replan_motion(result, scenario, at_s, commit_s=commit_s, robot=robot)
     t0 = time.perf_counter()
-    robot = robot or Scara()
-    doc = None if isinstance(result, Source) else result
-    source = result if isinstance(result, Source) else read_result(result, robot=robot)
-    if not (math.isfinite(commit_s) and commit_s >= 0.0):
-        raise ScenarioError(f"commit: must be a finite number >= 0, got {commit_s!r}")
+    robot, doc, source = read_motion(result, robot, commit_s)
     check_result(source, doc, scenario, at_s)
     found, junction, _ = replan_cycle(source, doc, scenario, at_s, commit_s, robot)
     return cycle_replanned(found, source, scenario, at_s, junction, t0)

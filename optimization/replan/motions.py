@@ -1,7 +1,8 @@
 """The motions a replan joins: a piece of a motion, a motion brought to a stop along its own path,
 and a quintic from a moving state onto another motion.
 
-- :class:`Window`: ``base`` between two of its times, shifted to start at 0.
+- :class:`~optimization.core.motion.Window` (the trajectory core's): ``base`` between two of its
+  times, shifted to start at 0.
 - :class:`Warped`: ``base`` run on a time warp ``q(t) = base(sigma(t))``, derivatives by the
   chain rule (``qd = b' s'``, ``qdd = b'' s'^2 + b' s''``, ``qddd = b''' s'^3 + 3 b'' s' s'' +
   b' s'''``). With ``sigma'(0) = 1`` and ``sigma''(0) = 0`` it leaves ``base``'s state at its
@@ -20,7 +21,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from optimization.core.motion import Motion
+from optimization.core.motion import Motion, Window
 from optimization.export.executed import Interpolated
 
 __all__ = ["Densified", "TimeWarp", "Warped", "Window", "quintic_join", "state_at"]
@@ -32,28 +33,6 @@ def state_at(motion: Motion, t: float) -> tuple[Array, Array, Array]:
     """``motion``'s position, velocity and acceleration at time ``t``, each ``(n,)``."""
     q, qd, qdd, _ = motion.evaluate(np.array([t]))
     return q[0], qd[0], qdd[0]
-
-
-@dataclass(frozen=True)
-class Window:
-    """``base`` on ``[t0, t1]``, shifted to ``[0, t1 - t0]``."""
-
-    base: Motion
-    t0: float
-    t1: float
-
-    @property
-    def duration_s(self) -> float:
-        return self.t1 - self.t0
-
-    def breakpoints_s(self) -> Array:
-        b = np.asarray(self.base.breakpoints_s(), dtype=float)
-        inside = b[(b > self.t0) & (b < self.t1)] - self.t0
-        return np.asarray(np.concatenate([[0.0], inside, [self.duration_s]]))
-
-    def evaluate(self, t: ArrayLike) -> tuple[Array, Array, Array, Array]:
-        tt = np.clip(np.asarray(t, dtype=float).reshape(-1), 0.0, self.duration_s)
-        return self.base.evaluate(self.t0 + tt)
 
 
 @dataclass(frozen=True)

@@ -60,6 +60,7 @@ __all__ = [
     "Replanned",
     "answer_motion",
     "check_result",
+    "read_motion",
     "replan_motion",
 ]
 
@@ -219,6 +220,19 @@ def check_result(
     return piece
 
 
+def read_motion(
+    result: Mapping[str, Any] | Source, robot: Scara | None, commit_s: float
+) -> tuple[Scara, Mapping[str, Any] | None, Source]:
+    """The robot, the result document (None when a :class:`Source` was given) and the motion
+    read back; a negative or non-finite ``commit_s`` is a :class:`ScenarioError`."""
+    robot = robot or Scara()
+    doc = None if isinstance(result, Source) else result
+    source = result if isinstance(result, Source) else read_result(result, robot=robot)
+    if not (math.isfinite(commit_s) and commit_s >= 0.0):
+        raise ScenarioError(f"commit: must be a finite number >= 0, got {commit_s!r}")
+    return robot, doc, source
+
+
 def replan_motion(
     result: Mapping[str, Any] | Source,
     scenario: Scene,
@@ -238,11 +252,7 @@ def replan_motion(
         outside the motion, ``commit_s`` is negative, or the result file is not one.
     """
     t0 = time.perf_counter()
-    robot = robot or Scara()
-    doc = None if isinstance(result, Source) else result
-    source = result if isinstance(result, Source) else read_result(result, robot=robot)
-    if not (math.isfinite(commit_s) and commit_s >= 0.0):
-        raise ScenarioError(f"commit: must be a finite number >= 0, got {commit_s!r}")
+    robot, doc, source = read_motion(result, robot, commit_s)
     piece = check_result(source, doc, scenario, at_s)
     if isinstance(scenario, CycleScenario):
         raise ScenarioError("cycle: replanned by optimization.replan.replan")

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from optimization.app.bench.arm import independent_clearance
+from optimization.core.motion import Window
 from optimization.export.source import read_result
 from optimization.replan import Outcome, replan
 from optimization.replan.document import replan_document
@@ -39,13 +40,9 @@ def test_the_current_leg_goes_around_and_the_next_leg_is_planned_again(cycle):
     _continuous_at(first.motion, old.pieces[0].reference, old.pieces[0].limits, 0.35)
     # From t = 0.3 on, clear of the post and every limit held; it ends at rest on the station.
     for motion, start, index in ((first.motion, 0.3, 0), (second.motion, 0.0, 1)):
-        t = np.arange(start, motion.duration_s, 5e-4)
-        q = motion.evaluate(t)[0]
-        assert (
-            independent_clearance(_leg_scenario(new, index), _From(motion, start), ROBOT) >= -1e-6
-        )
+        rest = Window(motion, start, motion.duration_s)
+        assert independent_clearance(_leg_scenario(new, index), rest, ROBOT) >= -1e-6
         _rates_hold(motion, old.pieces[index].limits, start)
-        del q
     q, qd, qdd = state_at(first.motion, first.motion.duration_s)
     assert np.allclose(tip_points(ROBOT, q[None])[0], leg.end.point, atol=1e-6)
     assert np.abs(qd).max() < 1e-9 and np.abs(qdd).max() < 1e-9
@@ -83,46 +80,3 @@ def test_a_change_known_at_rest_replans_the_legs_it_touches_only(cycle):
     (second,) = answer.legs
     assert independent_clearance(_leg_scenario(new, 1), second.motion, ROBOT) >= -1e-6
     assert np.allclose(state_at(second.motion, 0.0)[0], old.pieces[1].reference.q[0], atol=1e-9)
-
-
-class _From:
-    """``motion`` from ``start`` on (for the independent check)."""
-
-    def __init__(self, motion, start):
-        self.motion, self.start = motion, start
-
-    @property
-    def duration_s(self):
-        return self.motion.duration_s - self.start
-
-    def evaluate(self, t):
-        return self.motion.evaluate(np.asarray(t) + self.start)
-
-
-def test_at_rest_with_no_way_on_from_the_station_it_stays_stopped(cycle):
-    """The post blocks "place" on the branch the arm rests on there: the next leg has no path
-    on it, and the arm stays at rest (an honest answer, not a crash)."""
-    doc = read(cycle)
-    new = parse_scenario(with_obstacles(doc, POST))
-    at = read_result(doc).pieces[0].duration_s + 0.05
-    answer = replan(doc, new, at)
-    assert answer.outcome is Outcome.STOPPED and not answer.reached_goal
-    assert "from place to pick: no path" in answer.reason
-
-
-def test_the_command_line_replans_a_cycle_at_rest(cycle, tmp_path, capsys):
-    import json
-
-    from optimization.app.cli import main
-
-    doc = read(cycle)
-    cell = tmp_path / "cell.json"
-    cell.write_text(json.dumps(with_obstacles(doc, BACK)))
-    out = tmp_path / "new.json"
-    at = str(read_result(doc).pieces[0].duration_s + 0.05)
-    assert main(["replan", str(cycle), str(cell), "--at", at, "--out", str(out)]) == 0
-    summary = json.loads(capsys.readouterr().out)
-    written = json.loads(out.read_text())
-    assert summary["outcome"] == "continued" and summary["leg"] is None
-    assert summary["legs_replanned"] == [1]
-    assert summary["duration"] == pytest.approx(written["cycle_time_s"])

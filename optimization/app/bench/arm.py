@@ -29,7 +29,9 @@ import math
 import statistics
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import ndimage
@@ -44,7 +46,15 @@ from tpp.cspace.planner import plan_arm_path
 from tpp.generate.arm import random_scenarios3d
 from tpp.problem.scenario3d import Scenario3D
 
-__all__ = ["ArmRow", "against_best", "certified_duration", "main", "no_path_confirmed", "run"]
+__all__ = [
+    "ArmRow",
+    "against_best",
+    "certified_duration",
+    "ends_apart",
+    "main",
+    "no_path_confirmed",
+    "run",
+]
 
 #: Step of the independent clearance check along the written trajectory [s].
 CHECK_DT_S = 2e-4
@@ -104,18 +114,20 @@ def independent_clearance(scenario: Scenario3D, motion: object, robot: Scara) ->
     return min(float(d.min(initial=math.inf)) for d in dist.values()) - scenario.safety_margin_m
 
 
-def no_path_confirmed(scenario: Scenario3D, robot: Scara) -> bool:
-    """Whether the optimistic fine search (module docstring) also finds start and goal apart."""
-    checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+def ends_apart(scenario: Any, robot: Scara, is_free: Callable[[np.ndarray], np.ndarray]) -> bool:
+    """The optimistic grid search's verdict: joints 1-2 on cells of ``CONFIRM_CELL_RAD``, a cell
+    free when ``is_free`` says so of its centre (``(N, 2)`` angles -> ``(N,)`` bool),
+    4-connected (cells that touch only at a corner do not join: that would hop through a wall),
+    start and goal joined to the free cells around them on any allowed branch; True when they
+    are apart (module docstring)."""
     lo, hi = robot.q_lower(), robot.q_upper()
     n = np.floor((hi - lo) / CONFIRM_CELL_RAD).astype(int)
     axes = [lo[k] + (np.arange(n[k]) + 0.5) * (hi[k] - lo[k]) / n[k] for k in range(2)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
-    rooms = checker.rooms(grid.reshape(-1, 2))
-    free = np.all(rooms >= -1e-5, axis=1).reshape(grid.shape[:2])  # no planning buffer
+    free = np.asarray(is_free(grid.reshape(-1, 2))).reshape(grid.shape[:2])
     labels, _ = ndimage.label(free)  # 4-connected: no diagonal hop between blocked corners
 
-    def cells(point: tuple[float, float, float], elbow: int | None) -> set[int]:
+    def cells(point: Any, elbow: int | None) -> set[int]:
         out = set()
         for branch in (1, -1) if elbow is None else (elbow,):
             try:
@@ -131,6 +143,13 @@ def no_path_confirmed(scenario: Scenario3D, robot: Scara) -> bool:
     return not (
         cells(scenario.start, scenario.start_elbow) & cells(scenario.goal, scenario.goal_elbow)
     )
+
+
+def no_path_confirmed(scenario: Scenario3D, robot: Scara) -> bool:
+    """Whether the optimistic fine search (module docstring) also finds start and goal apart:
+    a configuration free when the arm with the quill fully up is (no planning buffer)."""
+    checker = ArmChecker.from_scenario(scenario, robot, 0.0)
+    return ends_apart(scenario, robot, lambda q: np.all(checker.rooms(q) >= -1e-5, axis=1))
 
 
 def run(count: int, seed: int, *, repeats: int = 3) -> list[ArmRow]:

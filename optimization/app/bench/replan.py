@@ -49,9 +49,8 @@ from typing import Any
 
 import numpy as np
 import shapely
-from scipy import ndimage
 
-from optimization.app.bench.arm import CONFIRM_CELL_RAD, independent_clearance, no_path_confirmed
+from optimization.app.bench.arm import ends_apart, independent_clearance, no_path_confirmed
 from optimization.errors import CertificationError
 from optimization.export.source import read_result
 from optimization.replan import Outcome, Replanner, replan
@@ -61,7 +60,7 @@ from optimization.replan.motions import Window, state_at
 from optimization.replan.stop import StopSearch, fastest_stop
 from optimization.result import result_document
 from optimization.solve import solve
-from scara import Scara, UnreachableError, ik
+from scara import Scara
 from scara.kinematics import fk, tip_points
 from tpp.errors import NoPathError, ScenarioError
 from tpp.generate.arm import random_scenarios3d
@@ -215,34 +214,18 @@ def _rates_ok(motion: Any, limits: Any) -> bool:
 
 def plane_no_path_confirmed(scenario: Scenario, robot: Scara) -> bool:
     """The optimistic search of :func:`optimization.app.bench.arm.no_path_confirmed` for the
-    tool point: joint-space cells of 0.5 degree free when the tool point at their centre is (in
-    the map, the margin from every shape), 4-connected, start and goal on their branches."""
+    tool point: a configuration free when the tool point is (in the map, the margin from every
+    shape)."""
     field = ObstacleField.from_scenario(scenario)
-    lo, hi = robot.q_lower(), robot.q_upper()
-    n = np.floor((hi - lo) / CONFIRM_CELL_RAD).astype(int)
-    axes = [lo[k] + (np.arange(n[k]) + 0.5) * (hi[k] - lo[k]) / n[k] for k in range(2)]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
-    p = fk(robot, grid)
     o = np.asarray(scenario.map.origin)
-    inside = np.all((p >= o) & (p <= o + np.asarray(scenario.map.size)), axis=1)
-    free = inside & (field.distance(p) >= scenario.safety_margin_m)
-    labels, _ = ndimage.label(free.reshape(n[0], n[1]))
+    size = np.asarray(scenario.map.size)
 
-    def cells(point: Any, elbow: int | None) -> set[int]:
-        out = set()
-        for branch in (1, -1) if elbow is None else (elbow,):
-            try:
-                q = ik(robot, point, elbow=branch)
-            except UnreachableError:
-                continue
-            idx = np.clip(((q - lo) / (hi - lo) * n).astype(int), 0, n - 1)
-            block = labels[max(idx[0] - 1, 0) : idx[0] + 2, max(idx[1] - 1, 0) : idx[1] + 2]
-            out |= {int(v) for v in block.ravel() if v > 0}
-        return out
+    def is_free(q: np.ndarray) -> np.ndarray:
+        p = fk(robot, q)
+        inside = np.all((p >= o) & (p <= o + size), axis=1)
+        return np.asarray(inside & (field.distance(p) >= scenario.safety_margin_m))
 
-    return not (
-        cells(scenario.start, scenario.start_elbow) & cells(scenario.goal, scenario.goal_elbow)
-    )
+    return ends_apart(scenario, robot, is_free)
 
 
 def _path_exists(cell: Cell, q: np.ndarray) -> bool:
@@ -261,9 +244,9 @@ def _from_rest(cell: Cell, q: np.ndarray) -> float:
 
 
 def _case(name: str, doc: dict[str, Any], kind: str, new: Any, at: float) -> Case:
-    source = read_result(doc)
+    warm = Replanner.of(doc)  # ready before the change is known
+    source = warm.source
     piece, robot = source.pieces[0], source.robot
-    warm = Replanner.of(doc, robot=robot)  # ready before the change is known
     t0 = time.perf_counter()
     answer = warm.replan(new, at)
     latency = time.perf_counter() - t0
