@@ -80,3 +80,32 @@ def test_a_change_known_at_rest_replans_the_legs_it_touches_only(cycle):
     (second,) = answer.legs
     assert independent_clearance(_leg_scenario(new, 1), second.motion, ROBOT) >= -1e-6
     assert np.allclose(state_at(second.motion, 0.0)[0], old.pieces[1].reference.q[0], atol=1e-9)
+
+
+def test_at_rest_with_no_way_on_from_the_station_it_stays_stopped(cycle):
+    """The post blocks "place" on the branch the arm rests on there: the next leg has no path
+    on it, and the arm stays at rest (an honest answer, not a crash)."""
+    doc = read(cycle)
+    new = parse_scenario(with_obstacles(doc, POST))
+    at = read_result(doc).pieces[0].duration_s + 0.05
+    answer = replan(doc, new, at)
+    assert answer.outcome is Outcome.STOPPED and not answer.reached_goal
+    assert "from place to pick: no path" in answer.reason
+
+
+def test_the_command_line_replans_a_cycle_at_rest(cycle, tmp_path, capsys):
+    import json
+
+    from optimization.app.cli import main
+
+    doc = read(cycle)
+    cell = tmp_path / "cell.json"
+    cell.write_text(json.dumps(with_obstacles(doc, BACK)))
+    out = tmp_path / "new.json"
+    at = str(read_result(doc).pieces[0].duration_s + 0.05)
+    assert main(["replan", str(cycle), str(cell), "--at", at, "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    written = json.loads(out.read_text())
+    assert summary["outcome"] == "continued" and summary["leg"] is None
+    assert summary["legs_replanned"] == [1]
+    assert summary["duration"] == pytest.approx(written["cycle_time_s"])
