@@ -47,12 +47,16 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from scara.prisms import Prism, PrismKind, circle_prism, polygon_prism, rectangle_prism
 from scara.robot import MOVING_BODIES, ArmBodies, Body, Scara, ScaraError
+
+if TYPE_CHECKING:
+    from scara.distance_kernel import PackedPrisms
 
 __all__ = [
     "MOVING_BODIES",
@@ -63,11 +67,13 @@ __all__ = [
     "base_clearance",
     "base_touches",
     "body_distances",
+    "body_rows",
     "check_base_clear",
     "circle_prism",
     "clearance",
     "clearance_bounds",
     "lipschitz_bounds",
+    "packed_prisms",
     "polygon_prism",
     "rectangle_prism",
 ]
@@ -140,21 +146,27 @@ def _solid_distance(
 
 
 def _footprints(
-    robot: Scara, q: FloatArray
+    robot: Scara, q: FloatArray, names: Sequence[str] = MOVING_BODIES
 ) -> dict[str, tuple[FloatArray, FloatArray, float, FloatArray]]:
-    """Per moving body: segment ends ``a``, ``b`` ``(N, 2)``, radius [m], bottom ``(N,)`` [m]."""
+    """Per moving body of ``names``: segment ends ``a``, ``b`` ``(N, 2)``, radius [m], bottom
+    ``(N,)`` [m]."""
     l1, l2 = robot.l1_m, robot.l2_m
-    t1, t12 = q[:, 0], q[:, 0] + q[:, 1]
-    joint1 = np.zeros((q.shape[0], 2))
+    t1 = q[:, 0]
     joint2 = np.stack([l1 * np.cos(t1), l1 * np.sin(t1)], axis=1)
-    tip = joint2 + np.stack([l2 * np.cos(t12), l2 * np.sin(t12)], axis=1)
     bodies = robot.bodies
-    ones = np.ones(q.shape[0])
-    return {
-        "link1": (joint1, joint2, bodies.link1.radius_m, bodies.link1.z_range_m[0] * ones),
-        "link2": (joint2, tip, bodies.link2.radius_m, bodies.link2.z_range_m[0] * ones),
-        "quill": (tip, tip, bodies.quill.radius_m, bodies.tip_height_m - q[:, 2]),
-    }
+    out: dict[str, tuple[FloatArray, FloatArray, float, FloatArray]] = {}
+    if "link1" in names:
+        bottom = np.full(q.shape[0], bodies.link1.z_range_m[0])
+        out["link1"] = (np.zeros((q.shape[0], 2)), joint2, bodies.link1.radius_m, bottom)
+    if "link2" in names or "quill" in names:
+        t12 = t1 + q[:, 1]
+        tip = joint2 + np.stack([l2 * np.cos(t12), l2 * np.sin(t12)], axis=1)
+        if "link2" in names:
+            bottom = np.full(q.shape[0], bodies.link2.z_range_m[0])
+            out["link2"] = (joint2, tip, bodies.link2.radius_m, bottom)
+        if "quill" in names:
+            out["quill"] = (tip, tip, bodies.quill.radius_m, bodies.tip_height_m - q[:, 2])
+    return out
 
 
 def _configurations(q: ArrayLike) -> tuple[FloatArray, bool]:
@@ -278,30 +290,54 @@ def clearance_bounds(
     Each prism is first bounded by a disk that holds its footprint (the distance to the disk
     is a lower bound on the distance to the prism); the exact distance (:func:`body_distances`)
     is computed only for the configurations where that bound is below ``exact_below_m`` (a
-    circle's disk is its footprint: there the bound is the exact distance already).
+    circle's disk is its footprint: there the bound is the exact distance already). The loop is
+    compiled (:mod:`scara.distance_kernel`), the same arithmetic as :func:`body_distances`'.
     ``which`` limits each body to some prisms (indices; default all; ``+inf`` with none) and
     leaves out the bodies it does not name.
     """
+    # Imported here: numba's import costs a third of a second that the plane never needs.
+    from scara.distance_kernel import arm_bounds
+
     q2, _ = _configurations(q)
-    out: dict[str, FloatArray] = {}
-    disks = [_bounding_circle(p) for p in prisms]
-    for name, (a, b, r, zb) in _footprints(robot, q2).items():
-        if which is not None and name not in which:
-            continue
-        best = np.full(q2.shape[0], np.inf)
-        for k in which[name] if which is not None else range(len(prisms)):
-            prism = prisms[k]
-            center, radius = disks[k]
-            low_xy = _point_segment(center, a, b) - radius - r
-            low = _solid_distance(low_xy, zb, prism.height_m)
-            # A circle's disk is its footprint: the bound is already its exact distance.
-            near = np.nonzero(low < exact_below_m)[0]
-            if near.size and prism.kind is not PrismKind.CIRCLE:
-                sd = _segment_prism_xy(a[near], b[near], prism) - r
-                low[near] = _solid_distance(sd, zb[near], prism.height_m)
-            np.minimum(best, low, out=best)
-        out[name] = best
-    return out
+    mask = np.zeros((len(MOVING_BODIES), len(prisms)), dtype=bool)
+    for row, name in enumerate(MOVING_BODIES):
+        if which is None:
+            mask[row] = True
+        elif name in which:
+            mask[row, list(which[name])] = True
+    bounds = arm_bounds(
+        q2,
+        (robot.l1_m, robot.l2_m),
+        body_rows(robot),
+        mask,
+        exact_below_m,
+        packed_prisms(tuple(prisms)),
+    )
+    return {
+        name: bounds[:, row]
+        for row, name in enumerate(MOVING_BODIES)
+        if which is None or name in which
+    }
+
+
+def body_rows(robot: Scara) -> FloatArray:
+    """Per moving body, its radius and bottom [m] (the quill's at ``d3 = 0``), ``(3, 2)``."""
+    bodies = robot.bodies
+    return np.array(
+        [
+            [bodies.link1.radius_m, bodies.link1.z_range_m[0]],
+            [bodies.link2.radius_m, bodies.link2.z_range_m[0]],
+            [bodies.quill.radius_m, bodies.tip_height_m],
+        ]
+    )
+
+
+@functools.lru_cache(maxsize=256)
+def packed_prisms(prisms: tuple[Prism, ...]) -> PackedPrisms:
+    """The prisms with their bounding disks as the compiled loop reads them, made once."""
+    from scara.distance_kernel import PackedPrisms
+
+    return PackedPrisms(prisms, [_bounding_circle(p) for p in prisms])
 
 
 def base_clearance(

@@ -33,7 +33,9 @@ angles, and a vertical move up from a free configuration is free.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -44,9 +46,11 @@ from scara.bodies import (
     MOVING_BODIES,
     Prism,
     body_distances,
+    body_rows,
     circle_prism,
     clearance_bounds,
     lipschitz_bounds,
+    packed_prisms,
     polygon_prism,
     rectangle_prism,
 )
@@ -54,6 +58,9 @@ from scara.kinematics import fk
 from tpp.problem.scenario import Circle, Obstacle, Rectangle, obstacle_name
 from tpp.problem.scenario3d import Scenario3D
 from tpp.tolerances import HARD_TOL_M, PLAN_BUFFER_M
+
+if TYPE_CHECKING:
+    from scara.distance_kernel import PackedPrisms
 
 __all__ = [
     "EXACT_WITHIN_M",
@@ -71,6 +78,8 @@ MAX_SPLITS = 10
 SAMPLE_STEP_RAD = 0.02
 #: The tool tip's column of :meth:`ArmChecker.rooms`.
 _TIP = 3
+#: From how many configurations :meth:`ArmChecker.rooms` computes link 1 once per theta1.
+_UNIQUE_FROM = 256
 
 Array = NDArray[np.float64]
 
@@ -221,53 +230,91 @@ class ArmChecker:
         reach = self.margin_m + PLAN_BUFFER_M
         return {name: heights > bottoms[name] - reach for name in MOVING_BODIES}
 
-    def rooms(self, q: ArrayLike, *, known: dict[str, Array] | None = None) -> Array:
+    def rooms(
+        self,
+        q: ArrayLike,
+        *,
+        known: dict[str, Array] | None = None,
+        skip_below_rad: float = -math.inf,
+    ) -> Array:
         """Per body and for the tip, how far each configuration ``(N, 2)`` is from not free:
         ``(N, 5)``, the bodies' clearances minus the margin (over the :attr:`relevant`
         prisms; ``inf`` with none) and the tip's distance inside the map rectangle plus
         ``HARD_TOL_M`` [m], and with a fixed elbow ``elbow * theta2`` [rad] (else ``inf``);
         ``-inf`` outside the joint limits. Clearances beyond ``EXACT_WITHIN_M``
         of the margin are lower bounds (exact nearer: all that proofs need). ``known`` gives
-        some bodies' columns already computed for the same ``q`` (links do not depend on d3)."""
+        some bodies' columns already computed for the same ``q`` (links do not depend on d3).
+        ``skip_below_rad``: where the tip's and the elbow's columns alone put the room in joint
+        space (:meth:`room_rad`) at or below this, the bodies' columns are left ``inf`` (not
+        computed: the configuration is that far from free whatever they are)."""
+        from tpp.cspace.kernel import rooms  # numba's import: see scara.bodies
+
         q2 = np.atleast_2d(np.asarray(q, dtype=float))
-        known = known or {}
-        relevant = self.relevant
-        which = {
-            name: np.flatnonzero(relevant[name]).tolist()
-            for name in MOVING_BODIES
-            if name not in known
-        }
-        full = np.column_stack([q2, np.full(q2.shape[0], self.d3_m)])
+        n = q2.shape[0]
+        known = dict(known or {})
         reach = self.margin_m + PLAN_BUFFER_M
         exact = reach + EXACT_WITHIN_M
-        link1 = which.pop("link1", None)
-        bounds = clearance_bounds(self.robot, full, self.prisms, exact_below_m=exact, which=which)
-        if link1 is not None:
+        relevant = self.relevant
+        if "link1" not in known and n > _UNIQUE_FROM:
             # Link 1 depends on theta1 alone: a grid's rows share few values (same arithmetic).
             theta1, back = np.unique(q2[:, 0], return_inverse=True)
             rows = np.column_stack([theta1, np.zeros((theta1.size, 2))])
-            one = clearance_bounds(
-                self.robot, rows, self.prisms, exact_below_m=exact, which={"link1": link1}
-            )
-            bounds["link1"] = one["link1"][back.reshape(-1)]
-        cols = [known[n] if n in known else bounds[n] - reach for n in MOVING_BODIES]
-        tip = fk(self.robot, q2)
-        inside = np.minimum(tip - self.map_lo, self.map_hi - tip).min(axis=1) + HARD_TOL_M
-        cols.append(inside)
-        cols.append(
-            self.elbow * q2[:, 1] if self.elbow is not None else np.full(q2.shape[0], np.inf)
+            which = {"link1": np.flatnonzero(relevant["link1"]).tolist()}
+            one = clearance_bounds(self.robot, rows, self.prisms, exact_below_m=exact, which=which)
+            known["link1"] = (one["link1"] - reach)[back.reshape(-1)]
+        given = np.zeros((n, 3))
+        have = np.zeros(3, dtype=bool)
+        which_mask = np.zeros((3, len(self.prisms)), dtype=bool)
+        for row, name in enumerate(MOVING_BODIES):
+            if name in known:
+                given[:, row], have[row] = known[name], True
+            else:
+                which_mask[row] = relevant[name]
+        return rooms(
+            q2,
+            self.d3_m,
+            (self.robot.l1_m, self.robot.l2_m),
+            self._body_rows,
+            which_mask,
+            exact,
+            self._packed,
+            reach,
+            given,
+            have,
+            self._box,
+            math.nan if self.elbow is None else float(self.elbow),
+            self._limits,
+            self._norms,
+            skip_below_rad,
         )
-        out = np.column_stack(cols)
+
+    @functools.cached_property
+    def _norms(self) -> Array:
+        return np.asarray(np.linalg.norm(self.speeds, axis=1), dtype=float)
+
+    @functools.cached_property
+    def _packed(self) -> PackedPrisms:
+        return packed_prisms(self.prisms)
+
+    @functools.cached_property
+    def _body_rows(self) -> Array:
+        return body_rows(self.robot)
+
+    @functools.cached_property
+    def _box(self) -> Array:
+        """The map's corners and, in the last row, the tool tip's tolerance outside it."""
+        return np.array([self.map_lo, self.map_hi, [HARD_TOL_M, 0.0]], dtype=float)
+
+    @functools.cached_property
+    def _limits(self) -> Array:
+        """The joint box of ``theta1, theta2``, with the 1e-12 rad that a limit may be passed."""
         lo, hi = self.robot.q_lower(), self.robot.q_upper()
-        in_box = np.all((q2 >= lo - 1e-12) & (q2 <= hi + 1e-12), axis=1)
-        out[~in_box] = -np.inf
-        return np.asarray(out, dtype=float)
+        return np.array([lo - 1e-12, hi + 1e-12], dtype=float)
 
     def room_rad(self, rooms: Array) -> Array:
         """The joint-space distance ``(N,)`` [rad] within which every configuration near one
         with ``rooms`` ``(N, 5)`` is still free: ``min_k rooms_k / |L_k|``."""
-        norms = np.linalg.norm(self.speeds, axis=1)
-        return np.asarray(np.min(rooms / norms, axis=1), dtype=float)
+        return np.asarray(np.min(rooms / self._norms, axis=1), dtype=float)
 
     # Points, segments, polylines (the interface of tpp.core.space.PathChecker)
     # ---------------------

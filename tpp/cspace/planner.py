@@ -193,6 +193,7 @@ def plan_arm_path(
     alternatives: int = 1,
     required: Signature | str | None = None,
     sides: Mapping[str, Side] | None = None,
+    rooms: dict[float, tuple[dict[str, Any], dict[float, Any]]] | None = None,
 ) -> ArmPlan:
     """Plan the whole arm's motion; the result's ``status`` says whether it worked.
 
@@ -208,6 +209,10 @@ def plan_arm_path(
     ``alternatives`` of them in ``alternatives``, the default motion first when it is accepted, the
     others by their estimated time; with a constraint the returned motion is the first accepted
     one. Classes are searched on the grid that gave the default motion.
+
+    ``rooms``: per grid cell [rad], the links' rooms and each layer's rooms (per d3) that an
+    earlier call on the same scenario, robot and margin computed; used and added to (the
+    retries share it: a retry with other edges rebuilds the same maps).
     """
     method = Method(method)
     if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
@@ -238,7 +243,8 @@ def plan_arm_path(
     candidates: list[Candidate] = []
     best: tuple[float, NDArray[np.float64], float, FreeSpace] | None = None
     best_pair: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-    links: dict[str, NDArray[np.float64]] = {}
+    rooms = {} if rooms is None else rooms
+    links, rooms_at = rooms.setdefault(resolution_rad, ({}, {}))
     maps: dict[float, RoadmapLayer] = {}
     # Each layer and elbow pair, in order of a lower bound on its estimate (the vertical moves
     # plus the straight joint-space move); one whose bound cannot beat the best found is not
@@ -265,6 +271,7 @@ def plan_arm_path(
                 checker=base,
                 links=links,
                 make_bridges=last,
+                rooms_at=rooms_at,
             )
             maps[z] = RoadmapLayer(
                 space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges, waypoints
@@ -346,6 +353,7 @@ def plan_arm_path(
             alternatives=alternatives,
             required=required,
             sides=sides,
+            rooms=rooms,
         )
         return dataclasses.replace(finer, compute_time_s=elapsed + finer.compute_time_s)
     common: dict[str, Any] = dict(

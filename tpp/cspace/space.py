@@ -7,6 +7,14 @@ joint limits, the tool tip over the map), and its room to spare is how far in jo
 arm can move from it and stay free (the bodies' speed bounds,
 :meth:`tpp.cspace.checker.ArmChecker.room_rad`); necks narrower than a cell get bridge cells
 (:mod:`tpp.cspace.bridges`). Distances on this grid are in radians.
+
+Most cells of the joint box put the tool tip far outside the map. The room in joint space is
+1-Lipschitz (a joint-space step of ``d`` changes every column of
+:meth:`~tpp.cspace.checker.ArmChecker.rooms` by at most its speed bound times ``d``), so a cell
+whose tip (or elbow) column alone puts its room below ``-(res / sqrt(2) + sqrt(2) res)`` is not
+free, not a bridge candidate (those have a room of at least ``-res / sqrt(2)``) and not a
+neighbour of one (a neighbour is at most ``sqrt(2) res`` away): nothing reads its bodies'
+distances, and they are not computed. The map is the same as with every distance computed.
 """
 
 from __future__ import annotations
@@ -27,6 +35,8 @@ __all__ = ["DEFAULT_RESOLUTION_RAD", "arm_space", "grid_angles"]
 
 #: Default cell of the configuration-space grid [rad] (2 degrees).
 DEFAULT_RESOLUTION_RAD = math.radians(2.0)
+#: Beyond the distance from free that makes a cell irrelevant to the bridges [rad].
+_FAR_TOL_RAD = 1e-9
 
 
 def grid_angles(
@@ -55,15 +65,26 @@ def arm_space(
     checker: ArmChecker | None = None,
     links: dict[str, NDArray[np.float64]] | None = None,
     make_bridges: bool = True,
+    rooms_at: dict[float, NDArray[np.float64]] | None = None,
 ) -> FreeSpace:
     """The configuration-space map of one layer (module docstring). ``links``: the links'
     rooms at the grid's cells from another layer (they do not depend on d3); filled in when
-    empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.cspace.bridges`)."""
+    empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.cspace.bridges`).
+    ``rooms_at``: the cells' rooms per ``d3`` on this grid from an earlier map of the same
+    scenario, taken from there and added to (a retry with other edges rebuilds the same map)."""
     checker = (checker or ArmChecker.from_scenario(scenario, robot, d3_m)).at(d3_m)
     shape, origin, res = grid_angles(robot, resolution_rad)
     grid = Grid(shape=shape, cell=res, origin=origin)
     centers = grid.centers()
-    rooms = checker.rooms(centers.reshape(-1, 2), known=links)
+    if rooms_at is not None and d3_m in rooms_at:
+        rooms = rooms_at[d3_m].copy()
+    else:
+        # A cell whose tip or elbow alone puts it this far from free is neither free nor next
+        # to a cell the bridges look at (module docstring): it needs no body distances.
+        far = res / math.sqrt(2.0) + math.sqrt(2.0) * res + _FAR_TOL_RAD
+        rooms = checker.rooms(centers.reshape(-1, 2), known=links, skip_below_rad=-far)
+        if rooms_at is not None:
+            rooms_at[d3_m] = rooms.copy()
     if links is not None and not links:
         links.update(link1=rooms[:, 0], link2=rooms[:, 1])
     free = np.all(rooms >= 0.0, axis=1).reshape(shape)
