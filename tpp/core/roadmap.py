@@ -3,7 +3,8 @@
 Definitions (``F`` the free cells, ``d(x)`` their clearance, ``res`` the cell size):
 
 - **TPP\\*** is the skeleton ``S`` of ``F``: topology-preserving thinning (Zhang-Suen, as
-  ``skimage.morphology.skeletonize``) until it is one cell wide. It is GVD-like and encircles
+  ``skimage.morphology.skeletonize``, computed by :mod:`tpp.core.thinning`) until it is one cell
+  wide. It is GVD-like and encircles
   every obstacle.
 - **TPP(alpha)** relaxes the influence-zone rule so that non-maximal disks survive near
   obstacles, more so where obstacles crowd::
@@ -30,7 +31,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage, sparse
-from skimage.morphology import skeletonize
 
 from tpp.core.space import FreeSpace
 
@@ -44,8 +44,10 @@ ALPHA_UNIT = 0.01
 
 def skeleton_roadmap(space: FreeSpace) -> NDArray[np.bool_]:
     """Return the TPP\\* roadmap: the skeleton of the free cells, ``(rows, cols)`` bool."""
+    from tpp.core.thinning import skeleton  # numba's import: only when a roadmap is made
+
     padded = np.pad(space.free, 1, constant_values=False)
-    return np.asarray(skeletonize(padded)[1:-1, 1:-1], dtype=bool)
+    return np.asarray(skeleton(padded)[1:-1, 1:-1], dtype=bool)
 
 
 def obstacle_count(space: FreeSpace, half_width: int) -> NDArray[np.int_]:
