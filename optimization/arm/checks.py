@@ -41,7 +41,7 @@ from optimization.core.joint_box import JointBox
 from optimization.core.limits import JointLimits
 from optimization.core.motion import Motion
 from scara import Scara
-from scara.bodies import MOVING_BODIES, Prism, body_distances, lipschitz_bounds
+from scara.bodies import MOVING_BODIES, Prism, clearance_bounds, lipschitz_bounds
 from scara.kinematics import fk
 from tpp.cspace.checker import prisms_of
 from tpp.problem.scenario3d import Scenario3D
@@ -73,10 +73,9 @@ class BodyClearance:
         object.__setattr__(self, "speeds", np.vstack([bounds[name] for name in MOVING_BODIES]))
 
     def sample(self, q: Array) -> dict[str, Array]:
-        dist = body_distances(self.robot, q, list(self.prisms))
-        clear = np.column_stack(
-            [np.min(dist[name], axis=1, initial=math.inf) for name in MOVING_BODIES]
-        )
+        # Exact everywhere: the minimum of body_distances over the prisms, bit for bit (compiled).
+        dist = clearance_bounds(self.robot, q, self.prisms, exact_below_m=math.inf)
+        clear = np.column_stack([dist[name] for name in MOVING_BODIES])
         return {"clear": clear - self.margin_m}
 
     def bound(self, a: Samples, b: Samples, velocity: Array) -> dict[str, Array]:
