@@ -225,20 +225,22 @@ def _body_bound(
     axes: FloatArray,
     near: NDArray[np.bool_],
     values: FloatArray,
+    pending: NDArray[np.bool_],
 ) -> float:
     """One body's bound at one configuration: segment ``[a, b]``, radius, bottom ``zb``, over
     the prisms ``which``; ``one_row`` per prism: whether numpy's exact distance had one row,
     and ``rounding`` how numpy rounds with one row and with more (:func:`numpy_rounding`).
-    Marks in ``near`` the prisms whose disk's bound is below the threshold; ``values``: room for
-    the bounds found with square roots.
+    Marks in ``near`` the prisms whose disk's bound is below the threshold; ``values`` and
+    ``pending``: room for the bounds found with square roots and the polygons still to measure.
 
     Each disk's bound is first found within ``_TOL_M`` with square roots; its exact value (with
     numpy's hypot) only where that decides something: near the threshold, or near the minimum.
     """
     best = math.inf  # exact values
     fast = math.inf  # bounds within the tolerance
+    polygons = 0
     for k in range(disks.shape[0]):
-        near[k] = False
+        near[k], pending[k] = False, False
         if not which[k]:
             continue
         d = _point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
@@ -248,15 +250,30 @@ def _body_bound(
         if value < exact_below_m:
             near[k] = True
         values[k] = value
-        if not (near[k] and disks[k, 4] == 0.0):
+        pending[k] = near[k] and disks[k, 4] == 0.0
+        if pending[k]:
+            polygons += 1
+        else:
             fast = min(fast, value)
+    # The near polygons' exact distances, nearest disk first: a disk's bound is below its
+    # polygon's distance, so one whose bound is beyond the smallest value known cannot be the
+    # minimum and needs no exact distance.
+    done = 0
+    while done < polygons:
+        k_min, low = -1, math.inf
+        for k in range(disks.shape[0]):
+            if pending[k] and values[k] <= low:
+                k_min, low = k, values[k]
+        pending[k_min] = False
+        done += 1
+        if low > min(best, fast + _TOL_M) + 2.0 * _TOL_M:
             continue
         sd = math.inf
-        mode = rounding[0] if one_row[k] else rounding[1]
-        for p in range(pieces[k, 0], pieces[k, 1]):
+        mode = rounding[0] if one_row[k_min] else rounding[1]
+        for p in range(pieces[k_min, 0], pieces[k_min, 1]):
             piece = _segment_convex(ax, ay, bx, by, verts, axes, pieces[p, 2], pieces[p, 3], mode)
             sd = min(sd, piece)
-        best = min(best, _solid(sd - radius, zb, disks[k, 3]))
+        best = min(best, _solid(sd - radius, zb, disks[k_min, 3]))
     if fast <= best + 2.0 * _TOL_M:
         cut = min(fast, best) + 2.0 * _TOL_M
         for k in range(disks.shape[0]):
@@ -292,6 +309,7 @@ def arm_bounds_compiled(
     one_row = np.zeros(m, dtype=np.bool_)
     near = np.zeros(m, dtype=np.bool_)
     values = np.zeros(m)
+    pending = np.zeros(m, dtype=np.bool_)
     seg = np.empty((n, 3, 4))
     for i in range(n):
         t1 = q[i, 0]
@@ -322,6 +340,7 @@ def arm_bounds_compiled(
                 axes,
                 near,
                 values,
+                pending,
             )
             for k in range(m):
                 if near[k]:
@@ -373,6 +392,7 @@ def arm_bounds_compiled(
                     axes,
                     near,
                     values,
+                    pending,
                 )
         one_row[:] = False
     return out

@@ -82,9 +82,18 @@ class FreeSpace:
     @functools.cached_property
     def clearance(self) -> NDArray[np.float64]:
         """The raster clearance (see the class docstring), computed on first use [m]."""
-        padded = np.pad(self.free, 1, constant_values=False)
-        edt = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
-        return np.asarray(edt * self.grid.cell, dtype=float)
+        # Only the free cells' box matters (with a ring of non-free cells around it, which are
+        # nearer than anything beyond): configuration-space maps are mostly not free.
+        out = np.zeros(self.free.shape)
+        rows, cols = (
+            np.nonzero(np.any(self.free, axis=1))[0],
+            np.nonzero(np.any(self.free, axis=0))[0],
+        )
+        if rows.size:
+            box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+            padded = np.pad(self.free[box], 1, constant_values=False)
+            out[box] = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+        return np.asarray(out * self.grid.cell, dtype=float)
 
     def nodes(self, cells: NDArray[np.intp]) -> NDArray[np.float64]:
         """Node points ``(n, 2)`` [m] of ``[row, col]`` cells ``(n, 2)``."""

@@ -87,8 +87,8 @@ def arm_space(
             rooms_at[d3_m] = rooms.copy()
     if links is not None and not links:
         links.update(link1=rooms[:, 0], link2=rooms[:, 1])
-    free = np.all(rooms >= 0.0, axis=1).reshape(shape)
     room = checker.room_rad(rooms).reshape(shape)
+    free = room >= 0.0  # every column >= 0 (their speed bounds are > 0)
     bridges, node_xy = np.zeros(shape, dtype=bool), centers.copy()
     if make_bridges:
         found = arm_bridges(free, room, centers, checker, res)
