@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from scara.prisms import Prism, PrismKind
 
-__all__ = ["PackedPrisms", "arm_bounds", "arm_bounds_compiled", "numpy_rounding"]
+__all__ = ["PackedPrisms", "arm_bounds", "arm_bounds_compiled", "arm_ends", "numpy_rounding"]
 
 FloatArray = NDArray[np.float64]
 
@@ -284,9 +284,35 @@ def _body_bound(
 
 
 @numba.njit(cache=True)
+def arm_ends(q: FloatArray, lengths: FloatArray) -> FloatArray:
+    """Per configuration ``(theta1, theta2, ...)``, the elbow and the tip ``(x, y)``: ``(N, 4)``
+    (``scara.bodies._footprints``' arithmetic)."""
+    l1, l2 = lengths[0], lengths[1]
+    ends = np.empty((q.shape[0], 4))
+    for i in range(q.shape[0]):
+        t1 = q[i, 0]
+        jx, jy = l1 * np.cos(t1), l1 * np.sin(t1)
+        t12 = t1 + q[i, 1]
+        ends[i, 0], ends[i, 1] = jx, jy
+        ends[i, 2], ends[i, 3] = jx + l2 * np.cos(t12), jy + l2 * np.sin(t12)
+    return ends
+
+
+@numba.njit(cache=True, inline="always")
+def _segment(ends: FloatArray, i: int, body: int) -> tuple[float, float, float, float]:
+    """Body ``body``'s segment at configuration ``i``: link 1 from the base to the elbow, link 2
+    from the elbow to the tip, the quill at the tip."""
+    if body == 0:
+        return 0.0, 0.0, ends[i, 0], ends[i, 1]
+    if body == 1:
+        return ends[i, 0], ends[i, 1], ends[i, 2], ends[i, 3]
+    return ends[i, 2], ends[i, 3], ends[i, 2], ends[i, 3]
+
+
+@numba.njit(cache=True)
 def arm_bounds_compiled(
-    q: FloatArray,
-    lengths: FloatArray,
+    ends: FloatArray,
+    d3: FloatArray,
     bodies: FloatArray,
     which: NDArray[np.bool_],
     exact_below_m: float,
@@ -297,10 +323,10 @@ def arm_bounds_compiled(
     active: NDArray[np.bool_],
     rounding: NDArray[np.int64],
 ) -> FloatArray:
-    """:func:`arm_bounds` on :class:`PackedPrisms`' arrays, for other compiled loops; rows
-    that are not ``active`` are left ``inf`` (the others are as if all were computed)."""
-    n, m = q.shape[0], disks.shape[0]
-    l1, l2 = lengths[0], lengths[1]
+    """:func:`arm_bounds` on :func:`arm_ends` and :class:`PackedPrisms`' arrays, for other
+    compiled loops (``d3`` per configuration); rows that are not ``active`` are left ``inf``
+    (the others are as if all were computed)."""
+    n, m = ends.shape[0], disks.shape[0]
     out = np.full((n, 3), np.inf)
     # How many configurations are near each prism (numpy's exact distance had that many rows,
     # which decides its rounding, see _dot), and the last of them.
@@ -310,24 +336,23 @@ def arm_bounds_compiled(
     near = np.zeros(m, dtype=np.bool_)
     values = np.zeros(m)
     pending = np.zeros(m, dtype=np.bool_)
-    seg = np.empty((n, 3, 4))
+    measured = np.zeros(3, dtype=np.bool_)
+    for body in range(3):
+        for k in range(m):
+            measured[body] = measured[body] or which[body, k]
     for i in range(n):
-        t1 = q[i, 0]
-        jx, jy = l1 * np.cos(t1), l1 * np.sin(t1)
-        t12 = t1 + q[i, 1]
-        tx, ty = jx + l2 * np.cos(t12), jy + l2 * np.sin(t12)
-        seg[i, 0, 0], seg[i, 0, 1], seg[i, 0, 2], seg[i, 0, 3] = 0.0, 0.0, jx, jy
-        seg[i, 1, 0], seg[i, 1, 1], seg[i, 1, 2], seg[i, 1, 3] = jx, jy, tx, ty
-        seg[i, 2, 0], seg[i, 2, 1], seg[i, 2, 2], seg[i, 2, 3] = tx, ty, tx, ty
         if not active[i]:
             continue
         for body in range(3):
-            zb = bodies[body, 1] - (q[i, 2] if body == 2 else 0.0)
+            if not measured[body]:
+                continue
+            ax, ay, bx, by = _segment(ends, i, body)
+            zb = bodies[body, 1] - (d3[i] if body == 2 else 0.0)
             out[i, body] = _body_bound(
-                seg[i, body, 0],
-                seg[i, body, 1],
-                seg[i, body, 2],
-                seg[i, body, 3],
+                ax,
+                ay,
+                bx,
+                by,
                 bodies[body, 0],
                 zb,
                 exact_below_m,
@@ -354,8 +379,8 @@ def arm_bounds_compiled(
             for i in range(n):
                 if active[i]:
                     continue
-                ax, ay, bx, by = seg[i, body, 0], seg[i, body, 1], seg[i, body, 2], seg[i, body, 3]
-                zb = bodies[body, 1] - (q[i, 2] if body == 2 else 0.0)
+                ax, ay, bx, by = _segment(ends, i, body)
+                zb = bodies[body, 1] - (d3[i] if body == 2 else 0.0)
                 radius = bodies[body, 0]
                 d = _point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
                 value = _solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
@@ -374,12 +399,13 @@ def arm_bounds_compiled(
         for k in range(m):
             if one_row[k]:
                 i = last[body, k]
-                zb = bodies[body, 1] - (q[i, 2] if body == 2 else 0.0)
+                ax, ay, bx, by = _segment(ends, i, body)
+                zb = bodies[body, 1] - (d3[i] if body == 2 else 0.0)
                 out[i, body] = _body_bound(
-                    seg[i, body, 0],
-                    seg[i, body, 1],
-                    seg[i, body, 2],
-                    seg[i, body, 3],
+                    ax,
+                    ay,
+                    bx,
+                    by,
                     bodies[body, 0],
                     zb,
                     exact_below_m,
@@ -454,10 +480,11 @@ def arm_bounds(
     ``which`` names no prism). ``lengths``: ``(l1, l2)``; ``bodies`` ``(3, 2)``: per body its
     radius and bottom (the quill's: the tip's height at ``d3 = 0``); ``which`` ``(3, M)``: the
     prisms each body is measured against."""
+    q = np.ascontiguousarray(q, dtype=np.float64)
     return np.asarray(
         arm_bounds_compiled(
-            np.ascontiguousarray(q, dtype=np.float64),
-            np.asarray(lengths, dtype=np.float64),
+            arm_ends(q, np.asarray(lengths, dtype=np.float64)),
+            np.ascontiguousarray(q[:, 2]),
             np.ascontiguousarray(bodies, dtype=np.float64),
             np.ascontiguousarray(which, dtype=np.bool_),
             float(exact_below_m),

@@ -262,13 +262,9 @@ class ArmChecker:
             which = {"link1": np.flatnonzero(relevant["link1"]).tolist()}
             one = clearance_bounds(self.robot, rows, self.prisms, exact_below_m=exact, which=which)
             known["link1"] = (one["link1"] - reach)[back.reshape(-1)]
-        given = np.zeros((n, 3))
-        have = np.zeros(3, dtype=bool)
         which_mask = np.zeros((3, len(self.prisms)), dtype=bool)
         for row, name in enumerate(MOVING_BODIES):
-            if name in known:
-                given[:, row], have[row] = known[name], True
-            else:
+            if name not in known:
                 which_mask[row] = relevant[name]
         return rooms(
             q2,
@@ -279,8 +275,7 @@ class ArmChecker:
             exact,
             self._packed,
             reach,
-            given,
-            have,
+            known,
             self._box,
             math.nan if self.elbow is None else float(self.elbow),
             self._limits,

@@ -12,11 +12,13 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from scara.distance_kernel import PackedPrisms, arm_bounds_compiled, numpy_rounding
+from scara.distance_kernel import PackedPrisms, arm_bounds_compiled, arm_ends, numpy_rounding
 
 __all__ = ["rooms"]
 
 FloatArray = NDArray[np.float64]
+
+_NONE = np.zeros(0)
 
 
 @numba.njit(cache=True)
@@ -32,8 +34,9 @@ def _rooms(
     verts: FloatArray,
     axes: FloatArray,
     reach: float,
-    given: FloatArray,
-    have: NDArray[np.bool_],
+    link1: FloatArray,
+    link2: FloatArray,
+    quill: FloatArray,
     box: FloatArray,
     elbow: float,
     limits: FloatArray,
@@ -42,17 +45,12 @@ def _rooms(
     rounding: NDArray[np.int64],
 ) -> FloatArray:
     n = q.shape[0]
-    l1, l2 = lengths[0], lengths[1]
+    ends = arm_ends(q, lengths)
     out = np.empty((n, 5))
-    full = np.empty((n, 3))
     active = np.ones(n, dtype=np.bool_)
     within = np.ones(n, dtype=np.bool_)
     for i in range(n):
-        full[i, 0], full[i, 1], full[i, 2] = q[i, 0], q[i, 1], d3
-        t1 = q[i, 0]
-        t12 = t1 + q[i, 1]
-        x = l1 * np.cos(t1) + l2 * np.cos(t12)
-        y = l1 * np.sin(t1) + l2 * np.sin(t12)
+        x, y = ends[i, 2], ends[i, 3]
         inside = min(min(x - box[0, 0], box[1, 0] - x), min(y - box[0, 1], box[1, 1] - y))
         out[i, 3] = inside + box[2, 0]
         out[i, 4] = math.inf if math.isnan(elbow) else elbow * q[i, 1]
@@ -61,18 +59,30 @@ def _rooms(
         cheap = min(out[i, 3] / norms[3], out[i, 4] / norms[4])
         active[i] = within[i] and not cheap <= skip_below
     bounds = arm_bounds_compiled(
-        full, lengths, bodies, which, exact_below_m, disks, pieces, verts, axes, active, rounding
+        ends,
+        np.full(n, d3),
+        bodies,
+        which,
+        exact_below_m,
+        disks,
+        pieces,
+        verts,
+        axes,
+        active,
+        rounding,
     )
+    given = (link1, link2, quill)
     for i in range(n):
         if not within[i]:
             for c in range(5):
                 out[i, c] = -math.inf
             continue
         for body in range(3):
+            column = given[body]
             if not active[i]:
                 out[i, body] = math.inf
-            elif have[body]:
-                out[i, body] = given[i, body]
+            elif column.size:
+                out[i, body] = column[i]
             else:
                 out[i, body] = bounds[i, body] - reach
     return out
@@ -87,8 +97,7 @@ def rooms(
     exact_below_m: float,
     packed: PackedPrisms,
     reach_m: float,
-    given: FloatArray,
-    have: NDArray[np.bool_],
+    given: dict[str, FloatArray],
     box: FloatArray,
     elbow: float,
     limits: FloatArray,
@@ -96,7 +105,7 @@ def rooms(
     skip_below: float = -math.inf,
 ) -> FloatArray:
     """:meth:`~tpp.cspace.checker.ArmChecker.rooms` ``(N, 5)`` for configurations ``q``
-    ``(N, 2)`` at ``d3_m``: body columns ``given`` where ``have`` says so, else the clearance
+    ``(N, 2)`` at ``d3_m``: the bodies' columns ``given`` (by name), the others the clearance
     bound less ``reach_m``; ``box`` rows: the map's low corner, its high corner and (first
     column) the tip's tolerance; ``elbow`` NaN when free; ``limits``: the joint box, widened by
     the caller's tolerance; ``norms``: the columns' speed bounds (``room_rad``'s divisors).
@@ -118,8 +127,9 @@ def rooms(
             packed.verts,
             packed.axes,
             float(reach_m),
-            np.ascontiguousarray(given, dtype=np.float64),
-            np.ascontiguousarray(have),
+            _column(given, "link1"),
+            _column(given, "link2"),
+            _column(given, "quill"),
             box,
             float(elbow),
             limits,
@@ -129,3 +139,8 @@ def rooms(
         ),
         dtype=float,
     )
+
+
+def _column(given: dict[str, FloatArray], name: str) -> FloatArray:
+    """A body's given column, or an empty one (computed)."""
+    return np.ascontiguousarray(given.get(name, _NONE), dtype=np.float64)
