@@ -31,7 +31,14 @@ from numpy.typing import NDArray
 
 from scara.prisms import Prism, PrismKind
 
-__all__ = ["PackedPrisms", "arm_bounds", "arm_bounds_compiled", "arm_ends", "numpy_rounding"]
+__all__ = [
+    "PackedPrisms",
+    "arm_bounds",
+    "arm_bounds_compiled",
+    "arm_ends",
+    "numpy_rounding",
+    "rounded_dot",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -62,8 +69,9 @@ PLAIN, FUSED_SECOND, FUSED_FIRST = 0, 1, 2
 
 
 @numba.njit(cache=True, inline="always")
-def _dot(x0: float, x1: float, y0: float, y1: float, mode: int) -> float:
-    """One element of numpy's ``(N, 2) @ (2, K)`` rounded as ``mode`` says."""
+def rounded_dot(x0: float, x1: float, y0: float, y1: float, mode: int) -> float:
+    """One element ``x . y`` of numpy's ``(N, 2) @ (2, K)`` (K >= 3) rounded as ``mode`` says
+    (:func:`numpy_rounding`)."""
     if mode == FUSED_SECOND:
         return _fma(x1, y1, x0 * y0)
     if mode == FUSED_FIRST:
@@ -73,7 +81,11 @@ def _dot(x0: float, x1: float, y0: float, y1: float, mode: int) -> float:
 
 @numba.njit(cache=True)
 def _dots(x0: float, x1: float, y0: float, y1: float) -> tuple[float, float, float]:
-    return _dot(x0, x1, y0, y1, PLAIN), _dot(x0, x1, y0, y1, 1), _dot(x0, x1, y0, y1, 2)
+    return (
+        rounded_dot(x0, x1, y0, y1, PLAIN),
+        rounded_dot(x0, x1, y0, y1, 1),
+        rounded_dot(x0, x1, y0, y1, 2),
+    )
 
 
 @functools.cache
@@ -152,8 +164,8 @@ def _segment_convex(
     pen = math.inf
     for j in range(v0, v1):
         nx, ny = axes[j, 0], axes[j, 1]
-        sa = _dot(ax, ay, nx, ny, mode)
-        sb = _dot(bx, by, nx, ny, mode)
+        sa = rounded_dot(ax, ay, nx, ny, mode)
+        sb = rounded_dot(bx, by, nx, ny, mode)
         pen = min(pen, min(max(sa, sb) - axes[j, 2], axes[j, 3] - min(sa, sb)))
     abx, aby = bx - ax, by - ay
     length = math.hypot(abx, aby)
@@ -162,7 +174,7 @@ def _segment_convex(
         c = ux * ax + uy * ay
         lo, hi = math.inf, -math.inf
         for j in range(v0, v1):
-            pu = _dot(ux, uy, verts[j, 0], verts[j, 1], mode)
+            pu = rounded_dot(ux, uy, verts[j, 0], verts[j, 1], mode)
             lo = min(lo, pu)
             hi = max(hi, pu)
         pen = min(pen, min(c - lo, hi - c))
@@ -329,7 +341,7 @@ def arm_bounds_compiled(
     n, m = ends.shape[0], disks.shape[0]
     out = np.full((n, 3), np.inf)
     # How many configurations are near each prism (numpy's exact distance had that many rows,
-    # which decides its rounding, see _dot), and the last of them.
+    # which decides its rounding, see rounded_dot), and the last of them.
     count = np.zeros((3, m), dtype=np.int64)
     last = np.zeros((3, m), dtype=np.int64)
     one_row = np.zeros(m, dtype=np.bool_)

@@ -48,7 +48,6 @@ from scara.bodies import (
     body_distances,
     body_rows,
     circle_prism,
-    clearance_bounds,
     lipschitz_bounds,
     packed_prisms,
     polygon_prism,
@@ -60,7 +59,7 @@ from tpp.problem.scenario3d import Scenario3D
 from tpp.tolerances import HARD_TOL_M, PLAN_BUFFER_M
 
 if TYPE_CHECKING:
-    from scara.distance_kernel import PackedPrisms
+    from tpp.cspace.kernel import RoomsKernel
 
 __all__ = [
     "EXACT_WITHIN_M",
@@ -247,64 +246,37 @@ class ArmChecker:
         ``skip_below_rad``: where the tip's and the elbow's columns alone put the room in joint
         space (:meth:`room_rad`) at or below this, the bodies' columns are left ``inf`` (not
         computed: the configuration is that far from free whatever they are)."""
-        from tpp.cspace.kernel import rooms  # numba's import: see scara.bodies
-
         q2 = np.atleast_2d(np.asarray(q, dtype=float))
-        n = q2.shape[0]
-        known = dict(known or {})
+        return self._kernel.rooms(q2, dict(known or {}), skip_below_rad)
+
+    @functools.cached_property
+    def _kernel(self) -> RoomsKernel:
+        from tpp.cspace.kernel import RoomsKernel  # numba's import: see scara.bodies
+
         reach = self.margin_m + PLAN_BUFFER_M
-        exact = reach + EXACT_WITHIN_M
-        relevant = self.relevant
-        if "link1" not in known and n > _UNIQUE_FROM:
-            # Link 1 depends on theta1 alone: a grid's rows share few values (same arithmetic).
-            theta1, back = np.unique(q2[:, 0], return_inverse=True)
-            rows = np.column_stack([theta1, np.zeros((theta1.size, 2))])
-            which = {"link1": np.flatnonzero(relevant["link1"]).tolist()}
-            one = clearance_bounds(self.robot, rows, self.prisms, exact_below_m=exact, which=which)
-            known["link1"] = (one["link1"] - reach)[back.reshape(-1)]
-        which_mask = np.zeros((3, len(self.prisms)), dtype=bool)
-        for row, name in enumerate(MOVING_BODIES):
-            if name not in known:
-                which_mask[row] = relevant[name]
-        return rooms(
-            q2,
-            self.d3_m,
-            (self.robot.l1_m, self.robot.l2_m),
-            self._body_rows,
-            which_mask,
-            exact,
-            self._packed,
-            reach,
-            known,
-            self._box,
-            math.nan if self.elbow is None else float(self.elbow),
-            self._limits,
-            self._norms,
-            skip_below_rad,
+        return RoomsKernel(
+            d3_m=self.d3_m,
+            lengths=np.array([self.robot.l1_m, self.robot.l2_m]),
+            bodies=body_rows(self.robot),
+            relevant=np.array([self.relevant[name] for name in MOVING_BODIES], dtype=bool).reshape(
+                3, len(self.prisms)
+            ),
+            exact_below_m=reach + EXACT_WITHIN_M,
+            packed=packed_prisms(self.prisms),
+            reach_m=reach,
+            box=np.array([self.map_lo, self.map_hi, [HARD_TOL_M, 0.0]], dtype=float),
+            elbow=math.nan if self.elbow is None else float(self.elbow),
+            limits=np.array(
+                [self.robot.q_lower() - 1e-12, self.robot.q_upper() + 1e-12], dtype=float
+            ),
+            speeds=np.ascontiguousarray(self.speeds, dtype=float),
+            norms=self._norms,
+            unique_from=_UNIQUE_FROM,
         )
 
     @functools.cached_property
     def _norms(self) -> Array:
         return np.asarray(np.linalg.norm(self.speeds, axis=1), dtype=float)
-
-    @functools.cached_property
-    def _packed(self) -> PackedPrisms:
-        return packed_prisms(self.prisms)
-
-    @functools.cached_property
-    def _body_rows(self) -> Array:
-        return body_rows(self.robot)
-
-    @functools.cached_property
-    def _box(self) -> Array:
-        """The map's corners and, in the last row, the tool tip's tolerance outside it."""
-        return np.array([self.map_lo, self.map_hi, [HARD_TOL_M, 0.0]], dtype=float)
-
-    @functools.cached_property
-    def _limits(self) -> Array:
-        """The joint box of ``theta1, theta2``, with the 1e-12 rad that a limit may be passed."""
-        lo, hi = self.robot.q_lower(), self.robot.q_upper()
-        return np.array([lo - 1e-12, hi + 1e-12], dtype=float)
 
     def room_rad(self, rooms: Array) -> Array:
         """The joint-space distance ``(N,)`` [rad] within which every configuration near one
@@ -327,49 +299,10 @@ class ArmChecker:
         free (module docstring)."""
         a = np.atleast_2d(np.asarray(a, dtype=float))
         b = np.atleast_2d(np.asarray(b, dtype=float))
-        n = a.shape[0]
-        ok = np.ones(n, dtype=bool)
-        if n == 0:
-            return ok
-        # Points every SAMPLE_STEP_RAD along each segment, both ends included: a segment with a
-        # point that is not free is refused at once; the others are proven piece by piece.
-        pieces = np.maximum(1, np.ceil(np.abs(b - a).max(axis=1) / SAMPLE_STEP_RAD)).astype(int)
-        owner = np.repeat(np.arange(n), pieces + 1)
-        first = np.repeat(np.cumsum(pieces + 1) - (pieces + 1), pieces + 1)
-        frac = (np.arange(owner.size) - first) / pieces[owner]
-        points = a[owner] + frac[:, None] * (b - a)[owner]
-        rooms = self.rooms(points)
-        bad = ~np.all(rooms >= 0.0, axis=1)
-        ok[np.unique(owner[bad])] = False
-        # Consecutive points of the same segment make its pieces.
-        last = np.ones(owner.size, dtype=bool)
-        last[:-1] = owner[1:] != owner[:-1]
-        i = np.nonzero(~last & ok[owner])[0]
-        owner, pa, pb, ra, rb = owner[i], points[i], points[i + 1], rooms[i], rooms[i + 1]
-        l1, l2 = self.robot.l1_m, self.robot.l2_m
-        for _ in range(MAX_SPLITS + 1):
-            step = pb - pa
-            moved = np.abs(step) @ self.speeds.T  # (M, 5)
-            by_column = ra + rb >= moved
-            # The map is a box: the tip's room along the piece is at least its ends' smaller one
-            # less the tip path's distance from its chord, at most max |p''| / 8.
-            bow = (l1 * step[:, 0] ** 2 + l2 * (step[:, 0] + step[:, 1]) ** 2) / 8.0
-            by_column[:, _TIP] |= np.minimum(ra[:, _TIP], rb[:, _TIP]) >= bow
-            proven = np.all(by_column, axis=1)
-            owner, pa, pb, ra, rb = (x[~proven] for x in (owner, pa, pb, ra, rb))
-            if owner.size == 0:
-                break
-            mid = 0.5 * (pa + pb)
-            rm = self.rooms(mid)
-            bad = ~np.all(rm >= 0.0, axis=1)
-            ok[owner[bad]] = False
-            keep = ok[owner]
-            owner, pa, pb, ra, rb, mid, rm = (x[keep] for x in (owner, pa, pb, ra, rb, mid, rm))
-            owner = np.concatenate([owner, owner])
-            pa, pb = np.vstack([pa, mid]), np.vstack([mid, pb])
-            ra, rb = np.vstack([ra, rm]), np.vstack([rm, rb])
-        ok[np.unique(owner)] = False  # not proven within MAX_SPLITS halvings
-        return ok
+        # Compiled (tpp.cspace.kernel): points every SAMPLE_STEP_RAD along each segment, both
+        # ends included; a segment with a point that is not free is refused at once, the others
+        # are proven piece by piece, each piece halved up to MAX_SPLITS times.
+        return self._kernel.segments_free(a, b, SAMPLE_STEP_RAD, MAX_SPLITS)
 
     def polyline_free(self, points: ArrayLike) -> bool:
         """Whether a joint-space polyline ``(N, 2)`` is free along its whole length."""
