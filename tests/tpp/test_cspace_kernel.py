@@ -157,3 +157,38 @@ def test_skipping_far_cells_changes_only_their_body_columns() -> None:
     np.testing.assert_array_equal(skipped[~left_out], full[~left_out])
     assert np.all(np.isinf(skipped[left_out, :3]))
     np.testing.assert_array_equal(skipped[:, 3:], full[:, 3:])
+
+
+def test_room_rad_is_numpys_minimum_over_the_columns() -> None:
+    from tpp.cspace.kernel import room_rad
+
+    rng = np.random.default_rng(2)
+    rooms = rng.normal(size=(5000, 5))
+    rooms[rng.random(rooms.shape) < 0.05] = np.inf
+    rooms[rng.random(rooms.shape) < 0.05] = -np.inf
+    rooms[rng.random(rooms.shape) < 0.01] = np.nan
+    norms = rng.uniform(0.3, 1.2, 5)
+    np.testing.assert_array_equal(room_rad(rooms, norms), np.min(rooms / norms, axis=1))
+
+
+def test_obstacle_counts_on_the_free_cells_box_equal_the_whole_grids() -> None:
+    """tpp_roadmap counts obstacles on the free cells' box and a ring around it only."""
+    from scipy import ndimage
+
+    from tpp.core.roadmap import _obstacle_count, _obstacle_count_at_free
+
+    rng = np.random.default_rng(3)
+    for k in range(800):
+        rows, cols = rng.integers(1, 40, 2)
+        free = rng.random((rows, cols)) < rng.uniform(0.2, 1.0)
+        if k % 2:  # free cells in a sub-box only, as in configuration space
+            r0, r1 = sorted(rng.integers(0, rows, 2))
+            c0, c1 = sorted(rng.integers(0, cols, 2))
+            box = np.zeros_like(free)
+            box[r0 : r1 + 1, c0 : c1 + 1] = True
+            free &= box
+        if k % 3 == 0:
+            free = ndimage.binary_opening(free)
+        half = int(rng.integers(0, 8))
+        whole = np.where(free, _obstacle_count(free, half), 0)
+        np.testing.assert_array_equal(_obstacle_count_at_free(free, half), whole)

@@ -55,10 +55,14 @@ def obstacle_count(space: FreeSpace, half_width: int) -> NDArray[np.int_]:
 
     Obstacles are the 8-connected components of the non-free cells, the map border included.
     """
-    blocked = np.pad(~space.free, 1, constant_values=True)
+    return _obstacle_count(space.free, half_width)
+
+
+def _obstacle_count(free: NDArray[np.bool_], half_width: int) -> NDArray[np.int_]:
+    blocked = np.pad(~free, 1, constant_values=True)
     labels, count = ndimage.label(blocked, structure=_EIGHT)
     if count == 0:
-        return np.zeros(space.free.shape, dtype=int)
+        return np.zeros(free.shape, dtype=int)
     size = 2 * half_width + 1
     big = count + 1
     lo = ndimage.minimum_filter(np.where(labels > 0, labels, big), size=size, mode="nearest")
@@ -90,9 +94,27 @@ def tpp_roadmap(
         return space.free.copy()
     radius = alpha * ALPHA_UNIT
     half = math.ceil(2.0 * radius / space.grid.cell - 1e-9)
-    n = obstacle_count(space, min(half, max(space.free.shape)))
+    n = _obstacle_count_at_free(space.free, min(half, max(space.free.shape)))
     keep = space.free & (space.clearance <= radius * n)
     return np.asarray(s | keep, dtype=bool)
+
+
+def _obstacle_count_at_free(free: NDArray[np.bool_], half_width: int) -> NDArray[np.int_]:
+    """:func:`obstacle_count` at the free cells (0 elsewhere), computed on the free cells' box
+    and ``half_width + 1`` cells around it: there all is blocked, so the obstacles that reach
+    out of the box are joined by that ring as they are beyond it, and no free cell's window
+    reaches the edge of the crop (configuration-space maps are mostly not free)."""
+    out = np.zeros(free.shape, dtype=int)
+    rows, cols = np.nonzero(np.any(free, axis=1))[0], np.nonzero(np.any(free, axis=0))[0]
+    if rows.size == 0:
+        return out
+    grow = half_width + 1
+    box = (
+        slice(max(0, rows[0] - grow), min(free.shape[0], rows[-1] + 1 + grow)),
+        slice(max(0, cols[0] - grow), min(free.shape[1], cols[-1] + 1 + grow)),
+    )
+    out[box] = _obstacle_count(free[box], half_width)
+    return np.where(free, out, 0)
 
 
 Edges = tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]

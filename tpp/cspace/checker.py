@@ -281,9 +281,9 @@ class ArmChecker:
     def room_rad(self, rooms: Array) -> Array:
         """The joint-space distance ``(N,)`` [rad] within which every configuration near one
         with ``rooms`` ``(N, 5)`` is still free: ``min_k rooms_k / |L_k|``."""
-        # Column by column: numpy's minimum along a short axis is several times slower.
-        columns = [rooms[:, k] / norm for k, norm in enumerate(self._norms.tolist())]
-        return np.asarray(np.minimum.reduce(columns), dtype=float)
+        from tpp.cspace.kernel import room_rad
+
+        return room_rad(rooms, self._norms)
 
     # Points, segments, polylines (the interface of tpp.core.space.PathChecker)
     # ---------------------

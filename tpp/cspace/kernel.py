@@ -26,7 +26,7 @@ from scara.distance_kernel import (
     rounded_dot,
 )
 
-__all__ = ["RoomsKernel"]
+__all__ = ["RoomsKernel", "room_rad"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -178,6 +178,26 @@ def _rooms_of(
         skip_below,
         rounding,
     )
+
+
+@numba.njit(cache=True)
+def _room_rad(rooms: FloatArray, norms: FloatArray) -> FloatArray:
+    out = np.empty(rooms.shape[0])
+    for i in range(rooms.shape[0]):
+        best = rooms[i, 0] / norms[0]
+        for c in range(1, rooms.shape[1]):
+            value = rooms[i, c] / norms[c]
+            if value != value or best != best:
+                best = math.nan  # as numpy's minimum: NaN wins
+            elif value < best:
+                best = value
+        out[i] = best
+    return out
+
+
+def room_rad(rooms: FloatArray, norms: FloatArray) -> FloatArray:
+    """``min_k rooms[:, k] / norms[k]`` per row ``(N,)``, as numpy's minimum gives it."""
+    return np.asarray(_room_rad(np.ascontiguousarray(rooms, dtype=np.float64), norms))
 
 
 @numba.njit(cache=True)

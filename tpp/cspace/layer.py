@@ -38,8 +38,13 @@ class RoadmapLayer:
         prm_radius_rad: float,
         exact_edges: bool = False,
         waypoints: Waypoints = Waypoints.SHORTCUT,
+        roadmaps: dict[str, NDArray[np.bool_]] | None = None,
     ) -> None:
+        """``roadmaps``: the roadmap and skeleton of ``space`` for this method and relaxation
+        from another layer object, taken from there or filled in (they do not depend on how
+        edges are proven)."""
         self.space = space
+        self._roadmaps = {} if roadmaps is None else roadmaps
         self.exact_edges = exact_edges
         self.method = method
         self.alpha = alpha
@@ -65,13 +70,16 @@ class RoadmapLayer:
         if self._roadmap is not None:
             return
         space = self.space
-        skeleton = skeleton_roadmap(space)
-        alpha = self.alpha if self.method is Method.TPP else DEFAULT_ALPHA_3D
-        roadmap = (
-            skeleton
-            if self.method is Method.TPP_STAR
-            else tpp_roadmap(space, alpha, skeleton=skeleton)
-        )
+        if not self._roadmaps:
+            skeleton = skeleton_roadmap(space)
+            alpha = self.alpha if self.method is Method.TPP else DEFAULT_ALPHA_3D
+            roadmap = (
+                skeleton
+                if self.method is Method.TPP_STAR
+                else tpp_roadmap(space, alpha, skeleton=skeleton)
+            )
+            self._roadmaps.update(roadmap=roadmap, skeleton=skeleton)
+        roadmap, skeleton = self._roadmaps["roadmap"], self._roadmaps["skeleton"]
         self._roadmap = (roadmap, skeleton)
         edges, cells = grid_edges(roadmap, space, exact=self.exact_edges)
         xy = space.nodes(cells)

@@ -193,7 +193,7 @@ def plan_arm_path(
     alternatives: int = 1,
     required: Signature | str | None = None,
     sides: Mapping[str, Side] | None = None,
-    rooms: dict[float, tuple[dict[str, Any], dict[float, Any]]] | None = None,
+    rooms: dict[float, tuple[dict[str, Any], dict[float, Any], dict[Any, Any]]] | None = None,
 ) -> ArmPlan:
     """Plan the whole arm's motion; the result's ``status`` says whether it worked.
 
@@ -210,9 +210,9 @@ def plan_arm_path(
     others by their estimated time; with a constraint the returned motion is the first accepted
     one. Classes are searched on the grid that gave the default motion.
 
-    ``rooms``: per grid cell [rad], the links' rooms and each layer's rooms (per d3) that an
-    earlier call on the same scenario, robot and margin computed; used and added to (the
-    retries share it: a retry with other edges rebuilds the same maps).
+    ``rooms``: per grid cell [rad], the links' rooms, each layer's rooms (per d3) and its maps
+    and roadmaps that an earlier call on the same scenario, robot and margin computed; used and
+    added to (the retries share it: a retry with other edges rebuilds the same maps).
     """
     method = Method(method)
     if method is Method.TPP and not (alpha >= 0 and math.isfinite(alpha)):
@@ -244,7 +244,7 @@ def plan_arm_path(
     best: tuple[float, NDArray[np.float64], float, FreeSpace] | None = None
     best_pair: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
     rooms = {} if rooms is None else rooms
-    links, rooms_at = rooms.setdefault(resolution_rad, ({}, {}))
+    links, rooms_at, built = rooms.setdefault(resolution_rad, ({}, {}, {}))
     maps: dict[float, RoadmapLayer] = {}
     # Each layer and elbow pair, in order of a lower bound on its estimate (the vertical moves
     # plus the straight joint-space move); one whose bound cannot beat the best found is not
@@ -263,18 +263,31 @@ def plan_arm_path(
 
     def layer_at(z: float, d3: float) -> RoadmapLayer:
         if z not in maps:
-            space = arm_space(
-                scenario,
-                robot,
-                d3,
-                resolution_rad=resolution_rad,
-                checker=base,
-                links=links,
-                make_bridges=last,
-                rooms_at=rooms_at,
-            )
+            # The same map and roadmap as an earlier try's on this grid (only edges differ).
+            key = (d3, last, method, alpha)
+            if key not in built:
+                space = arm_space(
+                    scenario,
+                    robot,
+                    d3,
+                    resolution_rad=resolution_rad,
+                    checker=base,
+                    links=links,
+                    make_bridges=last,
+                    rooms_at=rooms_at,
+                )
+                built[key] = (space, {})
+            space, roadmaps = built[key]
             maps[z] = RoadmapLayer(
-                space, method, alpha, seed, prm_samples, prm_radius_rad, exact_edges, waypoints
+                space,
+                method,
+                alpha,
+                seed,
+                prm_samples,
+                prm_radius_rad,
+                exact_edges,
+                waypoints,
+                roadmaps=roadmaps,
             )
             if skeletons:
                 maps[z].use_skeleton()
