@@ -42,8 +42,10 @@ class Grid:
         rows, cols = self.shape
         xs = self.origin[0] + (np.arange(cols) + 0.5) * self.cell
         ys = self.origin[1] + (np.arange(rows) + 0.5) * self.cell
-        x, y = np.meshgrid(xs, ys)
-        return np.stack([x, y], axis=-1)
+        out = np.empty((rows, cols, 2))
+        out[..., 0] = xs[None, :]
+        out[..., 1] = ys[:, None]
+        return out
 
     def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:
         """Map ``[row, col]`` indices ``(..., 2)`` to cell-centre points ``(x, y)`` ``(..., 2)``."""

@@ -108,10 +108,11 @@ class FreeChecker:
         lo, hi = self.bounds
         return np.all((p >= lo) & (p <= hi), axis=-1)
 
-    def in_reach(self, points: ArrayLike) -> NDArray[np.bool_]:
-        """Whether each point ``(..., 2)`` lies in the reachable workspace (to ``HARD_TOL_M``)."""
+    def in_reach(self, points: ArrayLike, *, radii: ArrayLike | None = None) -> NDArray[np.bool_]:
+        """Whether each point ``(..., 2)`` lies in the reachable workspace (to ``HARD_TOL_M``);
+        ``radii``: the points' distances from the base, when the caller has them."""
         p = np.asarray(points, dtype=float)
-        r = np.hypot(p[..., 0], p[..., 1])
+        r = np.hypot(p[..., 0], p[..., 1]) if radii is None else np.asarray(radii)
         ok = (r >= self.robot.r_min_m - HARD_TOL_M) & (r <= self.robot.r_max_m + HARD_TOL_M)
         if self.sector_check:
             ok &= _near_workspace(self.robot, p)

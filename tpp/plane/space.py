@@ -54,7 +54,7 @@ def free_space(
     grid = checker.grid
     centers = grid.centers()
     r = np.hypot(centers[..., 0], centers[..., 1])
-    free = checker.in_reach(centers)  # centres lie in the map; obstacles follow on the grid
+    free = checker.in_reach(centers, radii=r)  # centres lie in the map; obstacles on the grid
     sector_tight = np.zeros(free.shape, dtype=bool)
     if checker.sector_check:
         # Joint-1 limits cross the map: cells next to an unreachable one are checked exactly.
@@ -73,7 +73,7 @@ def free_space(
         rooms = (dist - margin, dist2 - margin)
         bridges = bridge_cells(free, spare, rooms, centers, checker, node_xy)
         free |= bridges
-    moved = np.any(node_xy != centers, axis=-1)
+    moved = (node_xy[..., 0] != centers[..., 0]) | (node_xy[..., 1] != centers[..., 1])
     if bridges.any():
         spare[moved] = spare_at(node_xy[moved], checker, cap=cap)
     spare = np.where(free, np.minimum(spare, cap), 0.0)
