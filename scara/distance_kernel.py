@@ -238,6 +238,8 @@ def _body_bound(
     near: NDArray[np.bool_],
     values: FloatArray,
     pending: NDArray[np.bool_],
+    memo: FloatArray,
+    use_memo: bool,
 ) -> float:
     """One body's bound at one configuration: segment ``[a, b]``, radius, bottom ``zb``, over
     the prisms ``which``; ``one_row`` per prism: whether numpy's exact distance had one row,
@@ -247,6 +249,11 @@ def _body_bound(
 
     Each disk's bound is first found within ``_TOL_M`` with square roots; its exact value (with
     numpy's hypot) only where that decides something: near the threshold, or near the minimum.
+
+    With ``use_memo``, ``memo`` ``(3, M)`` keeps per prism the plan-view parts that do not
+    depend on the body's bottom (NaN until computed): the disk's distance with square roots and
+    with hypot, and the polygon's signed distance (the rounding of more than one row): the
+    quill's at the same tip in every layer.
     """
     best = math.inf  # exact values
     fast = math.inf  # bounds within the tolerance
@@ -255,10 +262,15 @@ def _body_bound(
         near[k], pending[k] = False, False
         if not which[k]:
             continue
-        d = _point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
+        if use_memo and memo[0, k] == memo[0, k]:
+            d = memo[0, k]
+        else:
+            d = _point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
+            if use_memo:
+                memo[0, k] = d
         value = _solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
         if abs(value - exact_below_m) <= 2.0 * _TOL_M:
-            value = _disk_bound(disks, k, ax, ay, bx, by, radius, zb)
+            value = _disk_exact(disks, k, ax, ay, bx, by, radius, zb, memo, use_memo)
         if value < exact_below_m:
             near[k] = True
         values[k] = value
@@ -280,19 +292,51 @@ def _body_bound(
         done += 1
         if low > min(best, fast + _TOL_M) + 2.0 * _TOL_M:
             continue
-        sd = math.inf
-        mode = rounding[0] if one_row[k_min] else rounding[1]
-        for p in range(pieces[k_min, 0], pieces[k_min, 1]):
-            piece = _segment_convex(ax, ay, bx, by, verts, axes, pieces[p, 2], pieces[p, 3], mode)
-            sd = min(sd, piece)
+        keep = use_memo and not one_row[k_min]
+        if keep and memo[2, k_min] == memo[2, k_min]:
+            sd = memo[2, k_min]
+        else:
+            sd = math.inf
+            mode = rounding[0] if one_row[k_min] else rounding[1]
+            for p in range(pieces[k_min, 0], pieces[k_min, 1]):
+                piece = _segment_convex(
+                    ax, ay, bx, by, verts, axes, pieces[p, 2], pieces[p, 3], mode
+                )
+                sd = min(sd, piece)
+            if keep:
+                memo[2, k_min] = sd
         best = min(best, _solid(sd - radius, zb, disks[k_min, 3]))
     if fast <= best + 2.0 * _TOL_M:
         cut = min(fast, best) + 2.0 * _TOL_M
         for k in range(disks.shape[0]):
             exact = near[k] and disks[k, 4] == 0.0
             if which[k] and not exact and values[k] <= cut:
-                best = min(best, _disk_bound(disks, k, ax, ay, bx, by, radius, zb))
+                value = _disk_exact(disks, k, ax, ay, bx, by, radius, zb, memo, use_memo)
+                best = min(best, value)
     return best
+
+
+@numba.njit(cache=True, inline="always")
+def _disk_exact(
+    disks: FloatArray,
+    k: int,
+    ax: float,
+    ay: float,
+    bx: float,
+    by: float,
+    radius: float,
+    zb: float,
+    memo: FloatArray,
+    use_memo: bool,
+) -> float:
+    """:func:`_disk_bound`, its plan-view distance kept in ``memo`` (see :func:`_body_bound`)."""
+    if use_memo and memo[1, k] == memo[1, k]:
+        d = memo[1, k]
+    else:
+        d = _point_segment(disks[k, 0], disks[k, 1], ax, ay, bx, by)
+        if use_memo:
+            memo[1, k] = d
+    return _solid(d - disks[k, 2] - radius, zb, disks[k, 3])
 
 
 @numba.njit(cache=True)
@@ -334,10 +378,13 @@ def arm_bounds_compiled(
     axes: FloatArray,
     active: NDArray[np.bool_],
     rounding: NDArray[np.int64],
+    quill_memo: FloatArray,
 ) -> FloatArray:
     """:func:`arm_bounds` on :func:`arm_ends` and :class:`PackedPrisms`' arrays, for other
     compiled loops (``d3`` per configuration); rows that are not ``active`` are left ``inf``
-    (the others are as if all were computed)."""
+    (the others are as if all were computed). ``quill_memo``: ``(N, 3, M)`` plan-view parts of
+    the quill's distances kept from another call on the same configurations at another ``d3``
+    and added to (:func:`_body_bound`), or empty."""
     n, m = ends.shape[0], disks.shape[0]
     out = np.full((n, 3), np.inf)
     # How many configurations are near each prism (numpy's exact distance had that many rows,
@@ -349,6 +396,8 @@ def arm_bounds_compiled(
     values = np.zeros(m)
     pending = np.zeros(m, dtype=np.bool_)
     measured = np.zeros(3, dtype=np.bool_)
+    memo_on = quill_memo.shape[0] == n and n > 0
+    spare = np.empty((3, m))
     for body in range(3):
         for k in range(m):
             measured[body] = measured[body] or which[body, k]
@@ -378,6 +427,8 @@ def arm_bounds_compiled(
                 near,
                 values,
                 pending,
+                quill_memo[i] if memo_on and body == 2 else spare,
+                memo_on and body == 2,
             )
             for k in range(m):
                 if near[k]:
@@ -431,6 +482,8 @@ def arm_bounds_compiled(
                     near,
                     values,
                     pending,
+                    quill_memo[i] if memo_on and body == 2 else spare,
+                    memo_on and body == 2,
                 )
         one_row[:] = False
     return out
@@ -506,6 +559,7 @@ def arm_bounds(
             packed.axes,
             np.ones(q.shape[0], dtype=np.bool_),
             np.array(numpy_rounding(), dtype=np.int64),
+            np.zeros((0, 3, len(packed.disks))),
         ),
         dtype=float,
     )

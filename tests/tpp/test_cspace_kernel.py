@@ -192,3 +192,18 @@ def test_obstacle_counts_on_the_free_cells_box_equal_the_whole_grids() -> None:
         half = int(rng.integers(0, 8))
         whole = np.where(free, _obstacle_count(free, half), 0)
         np.testing.assert_array_equal(_obstacle_count_at_free(free, half), whole)
+
+
+def test_a_grid_memo_changes_no_room_from_one_quill_position_to_the_next() -> None:
+    """The elbows, tips and the quill's plan-view distances kept between the layers of a grid:
+    every layer's rooms equal those measured from scratch, whatever the order of the layers."""
+    rng = np.random.default_rng(6)
+    for base in _checkers(4, seed=6):
+        q = np.column_stack([rng.uniform(-2.6, 2.6, 3000), rng.uniform(-2.5, 2.5, 3000)])
+        memo = base.grid_memo(q)
+        for d3 in (0.12, 0.0, 0.05, 0.12, 0.19):
+            checker = base.at(d3)
+            want = checker.rooms(q, skip_below_rad=-0.05)
+            got = checker.rooms(q, skip_below_rad=-0.05, memo=memo)
+            np.testing.assert_array_equal(got, want, strict=True)
+        assert np.isfinite(memo.quill).any(), "the memo kept nothing"

@@ -59,7 +59,7 @@ from tpp.problem.scenario3d import Scenario3D
 from tpp.tolerances import HARD_TOL_M, PLAN_BUFFER_M
 
 if TYPE_CHECKING:
-    from tpp.cspace.kernel import RoomsKernel
+    from tpp.cspace.kernel import GridMemo, RoomsKernel
 
 __all__ = [
     "EXACT_WITHIN_M",
@@ -235,6 +235,7 @@ class ArmChecker:
         *,
         known: dict[str, Array] | None = None,
         skip_below_rad: float = -math.inf,
+        memo: GridMemo | None = None,
     ) -> Array:
         """Per body and for the tip, how far each configuration ``(N, 2)`` is from not free:
         ``(N, 5)``, the bodies' clearances minus the margin (over the :attr:`relevant`
@@ -245,9 +246,18 @@ class ArmChecker:
         some bodies' columns already computed for the same ``q`` (links do not depend on d3).
         ``skip_below_rad``: where the tip's and the elbow's columns alone put the room in joint
         space (:meth:`room_rad`) at or below this, the bodies' columns are left ``inf`` (not
-        computed: the configuration is that far from free whatever they are)."""
+        computed: the configuration is that far from free whatever they are). ``memo``: what
+        these ``q`` keep from one ``d3`` to the next (:class:`tpp.cspace.kernel.GridMemo`)."""
         q2 = np.atleast_2d(np.asarray(q, dtype=float))
-        return self._kernel.rooms(q2, dict(known or {}), skip_below_rad)
+        return self._kernel.rooms(q2, dict(known or {}), skip_below_rad, memo)
+
+    def grid_memo(self, q: ArrayLike) -> GridMemo:
+        """A :class:`~tpp.cspace.kernel.GridMemo` for configurations ``q`` ``(N, 2)``."""
+        from tpp.cspace.kernel import GridMemo
+
+        return GridMemo.of(
+            np.atleast_2d(np.asarray(q, dtype=float)), self._kernel.lengths, len(self.prisms)
+        )
 
     @functools.cached_property
     def _kernel(self) -> RoomsKernel:

@@ -26,7 +26,7 @@ from scara.distance_kernel import (
     rounded_dot,
 )
 
-__all__ = ["RoomsKernel", "room_rad"]
+__all__ = ["GridMemo", "RoomsKernel", "room_rad"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -58,9 +58,11 @@ def _rooms(
     norms: FloatArray,
     skip_below: float,
     rounding: NDArray[np.int64],
+    quill_memo: FloatArray,
+    known_ends: FloatArray,
 ) -> FloatArray:
     n = q.shape[0]
-    ends = arm_ends(q, lengths)
+    ends = known_ends if known_ends.shape[0] == n and n > 0 else arm_ends(q, lengths)
     out = np.empty((n, 5))
     active = np.ones(n, dtype=np.bool_)
     within = np.ones(n, dtype=np.bool_)
@@ -85,6 +87,7 @@ def _rooms(
         axes,
         active,
         rounding,
+        quill_memo,
     )
     given = (link1, link2, quill)
     for i in range(n):
@@ -101,6 +104,31 @@ def _rooms(
             else:
                 out[i, body] = bounds[i, body] - reach
     return out
+
+
+@numba.njit(cache=True)
+def _distinct(x: FloatArray) -> tuple[FloatArray, NDArray[np.int64]]:
+    """``np.unique(x, return_inverse=True)``; a grid's column, which repeats with the period of
+    its row, without sorting it all."""
+    n = x.size
+    period = n
+    for i in range(1, n):
+        if x[i] == x[0]:
+            period = i
+            break
+    repeats = True
+    for i in range(period, n):
+        if x[i] != x[i - period]:
+            repeats = False
+            break
+    if not repeats:
+        period = n
+    values = np.unique(x[:period])
+    first = np.searchsorted(values, x[:period])
+    back = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        back[i] = first[i % period]
+    return values, back
 
 
 @numba.njit(cache=True)
@@ -126,6 +154,8 @@ def _rooms_of(
     skip_below: float,
     rounding: NDArray[np.int64],
     unique_from: int,
+    quill_memo: FloatArray,
+    known_ends: FloatArray,
 ) -> FloatArray:
     """The rooms of ``q``: the prisms each body is measured against are ``relevant``'s, and a
     given column (non-empty) replaces that body's. With more than ``unique_from``
@@ -134,7 +164,7 @@ def _rooms_of(
     n, m = q.shape[0], disks.shape[0]
     which = relevant.copy()
     if link1.size == 0 and n > unique_from:
-        theta1 = np.unique(q[:, 0])
+        theta1, back = _distinct(q[:, 0])
         rows = np.zeros((theta1.size, 3))
         rows[:, 0] = theta1
         only = np.zeros((3, m), dtype=np.bool_)
@@ -151,8 +181,9 @@ def _rooms_of(
             axes,
             np.ones(theta1.size, dtype=np.bool_),
             rounding,
+            np.zeros((0, 3, m)),
         )[:, 0]
-        link1 = (one - reach)[np.searchsorted(theta1, q[:, 0])]
+        link1 = (one - reach)[back]
     for body, column in enumerate((link1, link2, quill)):
         if column.size:
             which[body] = False
@@ -177,6 +208,8 @@ def _rooms_of(
         norms,
         skip_below,
         rounding,
+        quill_memo,
+        known_ends,
     )
 
 
@@ -280,6 +313,8 @@ def _segments_free(
         -math.inf,
         rounding,
         unique_from,
+        np.zeros((0, 3, disks.shape[0])),
+        np.zeros((0, 4)),
     )
     bad = _bad(rooms)
     for j in range(total):
@@ -354,6 +389,8 @@ def _segments_free(
             -math.inf,
             rounding,
             unique_from,
+            np.zeros((0, 3, disks.shape[0])),
+            np.zeros((0, 4)),
         )
         bad = _bad(rm)
         for i in range(size):
@@ -378,6 +415,26 @@ def _segments_free(
     for i in range(size):
         ok[own[i]] = False  # not proven within max_splits halvings
     return ok
+
+
+@dataclass(frozen=True)
+class GridMemo:
+    """What the rooms of a grid's cells keep from one quill position to the next: the elbow
+    and tip of each cell ``(N, 4)`` (:func:`scara.distance_kernel.arm_ends`) and, NaN until
+    measured, the plan-view parts of the quill's distances ``(N, 3, M)``
+    (:func:`scara.distance_kernel.arm_bounds_compiled`)."""
+
+    ends: FloatArray
+    quill: FloatArray
+
+    @classmethod
+    def of(cls, q: FloatArray, lengths: FloatArray, prisms: int) -> GridMemo:
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        return cls(arm_ends(q, lengths), np.full((q.shape[0], 3, prisms), np.nan))
+
+    @classmethod
+    def empty(cls, prisms: int) -> GridMemo:
+        return cls(np.zeros((0, 4)), np.zeros((0, 3, prisms)))
 
 
 @dataclass(frozen=True)
@@ -406,14 +463,20 @@ class RoomsKernel:
     unique_from: int
 
     def rooms(
-        self, q: FloatArray, given: dict[str, FloatArray], skip_below: float = -math.inf
+        self,
+        q: FloatArray,
+        given: dict[str, FloatArray],
+        skip_below: float = -math.inf,
+        memo: GridMemo | None = None,
     ) -> FloatArray:
         """:meth:`~tpp.cspace.checker.ArmChecker.rooms` ``(N, 5)`` of configurations ``q``
         ``(N, 2)``: the bodies' columns ``given`` (by name), the others measured. Rows whose
         tip and elbow columns alone give a room of at most ``skip_below`` [rad] get no body
         distances: their body columns are ``inf`` (rows outside the joint limits get none
-        either: every column there is ``-inf``)."""
+        either: every column there is ``-inf``). ``memo``: what does not depend on ``d3`` at
+        these ``q``, kept between calls at other ``d3`` (:class:`GridMemo`)."""
         p = self.packed
+        memo = memo or GridMemo.empty(len(p.disks))
         return np.asarray(
             _rooms_of(
                 np.ascontiguousarray(q, dtype=np.float64),
@@ -437,6 +500,8 @@ class RoomsKernel:
                 float(skip_below),
                 np.array(numpy_rounding(), dtype=np.int64),
                 self.unique_from,
+                memo.quill,
+                memo.ends,
             ),
             dtype=np.float64,
         )

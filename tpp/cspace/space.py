@@ -20,6 +20,7 @@ distances, and they are not computed. The map is the same as with every distance
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,12 +64,13 @@ def arm_space(
     *,
     resolution_rad: float = DEFAULT_RESOLUTION_RAD,
     checker: ArmChecker | None = None,
-    links: dict[str, NDArray[np.float64]] | None = None,
+    links: dict[str, Any] | None = None,
     make_bridges: bool = True,
     rooms_at: dict[float, NDArray[np.float64]] | None = None,
 ) -> FreeSpace:
     """The configuration-space map of one layer (module docstring). ``links``: the links'
-    rooms at the grid's cells from another layer (they do not depend on d3); filled in when
+    rooms at the grid's cells from another layer (they do not depend on d3), and what else the
+    layers of this grid share (``memo``, :class:`tpp.cspace.kernel.GridMemo`); filled in when
     empty. ``make_bridges``: whether to make bridge cells (:mod:`tpp.cspace.bridges`).
     ``rooms_at``: the cells' rooms per ``d3`` on this grid from an earlier map of the same
     scenario, taken from there and added to (a retry with other edges rebuilds the same map)."""
@@ -82,10 +84,17 @@ def arm_space(
         # A cell whose tip or elbow alone puts it this far from free is neither free nor next
         # to a cell the bridges look at (module docstring): it needs no body distances.
         far = res / math.sqrt(2.0) + math.sqrt(2.0) * res + _FAR_TOL_RAD
-        rooms = checker.rooms(centers.reshape(-1, 2), known=links, skip_below_rad=-far)
+        known = {k: v for k, v in (links or {}).items() if k in ("link1", "link2")}
+        memo = None
+        if links is not None:
+            # The cells' elbows, tips and the quill's plan-view distances serve every layer.
+            if "memo" not in links:
+                links["memo"] = checker.grid_memo(centers.reshape(-1, 2))
+            memo = links["memo"]
+        rooms = checker.rooms(centers.reshape(-1, 2), known=known, skip_below_rad=-far, memo=memo)
         if rooms_at is not None:
             rooms_at[d3_m] = rooms.copy()
-    if links is not None and not links:
+    if links is not None and "link1" not in links:
         links.update(link1=rooms[:, 0], link2=rooms[:, 1])
     room = checker.room_rad(rooms).reshape(shape)
     free = room >= 0.0  # every column >= 0 (their speed bounds are > 0)
