@@ -286,6 +286,12 @@ def report(rows: list[ArmRow]) -> str:
         f"plan time: median {statistics.median(r.plan_s for r in rows) * 1e3:.1f} [ms], p95 "
         f"{np.percentile([r.plan_s for r in rows], 95) * 1e3:.1f} [ms]"
     )
+    apart = [r.plan_s for r in rows if r.status == "no_path"]
+    if apart:
+        lines.append(
+            f"plan time of the 'no path' verdicts: median {statistics.median(apart) * 1e3:.1f} "
+            f"[ms], p95 {np.percentile(apart, 95) * 1e3:.1f} [ms]"
+        )
     if done:
         lines.append(
             f"end to end (certified): median {statistics.median(r.end_to_end_s for r in done):.3f}"
