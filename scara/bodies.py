@@ -146,27 +146,21 @@ def _solid_distance(
 
 
 def _footprints(
-    robot: Scara, q: FloatArray, names: Sequence[str] = MOVING_BODIES
+    robot: Scara, q: FloatArray
 ) -> dict[str, tuple[FloatArray, FloatArray, float, FloatArray]]:
-    """Per moving body of ``names``: segment ends ``a``, ``b`` ``(N, 2)``, radius [m], bottom
-    ``(N,)`` [m]."""
+    """Per moving body: segment ends ``a``, ``b`` ``(N, 2)``, radius [m], bottom ``(N,)`` [m]."""
     l1, l2 = robot.l1_m, robot.l2_m
-    t1 = q[:, 0]
+    t1, t12 = q[:, 0], q[:, 0] + q[:, 1]
+    joint1 = np.zeros((q.shape[0], 2))
     joint2 = np.stack([l1 * np.cos(t1), l1 * np.sin(t1)], axis=1)
+    tip = joint2 + np.stack([l2 * np.cos(t12), l2 * np.sin(t12)], axis=1)
     bodies = robot.bodies
-    out: dict[str, tuple[FloatArray, FloatArray, float, FloatArray]] = {}
-    if "link1" in names:
-        bottom = np.full(q.shape[0], bodies.link1.z_range_m[0])
-        out["link1"] = (np.zeros((q.shape[0], 2)), joint2, bodies.link1.radius_m, bottom)
-    if "link2" in names or "quill" in names:
-        t12 = t1 + q[:, 1]
-        tip = joint2 + np.stack([l2 * np.cos(t12), l2 * np.sin(t12)], axis=1)
-        if "link2" in names:
-            bottom = np.full(q.shape[0], bodies.link2.z_range_m[0])
-            out["link2"] = (joint2, tip, bodies.link2.radius_m, bottom)
-        if "quill" in names:
-            out["quill"] = (tip, tip, bodies.quill.radius_m, bodies.tip_height_m - q[:, 2])
-    return out
+    ones = np.ones(q.shape[0])
+    return {
+        "link1": (joint1, joint2, bodies.link1.radius_m, bodies.link1.z_range_m[0] * ones),
+        "link2": (joint2, tip, bodies.link2.radius_m, bodies.link2.z_range_m[0] * ones),
+        "quill": (tip, tip, bodies.quill.radius_m, bodies.tip_height_m - q[:, 2]),
+    }
 
 
 def _configurations(q: ArrayLike) -> tuple[FloatArray, bool]:

@@ -6,8 +6,10 @@ temporaries): the prisms' bounding disks first, the separating-axis signed dista
 convex piece only where the disk's bound is below ``exact_below_m``. The results are equal to the
 numpy functions' bit for bit (the tests compare both), rounding included: numpy's matrix products
 of two-term dot products round as a fused multiply-add, in an order that depends on whether the
-product has one row or more (OpenBLAS's vector or matrix kernel), and so does this loop.
-The numpy functions of :mod:`scara.bodies` stay the reference; ``body_distances`` uses them.
+product has one row or more (OpenBLAS's vector or matrix kernel); this loop finds the order once
+(:func:`numpy_rounding`) and counts, per prism, how many configurations numpy's code would have
+measured. The numpy functions of :mod:`scara.bodies` stay the reference; ``body_distances`` uses
+them.
 
 Why compiled (measured with ``scara-tpp bench arm``, see docs/benchmarks.md): the whole arm's
 planner spends most of its time in these distances, called thousands of times per plan on one to
@@ -83,8 +85,8 @@ def rounded_dot(x0: float, x1: float, y0: float, y1: float, mode: int) -> float:
 def _dots(x0: float, x1: float, y0: float, y1: float) -> tuple[float, float, float]:
     return (
         rounded_dot(x0, x1, y0, y1, PLAIN),
-        rounded_dot(x0, x1, y0, y1, 1),
-        rounded_dot(x0, x1, y0, y1, 2),
+        rounded_dot(x0, x1, y0, y1, FUSED_SECOND),
+        rounded_dot(x0, x1, y0, y1, FUSED_FIRST),
     )
 
 
@@ -133,9 +135,7 @@ def _solid_fast(sd_xy: float, zb: float, height: float) -> float:
     dz = zb - height
     if sd_xy > 0 and dz > 0:
         return math.sqrt(sd_xy * sd_xy + dz * dz)
-    if sd_xy > 0 or dz > 0:
-        return max(sd_xy, dz)  # hypot(x, 0) is x exactly
-    return max(sd_xy, dz)
+    return max(sd_xy, dz)  # one of them apart: hypot(x, 0) is x exactly
 
 
 @numba.njit(cache=True, inline="always")

@@ -75,8 +75,6 @@ EXACT_WITHIN_M = 0.05
 MAX_SPLITS = 10
 #: Largest joint step between the points at which a segment is first tested [rad].
 SAMPLE_STEP_RAD = 0.02
-#: The tool tip's column of :meth:`ArmChecker.rooms`.
-_TIP = 3
 #: From how many configurations :meth:`ArmChecker.rooms` computes link 1 once per theta1.
 _UNIQUE_FROM = 256
 

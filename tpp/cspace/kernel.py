@@ -341,6 +341,8 @@ def _segments_free(
         keep = np.zeros(size, dtype=np.bool_)
         for i in range(size):
             s0, s1 = pb[i, 0] - pa[i, 0], pb[i, 1] - pa[i, 1]
+            # The map is a box: the tip's room along the piece is at least its ends' smaller
+            # one less the tip path's distance from its chord, at most max |p''| / 8.
             bow = (l1 * (s0 * s0) + l2 * ((s0 + s1) * (s0 + s1))) / 8.0
             for c in range(5):
                 moved = rounded_dot(abs(s0), abs(s1), speeds[c, 0], speeds[c, 1], mode)
