@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -49,3 +50,34 @@ def test_scenario_free_space_thins_as_scikit_image_does(resolution_m: float) -> 
 def test_empty_and_full_images() -> None:
     for image in (np.zeros((5, 7), bool), np.ones((5, 7), bool), np.ones((1, 1), bool)):
         np.testing.assert_array_equal(skeleton(image), skeletonize(image))
+
+
+def test_a_small_plane_plan_does_not_start_numba() -> None:
+    """numba costs a process about 0.6 s to start: the plane's default grid thins with
+    scikit-image's equal loop and never imports it (the command line's start-up)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from tpp import Method, load_scenario, plan_path\n"
+        "plan_path(load_scenario('examples/scenarios/default.json'), Method.TPP)\n"
+        "assert 'numba' not in sys.modules, 'numba was imported'\n"
+    )
+    root = Path(__file__).resolve().parents[2]
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root)
+    assert done.returncode == 0, done.stderr
+
+
+def test_the_roadmap_skeleton_is_the_same_either_way(monkeypatch: pytest.MonkeyPatch) -> None:
+    import tpp.core.roadmap as roadmap
+
+    robot = Scara()
+    scenario = random_scenarios(1, seed=7)[0]
+    space = free_space(scenario, robot)
+    monkeypatch.setattr(roadmap, "COMPILED_THINNING_FROM", 0)
+    compiled = roadmap.skeleton_roadmap(space)
+    monkeypatch.setattr(roadmap, "COMPILED_THINNING_FROM", 10**12)
+    monkeypatch.setattr(roadmap, "_numba_started", lambda: False)
+    plain = roadmap.skeleton_roadmap(space)
+    np.testing.assert_array_equal(compiled, plain)

@@ -26,27 +26,43 @@ roadmap keeps every hole of ``F`` encircled.
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage, sparse
+from skimage.morphology import skeletonize
 
 from tpp.core.space import FreeSpace
 
 __all__ = ["grid_edges", "grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
 
 _EIGHT = np.ones((3, 3), dtype=bool)
+#: From how many cells (the padded grid) the roadmap's skeleton is thinned by the compiled
+#: loop of :mod:`tpp.core.thinning` even in a process without numba yet (scikit-image's then
+#: takes tens of milliseconds per map).
+COMPILED_THINNING_FROM = 40_000
+
 #: The length unit of ``alpha``, in the space's unit: the paper's 1 cm cell in the plane (0.01 m),
 #: 0.01 rad in configuration space.
 ALPHA_UNIT = 0.01
 
 
+def _numba_started() -> bool:
+    return "numba" in sys.modules
+
+
 def skeleton_roadmap(space: FreeSpace) -> NDArray[np.bool_]:
     """Return the TPP\\* roadmap: the skeleton of the free cells, ``(rows, cols)`` bool."""
-    from tpp.core.thinning import skeleton  # numba's import: only when a roadmap is made
-
     padded = np.pad(space.free, 1, constant_values=False)
+    if padded.size < COMPILED_THINNING_FROM and not _numba_started():
+        # The same pixels (tpp.core.thinning): on small grids scikit-image's is as fast, and a
+        # process that has not started numba (a third of a second, and as much again for its
+        # compiler) need not start it for this.
+        return np.asarray(skeletonize(padded)[1:-1, 1:-1], dtype=bool)
+    from tpp.core.thinning import skeleton
+
     return np.asarray(skeleton(padded)[1:-1, 1:-1], dtype=bool)
 
 
