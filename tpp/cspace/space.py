@@ -79,7 +79,7 @@ def arm_space(
     grid = Grid(shape=shape, cell=res, origin=origin)
     centers = grid.centers()
     if rooms_at is not None and d3_m in rooms_at:
-        rooms = rooms_at[d3_m].copy()
+        rooms = rooms_at[d3_m]  # read only, here and below
     else:
         # A cell whose tip or elbow alone puts it this far from free is neither free nor next
         # to a cell the bridges look at (module docstring): it needs no body distances.
@@ -93,7 +93,7 @@ def arm_space(
             memo = links["memo"]
         rooms = checker.rooms(centers.reshape(-1, 2), known=known, skip_below_rad=-far, memo=memo)
         if rooms_at is not None:
-            rooms_at[d3_m] = rooms.copy()
+            rooms_at[d3_m] = rooms
     if links is not None and "link1" not in links:
         links.update(link1=rooms[:, 0], link2=rooms[:, 1])
     room = checker.room_rad(rooms).reshape(shape)
