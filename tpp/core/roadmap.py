@@ -3,9 +3,9 @@
 Definitions (``F`` the free cells, ``d(x)`` their clearance, ``res`` the cell size):
 
 - **TPP\\*** is the skeleton ``S`` of ``F``: topology-preserving thinning (Zhang-Suen, as
-  ``skimage.morphology.skeletonize``, computed by :mod:`tpp.core.thinning`) until it is one cell
-  wide. It is GVD-like and encircles
-  every obstacle.
+  ``skimage.morphology.skeletonize``; on large grids its equal compiled loop,
+  :mod:`tpp.core.thinning`) until it is one cell wide. It is GVD-like and encircles every
+  obstacle.
 - **TPP(alpha)** relaxes the influence-zone rule so that non-maximal disks survive near
   obstacles, more so where obstacles crowd::
 
