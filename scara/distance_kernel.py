@@ -7,9 +7,9 @@ convex piece only where the disk's bound is below ``exact_below_m``. The results
 numpy functions' bit for bit (the tests compare both), rounding included: numpy's matrix products
 of two-term dot products round as a fused multiply-add, in an order that depends on whether the
 product has one row or more (OpenBLAS's vector or matrix kernel); this loop finds the order once
-(:func:`numpy_rounding`) and counts, per prism, how many configurations numpy's code would have
-measured. The numpy functions of :mod:`scara.bodies` stay the reference; ``body_distances`` uses
-them.
+(:func:`scara.distance_primitives.numpy_rounding`) and counts, per prism, how many
+configurations numpy's code would have measured. The numpy functions of :mod:`scara.bodies`
+stay the reference; ``body_distances`` uses them.
 
 Why compiled (measured with ``scara-tpp bench arm``, see docs/benchmarks.md): the whole arm's
 planner spends most of its time in these distances, called thousands of times per plan on one to
@@ -19,204 +19,28 @@ overhead, not the arithmetic.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Sequence
-from typing import Any
 
 import numba
 import numpy as np
-from llvmlite import ir
-from numba import types
-from numba.extending import intrinsic
 from numpy.typing import NDArray
 
+from scara.distance_primitives import (
+    TOL_M,
+    disk_bound,
+    disk_exact,
+    numpy_rounding,
+    point_segment_fast,
+    segment_convex,
+    solid,
+    solid_fast,
+)
 from scara.prisms import Prism, PrismKind
 
-__all__ = [
-    "PackedPrisms",
-    "arm_bounds",
-    "arm_bounds_compiled",
-    "arm_ends",
-    "numpy_rounding",
-    "rounded_dot",
-]
+__all__ = ["PackedPrisms", "arm_bounds", "arm_bounds_compiled", "arm_ends"]
 
 FloatArray = NDArray[np.float64]
-
-#: The most a square-root value (``sqrt(x*x + y*y)``) differs from numpy's ``hypot`` in
-#: distances of up to kilometres [m] (a few 1e-16 relative; this is 1e-12 absolute).
-_TOL_M = 1e-12
-
-
-def _fma_typing(typingctx: Any, a: Any, b: Any, c: Any) -> Any:
-    """``a * b + c`` rounded once (LLVM's ``fma``), as OpenBLAS's kernels compute."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        d = ir.DoubleType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-        return builder.call(fn, args)
-
-    return sig, codegen
-
-
-#: ``_fma(a, b, c)`` in compiled code.
-_fma: Any = intrinsic(_fma_typing)
-
-
-#: How numpy rounds one element of a ``(N, 2) @ (2, K)`` product (K >= 3): each term rounded
-#: (plain), or fused with the second term added to the first's product, or the other way.
-PLAIN, FUSED_SECOND, FUSED_FIRST = 0, 1, 2
-
-
-@numba.njit(cache=True, inline="always")
-def rounded_dot(x0: float, x1: float, y0: float, y1: float, mode: int) -> float:
-    """One element ``x . y`` of numpy's ``(N, 2) @ (2, K)`` (K >= 3) rounded as ``mode`` says
-    (:func:`numpy_rounding`)."""
-    if mode == FUSED_SECOND:
-        return _fma(x1, y1, x0 * y0)
-    if mode == FUSED_FIRST:
-        return _fma(x0, y0, x1 * y1)
-    return x0 * y0 + x1 * y1
-
-
-@numba.njit(cache=True)
-def _dots(x0: float, x1: float, y0: float, y1: float) -> tuple[float, float, float]:
-    return (
-        rounded_dot(x0, x1, y0, y1, PLAIN),
-        rounded_dot(x0, x1, y0, y1, FUSED_SECOND),
-        rounded_dot(x0, x1, y0, y1, FUSED_FIRST),
-    )
-
-
-@functools.cache
-def numpy_rounding() -> tuple[int, int]:
-    """How this machine's numpy rounds the products of :func:`_segment_convex`, with one row and
-    with more (OpenBLAS's vector and matrix kernels fuse different terms; another BLAS may not
-    fuse at all): found once, on a product whose three roundings all differ."""
-    a = np.array([[0.6941719367070082, -0.7583697508984092]] * 2)
-    n = np.array([[0.843732662303268, 1.1648639811110282]] * 3)
-    candidates = _dots(a[0, 0], a[0, 1], n[0, 0], n[0, 1])
-    modes = []
-    for rows in (a[:1], a):
-        got = float((rows @ n.T)[0, 0])
-        modes.append(candidates.index(got) if got in candidates else PLAIN)
-    return modes[0], modes[1]
-
-
-@numba.njit(cache=True, inline="always")
-def _point_segment(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """``scara.bodies._point_segment`` for one point and one segment."""
-    abx, aby = bx - ax, by - ay
-    apx, apy = px - ax, py - ay
-    den = abx * abx + aby * aby
-    t = apx * abx + apy * aby
-    t = min(max(t / den, 0.0), 1.0) if den > 0 else 0.0
-    return math.hypot(apx - t * abx, apy - t * aby)
-
-
-@numba.njit(cache=True, inline="always")
-def _point_segment_fast(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """:func:`_point_segment` within ``_TOL_M`` (a square root for ``hypot``: seven times
-    faster), to find the few values whose exact rounding matters."""
-    abx, aby = bx - ax, by - ay
-    apx, apy = px - ax, py - ay
-    den = abx * abx + aby * aby
-    t = apx * abx + apy * aby
-    t = min(max(t / den, 0.0), 1.0) if den > 0 else 0.0
-    ex, ey = apx - t * abx, apy - t * aby
-    return math.sqrt(ex * ex + ey * ey)
-
-
-@numba.njit(cache=True, inline="always")
-def _solid_fast(sd_xy: float, zb: float, height: float) -> float:
-    """:func:`_solid` within ``_TOL_M``."""
-    dz = zb - height
-    if sd_xy > 0 and dz > 0:
-        return math.sqrt(sd_xy * sd_xy + dz * dz)
-    return max(sd_xy, dz)  # one of them apart: hypot(x, 0) is x exactly
-
-
-@numba.njit(cache=True, inline="always")
-def _solid(sd_xy: float, zb: float, height: float) -> float:
-    """``scara.bodies._solid_distance`` for one value."""
-    dz = zb - height
-    if sd_xy > 0 or dz > 0:
-        return math.hypot(max(sd_xy, 0.0), max(dz, 0.0))
-    return max(sd_xy, dz)
-
-
-@numba.njit(cache=True)
-def _segment_convex(
-    ax: float,
-    ay: float,
-    bx: float,
-    by: float,
-    verts: FloatArray,
-    axes: FloatArray,
-    v0: int,
-    v1: int,
-    mode: int,
-) -> float:
-    """``scara.bodies._segment_convex`` for one segment and the piece ``verts[v0:v1]``;
-    ``axes`` rows: each edge's unit normal and the piece's extent along it."""
-    pen = math.inf
-    for j in range(v0, v1):
-        nx, ny = axes[j, 0], axes[j, 1]
-        sa = rounded_dot(ax, ay, nx, ny, mode)
-        sb = rounded_dot(bx, by, nx, ny, mode)
-        pen = min(pen, min(max(sa, sb) - axes[j, 2], axes[j, 3] - min(sa, sb)))
-    abx, aby = bx - ax, by - ay
-    length = math.hypot(abx, aby)
-    if length > 0:
-        ux, uy = -aby / length, abx / length
-        c = ux * ax + uy * ay
-        lo, hi = math.inf, -math.inf
-        for j in range(v0, v1):
-            pu = rounded_dot(ux, uy, verts[j, 0], verts[j, 1], mode)
-            lo = min(lo, pu)
-            hi = max(hi, pu)
-        pen = min(pen, min(c - lo, hi - c))
-    if pen > 0:
-        return -pen
-    # The smallest of the point-segment distances: found with square roots, then the exact
-    # (hypot) values of those within twice the tolerance of it.
-    fast = math.inf
-    for j in range(v0, v1):
-        k = j + 1 if j + 1 < v1 else v0
-        px, py, qx, qy = verts[j, 0], verts[j, 1], verts[k, 0], verts[k, 1]
-        fast = min(fast, _point_segment_fast(ax, ay, px, py, qx, qy))
-        fast = min(fast, _point_segment_fast(bx, by, px, py, qx, qy))
-        fast = min(fast, _point_segment_fast(px, py, ax, ay, bx, by))
-    cut = fast + 2.0 * _TOL_M
-    dist = math.inf
-    for j in range(v0, v1):
-        k = j + 1 if j + 1 < v1 else v0
-        px, py, qx, qy = verts[j, 0], verts[j, 1], verts[k, 0], verts[k, 1]
-        if _point_segment_fast(ax, ay, px, py, qx, qy) <= cut:
-            dist = min(dist, _point_segment(ax, ay, px, py, qx, qy))
-        if _point_segment_fast(bx, by, px, py, qx, qy) <= cut:
-            dist = min(dist, _point_segment(bx, by, px, py, qx, qy))
-        if _point_segment_fast(px, py, ax, ay, bx, by) <= cut:
-            dist = min(dist, _point_segment(px, py, ax, ay, bx, by))
-    return dist
-
-
-@numba.njit(cache=True, inline="always")
-def _disk_bound(
-    disks: FloatArray,
-    k: int,
-    ax: float,
-    ay: float,
-    bx: float,
-    by: float,
-    radius: float,
-    zb: float,
-) -> float:
-    """The exact bound of prism ``k``'s disk (``scara.bodies``' arithmetic)."""
-    d = _point_segment(disks[k, 0], disks[k, 1], ax, ay, bx, by)
-    return _solid(d - disks[k, 2] - radius, zb, disks[k, 3])
 
 
 @numba.njit(cache=True, inline="always")
@@ -247,7 +71,7 @@ def _body_bound(
     Marks in ``near`` the prisms whose disk's bound is below the threshold; ``values`` and
     ``pending``: room for the bounds found with square roots and the polygons still to measure.
 
-    Each disk's bound is first found within ``_TOL_M`` with square roots; its exact value (with
+    Each disk's bound is first found within ``TOL_M`` with square roots; its exact value (with
     numpy's hypot) only where that decides something: near the threshold, or near the minimum.
 
     With ``use_memo``, ``memo`` ``(3, M)`` keeps per prism the plan-view parts that do not
@@ -265,12 +89,12 @@ def _body_bound(
         if use_memo and memo[0, k] == memo[0, k]:
             d = memo[0, k]
         else:
-            d = _point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
+            d = point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
             if use_memo:
                 memo[0, k] = d
-        value = _solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
-        if abs(value - exact_below_m) <= 2.0 * _TOL_M:
-            value = _disk_exact(disks, k, ax, ay, bx, by, radius, zb, memo, use_memo)
+        value = solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
+        if abs(value - exact_below_m) <= 2.0 * TOL_M:
+            value = disk_exact(disks, k, ax, ay, bx, by, radius, zb, memo, use_memo)
         if value < exact_below_m:
             near[k] = True
         values[k] = value
@@ -290,7 +114,7 @@ def _body_bound(
                 k_min, low = k, values[k]
         pending[k_min] = False
         done += 1
-        if low > min(best, fast + _TOL_M) + 2.0 * _TOL_M:
+        if low > min(best, fast + TOL_M) + 2.0 * TOL_M:
             continue
         keep = use_memo and not one_row[k_min]
         if keep and memo[2, k_min] == memo[2, k_min]:
@@ -299,44 +123,21 @@ def _body_bound(
             sd = math.inf
             mode = rounding[0] if one_row[k_min] else rounding[1]
             for p in range(pieces[k_min, 0], pieces[k_min, 1]):
-                piece = _segment_convex(
+                piece = segment_convex(
                     ax, ay, bx, by, verts, axes, pieces[p, 2], pieces[p, 3], mode
                 )
                 sd = min(sd, piece)
             if keep:
                 memo[2, k_min] = sd
-        best = min(best, _solid(sd - radius, zb, disks[k_min, 3]))
-    if fast <= best + 2.0 * _TOL_M:
-        cut = min(fast, best) + 2.0 * _TOL_M
+        best = min(best, solid(sd - radius, zb, disks[k_min, 3]))
+    if fast <= best + 2.0 * TOL_M:
+        cut = min(fast, best) + 2.0 * TOL_M
         for k in range(disks.shape[0]):
             exact = near[k] and disks[k, 4] == 0.0
             if which[k] and not exact and values[k] <= cut:
-                value = _disk_exact(disks, k, ax, ay, bx, by, radius, zb, memo, use_memo)
+                value = disk_exact(disks, k, ax, ay, bx, by, radius, zb, memo, use_memo)
                 best = min(best, value)
     return best
-
-
-@numba.njit(cache=True, inline="always")
-def _disk_exact(
-    disks: FloatArray,
-    k: int,
-    ax: float,
-    ay: float,
-    bx: float,
-    by: float,
-    radius: float,
-    zb: float,
-    memo: FloatArray,
-    use_memo: bool,
-) -> float:
-    """:func:`_disk_bound`, its plan-view distance kept in ``memo`` (see :func:`_body_bound`)."""
-    if use_memo and memo[1, k] == memo[1, k]:
-        d = memo[1, k]
-    else:
-        d = _point_segment(disks[k, 0], disks[k, 1], ax, ay, bx, by)
-        if use_memo:
-            memo[1, k] = d
-    return _solid(d - disks[k, 2] - radius, zb, disks[k, 3])
 
 
 @numba.njit(cache=True)
@@ -445,10 +246,10 @@ def arm_bounds_compiled(
                 ax, ay, bx, by = _segment(ends, i, body)
                 zb = bodies[body, 1] - (d3[i] if body == 2 else 0.0)
                 radius = bodies[body, 0]
-                d = _point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
-                value = _solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
-                if abs(value - exact_below_m) <= 2.0 * _TOL_M:
-                    value = _disk_bound(disks, k, ax, ay, bx, by, radius, zb)
+                d = point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
+                value = solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
+                if abs(value - exact_below_m) <= 2.0 * TOL_M:
+                    value = disk_bound(disks, k, ax, ay, bx, by, radius, zb)
                 if value < exact_below_m:
                     count[body, k] += 1
                     break
@@ -497,7 +298,7 @@ class PackedPrisms:
     ``[start, stop)`` (columns 0, 1); a piece's row gives its vertex rows ``[start, stop)``
     (columns 2, 3). ``verts`` ``(V, 2)``: the pieces' vertices (convex, counter-clockwise);
     ``axes`` ``(V, 4)``: per vertex, the unit normal of the edge that starts there and the
-    piece's extent along it (min, max), as ``scara.bodies._segment_convex`` computes them.
+    piece's extent along it (min, max), as ``scara.bodies.segment_convex`` computes them.
     """
 
     def __init__(self, prisms: Sequence[Prism], disks: Sequence[tuple[FloatArray, float]]) -> None:
@@ -524,7 +325,7 @@ class PackedPrisms:
 
 def _piece_axes(poly: FloatArray) -> FloatArray:
     """A convex piece's edge normals and its extent along each, ``(K, 4)``, by
-    ``scara.bodies._segment_convex``'s own numpy expressions."""
+    ``scara.bodies.segment_convex``'s own numpy expressions."""
     nxt = np.roll(poly, -1, axis=0)
     edge = nxt - poly
     normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / np.hypot(*edge.T)[:, None]
