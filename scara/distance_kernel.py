@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 
 from scara.distance_primitives import (
     TOL_M,
-    disk_bound,
     disk_exact,
     numpy_rounding,
     point_segment_fast,
@@ -249,7 +248,7 @@ def arm_bounds_compiled(
                 d = point_segment_fast(disks[k, 0], disks[k, 1], ax, ay, bx, by)
                 value = solid_fast(d - disks[k, 2] - radius, zb, disks[k, 3])
                 if abs(value - exact_below_m) <= 2.0 * TOL_M:
-                    value = disk_bound(disks, k, ax, ay, bx, by, radius, zb)
+                    value = disk_exact(disks, k, ax, ay, bx, by, radius, zb, spare, False)
                 if value < exact_below_m:
                     count[body, k] += 1
                     break

@@ -22,7 +22,6 @@ __all__ = [
     "FUSED_SECOND",
     "PLAIN",
     "TOL_M",
-    "disk_bound",
     "disk_exact",
     "numpy_rounding",
     "point_segment",
@@ -195,22 +194,6 @@ def segment_convex(
 
 
 @numba.njit(cache=True, inline="always")
-def disk_bound(
-    disks: FloatArray,
-    k: int,
-    ax: float,
-    ay: float,
-    bx: float,
-    by: float,
-    radius: float,
-    zb: float,
-) -> float:
-    """The exact bound of prism ``k``'s disk (``scara.bodies``' arithmetic)."""
-    d = point_segment(disks[k, 0], disks[k, 1], ax, ay, bx, by)
-    return solid(d - disks[k, 2] - radius, zb, disks[k, 3])
-
-
-@numba.njit(cache=True, inline="always")
 def disk_exact(
     disks: FloatArray,
     k: int,
@@ -223,7 +206,8 @@ def disk_exact(
     memo: FloatArray,
     use_memo: bool,
 ) -> float:
-    """:func:`disk_bound`, its plan-view distance kept in ``memo`` (see :func:`_body_bound`)."""
+    """The exact bound of prism ``k``'s disk (``scara.bodies``' arithmetic); with ``use_memo``,
+    its plan-view distance kept in ``memo`` (``scara.distance_kernel._body_bound``)."""
     if use_memo and memo[1, k] == memo[1, k]:
         d = memo[1, k]
     else:

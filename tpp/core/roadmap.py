@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from scipy import ndimage, sparse
 from skimage.morphology import skeletonize
 
-from tpp.core.space import FreeSpace
+from tpp.core.space import FreeSpace, free_box
 
 __all__ = ["grid_edges", "grid_graph", "roadmap_networkx", "skeleton_roadmap", "tpp_roadmap"]
 
@@ -121,14 +121,9 @@ def _obstacle_count_at_free(free: NDArray[np.bool_], half_width: int) -> NDArray
     out of the box are joined by that ring as they are beyond it, and no free cell's window
     reaches the edge of the crop (configuration-space maps are mostly not free)."""
     out = np.zeros(free.shape, dtype=int)
-    rows, cols = np.nonzero(np.any(free, axis=1))[0], np.nonzero(np.any(free, axis=0))[0]
-    if rows.size == 0:
+    box = free_box(free, grow=half_width + 1)
+    if box is None:
         return out
-    grow = half_width + 1
-    box = (
-        slice(max(0, rows[0] - grow), min(free.shape[0], rows[-1] + 1 + grow)),
-        slice(max(0, cols[0] - grow), min(free.shape[1], cols[-1] + 1 + grow)),
-    )
     out[box] = _obstacle_count(free[box], half_width)
     return np.where(free, out, 0)
 

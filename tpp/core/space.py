@@ -20,7 +20,19 @@ from scipy import ndimage
 
 from tpp.core.grid import Grid
 
-__all__ = ["FreeSpace", "PathChecker"]
+__all__ = ["FreeSpace", "PathChecker", "free_box"]
+
+
+def free_box(free: NDArray[np.bool_], grow: int = 0) -> tuple[slice, slice] | None:
+    """The smallest box of rows and columns that holds every True cell of ``free``, grown by
+    ``grow`` cells on each side within the grid; None when there is none."""
+    rows, cols = np.nonzero(np.any(free, axis=1))[0], np.nonzero(np.any(free, axis=0))[0]
+    if rows.size == 0:
+        return None
+    return (
+        slice(max(0, rows[0] - grow), min(free.shape[0], rows[-1] + 1 + grow)),
+        slice(max(0, cols[0] - grow), min(free.shape[1], cols[-1] + 1 + grow)),
+    )
 
 
 class PathChecker(Protocol):
@@ -85,12 +97,8 @@ class FreeSpace:
         # Only the free cells' box matters (with a ring of non-free cells around it, which are
         # nearer than anything beyond): configuration-space maps are mostly not free.
         out = np.zeros(self.free.shape)
-        rows, cols = (
-            np.nonzero(np.any(self.free, axis=1))[0],
-            np.nonzero(np.any(self.free, axis=0))[0],
-        )
-        if rows.size:
-            box = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+        box = free_box(self.free)
+        if box is not None:
             padded = np.pad(self.free[box], 1, constant_values=False)
             out[box] = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
         return np.asarray(out * self.grid.cell, dtype=float)
